@@ -1,0 +1,197 @@
+//! Whole files: `encode` a geometry image (with its sideband, an optional normal map and metadata) to `.gim` bytes
+//! at a rate, and `decode` `.gim` bytes (whole or cut) back to samples.
+
+use crate::coder::{self, CoderOptions, Filter, StreamParams, StreamStats};
+use crate::container::{self, FileParts, GeometryHeader, Limits};
+use crate::error::{param, Error, Result};
+use crate::image::{GeometryImage, SampleGrid};
+use crate::sideband::Sideband;
+
+/// How large the file may be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rate {
+    /// LeGall 5/3: the decoded samples equal the input exactly.
+    Lossless,
+    /// The whole file (headers, sideband and metadata included) in at most this many bytes, filled to within a few
+    /// bytes unless the complete stream is shorter.
+    Bytes(usize),
+    /// Bits per grid sample (n² samples): `Bytes(⌊R·n²/8⌋)`.
+    Bpp(f64),
+    /// Every bit plane of the lossy stream, no budget.
+    Full,
+}
+
+/// Encoder options; `Default` is the CLI's default (contexts on, 9/7, full rate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EncodeOptions {
+    pub rate: Rate,
+    pub coder: CoderOptions,
+    /// Share of the data budget given to the normal map when there is one and a byte budget applies.
+    pub normal_share: f64,
+}
+
+impl Default for EncodeOptions {
+    fn default() -> Self {
+        EncodeOptions { rate: Rate::Full, coder: CoderOptions::default(), normal_share: 0.25 }
+    }
+}
+
+/// What to encode.
+#[derive(Debug, Clone, Copy)]
+pub struct EncodeInput<'a> {
+    pub image: &'a GeometryImage,
+    pub sideband: Option<&'a Sideband>,
+    pub normal_map: Option<&'a SampleGrid>,
+    pub metadata: &'a [(String, String)],
+}
+
+impl<'a> EncodeInput<'a> {
+    pub fn new(image: &'a GeometryImage) -> Self {
+        EncodeInput { image, sideband: None, normal_map: None, metadata: &[] }
+    }
+}
+
+/// Encodes a file. Errors name the problem: a sideband for another size, a budget below the fixed overhead, ...
+pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> {
+    let n = input.image.n();
+    if n > container::header::MAX_N {
+        return param(format!("grid size {n} is over the format's limit of {}", container::header::MAX_N));
+    }
+    input.image.frame.validate().map_err(Error::Parameter)?;
+    if let Some(s) = input.sideband {
+        if s.n() != n {
+            return param(format!("the sideband is for a {0}×{0} image, the image is {n}×{n}", s.n()));
+        }
+    }
+    if let Some(nm) = input.normal_map {
+        if nm.bit_depth < 8 {
+            return param(format!("normal maps need 8 or more bits, not {}", nm.bit_depth));
+        }
+    }
+    container::validate_metadata(input.metadata)?;
+    let mut copts = opts.coder;
+    let budget = match opts.rate {
+        Rate::Lossless => {
+            copts.filter = Filter::LeGall53;
+            None
+        }
+        Rate::Full => None,
+        Rate::Bytes(b) => Some(b),
+        Rate::Bpp(r) => {
+            if !(r.is_finite() && r > 0.0) {
+                return param(format!("bits per sample {r} must be positive"));
+            }
+            Some((r * (n * n) as f64 / 8.0).floor() as usize)
+        }
+    };
+    let fixed = container::fixed_size(input.sideband, input.metadata, input.normal_map.is_some());
+    let (geo_budget, normal_budget) = match budget {
+        None => (None, None),
+        Some(b) => {
+            // The smallest useful stream: one segment with a few bytes of payload.
+            let min = fixed + coder::SEGMENT_OVERHEAD + 4;
+            if b < min {
+                return param(format!("a budget of {b} bytes is below the {min} bytes that headers, sideband and one segment need"));
+            }
+            let data = b - fixed;
+            match input.normal_map {
+                Some(_) => {
+                    let share = opts.normal_share.clamp(0.0, 0.9);
+                    let nb = (data as f64 * share) as usize;
+                    (Some(data - nb), Some(nb))
+                }
+                None => (Some(data), None),
+            }
+        }
+    };
+    let (stream, segments) = coder::encode_grid(&input.image.grid, &copts, geo_budget)?;
+    let normal = match input.normal_map {
+        Some(nm) => {
+            let mut nopts = copts;
+            nopts.levels = None;
+            let (p, segs) = coder::encode_grid(nm, &nopts, normal_budget.filter(|&b| b > coder::SEGMENT_OVERHEAD))?;
+            Some((p, segs))
+        }
+        None => None,
+    };
+    let header = GeometryHeader { version: container::header::FORMAT_VERSION, stream, frame: input.image.frame };
+    let bytes = container::write_file(&FileParts {
+        header,
+        sideband: input.sideband,
+        metadata: input.metadata,
+        geometry: &segments,
+        normal: normal.as_ref().map(|(p, s)| (*p, s.as_slice())),
+    });
+    if let Some(b) = budget {
+        debug_assert!(bytes.len() <= b, "{} bytes over a budget of {b}", bytes.len());
+    }
+    Ok(bytes)
+}
+
+/// Decoder options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DecodeOptions {
+    /// Refuse cut files instead of decoding what arrived.
+    pub strict: bool,
+    /// Decode the normal map too, when the file has one.
+    pub normal_map: bool,
+    pub limits: Limits,
+}
+
+impl Default for DecodeOptions {
+    fn default() -> Self {
+        DecodeOptions { strict: false, normal_map: true, limits: Limits::default() }
+    }
+}
+
+/// A decoded file.
+#[derive(Debug, Clone)]
+pub struct Decoded {
+    pub header: GeometryHeader,
+    pub image: GeometryImage,
+    pub sideband: Option<Sideband>,
+    pub metadata: Vec<(String, String)>,
+    pub normal_map: Option<SampleGrid>,
+    pub stats: StreamStats,
+    /// The file was cut before its end.
+    pub truncated: bool,
+    pub warnings: Vec<String>,
+}
+
+impl Decoded {
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.metadata.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+}
+
+/// Decodes a whole or cut file.
+pub fn decode(bytes: &[u8], opts: &DecodeOptions) -> Result<Decoded> {
+    let file = container::parse(bytes, opts.strict, &opts.limits)?;
+    let (grid, stats) = coder::decode_grid(&file.header.stream, &file.geometry)?;
+    let mut warnings = file.warnings.clone();
+    let normal_map = match (&file.normal, opts.normal_map) {
+        (Some((p, segs)), true) => match coder::decode_grid(p, segs) {
+            Ok((g, _)) => Some(g),
+            Err(e) => {
+                warnings.push(format!("ignored the normal map: {e}"));
+                None
+            }
+        },
+        _ => None,
+    };
+    Ok(Decoded {
+        header: file.header,
+        image: GeometryImage { grid, frame: file.header.frame },
+        sideband: file.sideband,
+        metadata: file.metadata,
+        normal_map,
+        stats,
+        truncated: file.truncated,
+        warnings,
+    })
+}
+
+/// Stream parameters of a file's geometry, for callers that only want the header.
+pub fn read_header(bytes: &[u8]) -> Result<StreamParams> {
+    Ok(container::parse(bytes, false, &Limits::default())?.header.stream)
+}

@@ -1,0 +1,130 @@
+//! Context numbering of `spec/gim.md` §7.3 (context modelling) and §7.4 (plain, Davis-style per-layer models).
+
+use super::bands::Orientation;
+
+/// Where each kind of decision's contexts start in the model table.
+#[derive(Debug, Clone, Copy)]
+pub struct ContextLayout {
+    pub contexts: bool,
+    pub nbands: usize,
+    pub levels: usize,
+    pub planes: usize,
+    pub a_base: usize,
+    pub s_base: usize,
+    pub sign_base: usize,
+    pub r_base: usize,
+    pub total: usize,
+}
+
+impl ContextLayout {
+    pub fn new(contexts: bool, levels: usize, planes: usize) -> Self {
+        let nbands = 3 * levels + 1;
+        let a_base = 0;
+        let s_base = a_base + nbands * 3 * 2;
+        let (s_len, sign_len, r_len) = if contexts {
+            ((levels + 1) * 3 * 2 * 3 * 9, 3 * 3 * 3 * 3, (levels + 1) * 3 * 3)
+        } else {
+            let per = nbands * 3 * planes.max(1);
+            (per, per, per)
+        };
+        let sign_base = s_base + s_len;
+        let r_base = sign_base + sign_len;
+        let total = r_base + r_len;
+        ContextLayout { contexts, nbands, levels, planes, a_base, s_base, sign_base, r_base, total }
+    }
+
+    #[inline]
+    pub fn activation(&self, band: usize, c: usize, coarser_active: bool) -> usize {
+        self.a_base + (band * 3 + c) * 2 + usize::from(coarser_active)
+    }
+
+    #[inline]
+    fn plain(&self, base: usize, band: usize, c: usize, plane: usize) -> usize {
+        base + (band * 3 + c) * self.planes + plane
+    }
+
+    #[inline]
+    pub fn significance(&self, n: &Neighbourhood, band: usize, c: usize, plane: usize) -> usize {
+        if !self.contexts {
+            return self.plain(self.s_base, band, c, plane);
+        }
+        let kappa = n.class();
+        self.s_base + (((n.level * 3 + c) * 2 + usize::from(n.parent)) * 3 + n.cross) * 9 + kappa
+    }
+
+    #[inline]
+    pub fn sign(&self, n: &Neighbourhood, band: usize, c: usize, plane: usize) -> usize {
+        if !self.contexts {
+            return self.plain(self.sign_base, band, c, plane);
+        }
+        self.sign_base + ((c * 3 + n.cross_sign) * 3 + (n.sign_h + 1) as usize) * 3 + (n.sign_v + 1) as usize
+    }
+
+    #[inline]
+    pub fn refinement(&self, n: &Neighbourhood, refined: bool, band: usize, c: usize, plane: usize) -> usize {
+        if !self.contexts {
+            return self.plain(self.r_base, band, c, plane);
+        }
+        let rho = if refined { 2 } else { usize::from(n.h + n.v + n.d > 0) };
+        self.r_base + (n.level * 3 + c) * 3 + rho
+    }
+}
+
+/// What the context model looks at around one coefficient.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Neighbourhood {
+    pub level: usize,
+    pub orient_hl: bool,
+    pub orient_hh: bool,
+    pub h: u8,
+    pub v: u8,
+    pub d: u8,
+    pub parent: bool,
+    pub cross: usize,
+    pub cross_sign: usize,
+    pub sign_h: i8,
+    pub sign_v: i8,
+}
+
+impl Neighbourhood {
+    pub fn for_band(level: usize, orient: Orientation) -> Self {
+        Neighbourhood {
+            level,
+            orient_hl: orient == Orientation::HL,
+            orient_hh: orient == Orientation::HH,
+            ..Default::default()
+        }
+    }
+
+    /// EBCOT's nine zero-coding classes.
+    #[inline]
+    pub fn class(&self) -> usize {
+        let (h, v) = if self.orient_hl { (self.v, self.h) } else { (self.h, self.v) };
+        let d = self.d;
+        if self.orient_hh {
+            let hv = h + v;
+            return match (d, hv) {
+                (3.., _) => 8,
+                (2, 1..) => 7,
+                (2, _) => 6,
+                (1, 2..) => 5,
+                (1, 1) => 4,
+                (1, _) => 3,
+                (_, 2..) => 2,
+                (_, 1) => 1,
+                _ => 0,
+            };
+        }
+        match (h, v, d) {
+            (2.., _, _) => 8,
+            (1, 1.., _) => 7,
+            (1, _, 1..) => 6,
+            (1, _, _) => 5,
+            (_, 2.., _) => 4,
+            (_, 1, _) => 3,
+            (_, _, 2..) => 2,
+            (_, _, 1) => 1,
+            _ => 0,
+        }
+    }
+}

@@ -1,0 +1,556 @@
+//! The embedded coder (`spec/gim.md` §6–§7): centring, wavelet transform, dead-zone bit-plane quantization and
+//! context-modelled binary range coding of a three-channel sample grid, split into independently checksummed
+//! segments. One scan routine drives both the encoder and the decoder, so the two cannot drift apart.
+
+pub mod bands;
+pub mod context;
+
+use crate::entropy::{BitModel, RangeDecoder, RangeEncoder};
+use crate::error::{param, Error, FormatError, Result};
+use crate::image::{max_sample, SampleGrid};
+use crate::wavelet;
+use bands::{band_layout, Band};
+use context::{ContextLayout, Neighbourhood};
+
+/// The wavelet filter of a stream (`GHDR.filter`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Filter {
+    /// CDF 9/7, irreversible, f64 lifting: the lossy filter.
+    Cdf97 = 0,
+    /// LeGall 5/3, reversible integer lifting: the lossless filter.
+    LeGall53 = 1,
+}
+
+impl Filter {
+    pub fn from_id(id: u8) -> Option<Filter> {
+        match id {
+            0 => Some(Filter::Cdf97),
+            1 => Some(Filter::LeGall53),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::Cdf97 => "CDF 9/7",
+            Filter::LeGall53 => "LeGall 5/3 (reversible)",
+        }
+    }
+}
+
+/// Everything a decoder needs to know about a stream besides its bytes: the header fields of §3 that concern
+/// the coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StreamParams {
+    pub n: usize,
+    pub bit_depth: u8,
+    pub filter: Filter,
+    pub levels: usize,
+    pub planes: u8,
+    pub step: f64,
+    /// δ·256: where inside a quantizer bin a coefficient is reconstructed.
+    pub recon_offset: u8,
+    pub contexts: bool,
+}
+
+/// The largest number of bit planes a stream may have.
+pub const MAX_PLANES: u8 = 32;
+
+impl StreamParams {
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.n < 2 {
+            return Err(format!("n = {} is below 2", self.n));
+        }
+        if !(1..=16).contains(&self.bit_depth) {
+            return Err(format!("bit depth {} is not 1 to 16", self.bit_depth));
+        }
+        if self.levels > wavelet::max_levels(self.n) {
+            return Err(format!(
+                "{} wavelet levels is more than the {} an {}×{} image allows",
+                self.levels,
+                wavelet::max_levels(self.n),
+                self.n,
+                self.n
+            ));
+        }
+        if self.planes > MAX_PLANES {
+            return Err(format!("{} bit planes is more than {MAX_PLANES}", self.planes));
+        }
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return Err(format!("quantizer step {} must be finite and positive", self.step));
+        }
+        if self.filter == Filter::LeGall53 && self.step != 1.0 {
+            return Err(format!("the 5/3 filter needs step 1, not {}", self.step));
+        }
+        Ok(())
+    }
+}
+
+/// Options of the coefficient coder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoderOptions {
+    pub filter: Filter,
+    /// `None`: `wavelet::default_levels(n)`.
+    pub levels: Option<usize>,
+    /// Finest quantizer step for 9/7, in coefficient units (sample units, the transform being near-orthonormal).
+    pub step: f64,
+    pub recon_offset: u8,
+    pub contexts: bool,
+    /// Target payload bytes of one segment; segments are cut at decision boundaries once this is reached.
+    pub segment_bytes: usize,
+}
+
+impl Default for CoderOptions {
+    fn default() -> Self {
+        CoderOptions {
+            filter: Filter::Cdf97,
+            levels: None,
+            // 1/16 of a sample step: fine enough that the full 9/7 stream is longer than the lossless one, so any
+            // byte budget below the lossless size is filled.
+            step: 1.0 / 16.0,
+            recon_offset: 96,
+            contexts: true,
+            segment_bytes: 8192,
+        }
+    }
+}
+
+/// One coded segment: its decision count and its range-coded payload (the data of a `GDAT`/`nDAT` chunk).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Segment {
+    pub decisions: u32,
+    pub payload: Vec<u8>,
+}
+
+/// Bytes a segment costs in the file besides its payload: chunk length, type and CRC, and the decision count.
+pub const SEGMENT_OVERHEAD: usize = 16;
+
+/// A segment as the decoder sees it: complete (CRC checked) or the cut prefix at the end of a truncated file.
+#[derive(Debug, Clone, Copy)]
+pub struct SegmentRef<'a> {
+    pub decisions: u32,
+    pub payload: &'a [u8],
+    pub complete: bool,
+}
+
+const SIG: u8 = 1;
+const NEG: u8 = 2;
+const REFINED: u8 = 4;
+
+/// Decoder-side coefficient state of one channel (also kept by the encoder, which must see what the decoder sees).
+#[derive(Debug, Clone)]
+struct Coefs {
+    flags: Vec<u8>,
+    mag: Vec<u32>,
+    lsb: Vec<u8>,
+}
+
+impl Coefs {
+    fn new(len: usize) -> Self {
+        Coefs { flags: vec![0; len], mag: vec![0; len], lsb: vec![0; len] }
+    }
+}
+
+/// What only the encoder knows: the true magnitudes and signs.
+struct Truth {
+    q: [Vec<u32>; 3],
+    neg: [Vec<bool>; 3],
+    band_max: Vec<[u32; 3]>,
+}
+
+/// A source or sink of binary decisions. `None` ends the scan: the budget is spent or the data ran out.
+trait Decisions {
+    fn code(&mut self, model: &mut BitModel, truth: impl FnOnce() -> bool) -> Option<bool>;
+}
+
+/// The scan of `spec/gim.md` §6.7. Returns `Some(())` when every plane was coded.
+#[allow(clippy::too_many_arguments)]
+fn scan<D: Decisions>(
+    n: usize,
+    planes: u8,
+    bands: &[Band],
+    layout: &ContextLayout,
+    models: &mut [BitModel],
+    coefs: &mut [Coefs; 3],
+    truth: Option<&Truth>,
+    io: &mut D,
+) -> Option<()> {
+    let mut active = vec![[false; 3]; bands.len()];
+    for plane in (0..planes as usize).rev() {
+        let bit_of = |v: u32| (v >> plane) & 1 == 1;
+        for (bi, band) in bands.iter().enumerate() {
+            if band.is_empty() {
+                continue;
+            }
+            for c in 0..3 {
+                if !active[bi][c] {
+                    let coarser = band.coarser.is_some_and(|cb| active[cb][c]);
+                    let ctx = layout.activation(bi, c, coarser);
+                    active[bi][c] = io.code(&mut models[ctx], || truth.unwrap().band_max[bi][c] >> plane != 0)?;
+                }
+            }
+            let act = active[bi];
+            if !act.iter().any(|&a| a) {
+                continue;
+            }
+            let parent_band = if band.has_parent { band.coarser.map(|b| bands[b]) } else { None };
+            let base_nb = Neighbourhood::for_band(band.level, band.orient);
+            for y in 0..band.h {
+                for x in 0..band.w {
+                    let idx = (band.y0 + y) * n + band.x0 + x;
+                    let pidx = parent_band.map(|pb| {
+                        (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
+                    });
+                    for c in 0..3 {
+                        if !act[c] {
+                            continue;
+                        }
+                        let nb = if layout.contexts {
+                            neighbourhood(base_nb, coefs, c, idx, pidx, n, x, y, band)
+                        } else {
+                            base_nb
+                        };
+                        let f = coefs[c].flags[idx];
+                        if f & SIG == 0 {
+                            let ctx = layout.significance(&nb, bi, c, plane);
+                            let s = io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
+                            if s {
+                                let ctx = layout.sign(&nb, bi, c, plane);
+                                let neg = io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])?;
+                                let st = &mut coefs[c];
+                                st.flags[idx] = SIG | if neg { NEG } else { 0 };
+                                st.mag[idx] = 1 << plane;
+                                st.lsb[idx] = plane as u8;
+                            }
+                        } else {
+                            let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
+                            let r = io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
+                            let st = &mut coefs[c];
+                            if r {
+                                st.mag[idx] |= 1 << plane;
+                            }
+                            st.flags[idx] |= REFINED;
+                            st.lsb[idx] = plane as u8;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Some(())
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn neighbourhood(
+    mut nb: Neighbourhood,
+    coefs: &[Coefs; 3],
+    c: usize,
+    idx: usize,
+    pidx: Option<usize>,
+    n: usize,
+    x: usize,
+    y: usize,
+    band: &Band,
+) -> Neighbourhood {
+    let fl = &coefs[c].flags;
+    let left = x > 0;
+    let right = x + 1 < band.w;
+    let up = y > 0;
+    let down = y + 1 < band.h;
+    let sig = |i: usize| fl[i] & SIG != 0;
+    let sgn = |i: usize| -> i8 {
+        match fl[i] & (SIG | NEG) {
+            SIG => 1,
+            3 => -1,
+            _ => 0,
+        }
+    };
+    let (mut h, mut v, mut d) = (0u8, 0u8, 0u8);
+    let (mut sh, mut sv) = (0i8, 0i8);
+    if left {
+        h += u8::from(sig(idx - 1));
+        sh += sgn(idx - 1);
+    }
+    if right {
+        h += u8::from(sig(idx + 1));
+        sh += sgn(idx + 1);
+    }
+    if up {
+        v += u8::from(sig(idx - n));
+        sv += sgn(idx - n);
+        if left {
+            d += u8::from(sig(idx - n - 1));
+        }
+        if right {
+            d += u8::from(sig(idx - n + 1));
+        }
+    }
+    if down {
+        v += u8::from(sig(idx + n));
+        sv += sgn(idx + n);
+        if left {
+            d += u8::from(sig(idx + n - 1));
+        }
+        if right {
+            d += u8::from(sig(idx + n + 1));
+        }
+    }
+    nb.h = h;
+    nb.v = v;
+    nb.d = d;
+    nb.sign_h = sh.clamp(-1, 1);
+    nb.sign_v = sv.clamp(-1, 1);
+    nb.parent = pidx.is_some_and(|p| fl[p] & SIG != 0);
+    nb.cross = (0..c).filter(|&k| coefs[k].flags[idx] & SIG != 0).count();
+    nb.cross_sign = if c == 0 {
+        0
+    } else {
+        match coefs[c - 1].flags[idx] & (SIG | NEG) {
+            SIG => 1,
+            3 => 2,
+            _ => 0,
+        }
+    };
+    nb
+}
+
+struct EncoderSink {
+    enc: RangeEncoder,
+    decisions: u32,
+    segments: Vec<Segment>,
+    /// File bytes of the finished segments, overhead included.
+    bytes_done: usize,
+    budget: Option<usize>,
+    segment_bytes: usize,
+}
+
+impl EncoderSink {
+    fn close_segment(&mut self) {
+        let enc = std::mem::take(&mut self.enc);
+        if self.decisions > 0 {
+            let payload = enc.finish();
+            self.bytes_done += SEGMENT_OVERHEAD + payload.len();
+            self.segments.push(Segment { decisions: self.decisions, payload });
+        }
+        self.decisions = 0;
+    }
+}
+
+impl Decisions for EncoderSink {
+    #[inline]
+    fn code(&mut self, model: &mut BitModel, truth: impl FnOnce() -> bool) -> Option<bool> {
+        let bit = truth();
+        let mark = self.enc.checkpoint();
+        self.enc.encode(bit, model.p1());
+        if let Some(budget) = self.budget {
+            if self.bytes_done + SEGMENT_OVERHEAD + self.enc.flushed_len() > budget {
+                self.enc.rollback(mark);
+                return None;
+            }
+        }
+        model.update(bit);
+        self.decisions += 1;
+        if self.enc.flushed_len() >= self.segment_bytes || self.decisions == u32::MAX {
+            self.close_segment();
+        }
+        Some(bit)
+    }
+}
+
+struct DecoderSource<'a> {
+    segments: std::slice::Iter<'a, SegmentRef<'a>>,
+    current: Option<(RangeDecoder<'a>, bool)>,
+    remaining: u32,
+    decoded: u64,
+}
+
+impl DecoderSource<'_> {
+    fn leftover(&mut self) -> bool {
+        self.remaining > 0 || self.segments.next().is_some()
+    }
+}
+
+impl Decisions for DecoderSource<'_> {
+    #[inline]
+    fn code(&mut self, model: &mut BitModel, _truth: impl FnOnce() -> bool) -> Option<bool> {
+        while self.remaining == 0 {
+            let s = self.segments.next()?;
+            self.current = Some((RangeDecoder::new(s.payload), s.complete));
+            self.remaining = s.decisions;
+        }
+        let (dec, complete) = self.current.as_mut()?;
+        if !*complete && !dec.all_bytes_real() {
+            self.remaining = 0;
+            self.segments = [].iter();
+            return None;
+        }
+        let bit = dec.decode(model.p1());
+        model.update(bit);
+        self.remaining -= 1;
+        self.decoded += 1;
+        Some(bit)
+    }
+}
+
+/// Encodes `grid` into segments whose file size (overhead included) stays within `budget` bytes when one is given.
+pub fn encode_grid(
+    grid: &SampleGrid,
+    opts: &CoderOptions,
+    budget: Option<usize>,
+) -> Result<(StreamParams, Vec<Segment>)> {
+    let n = grid.n;
+    let levels = opts.levels.unwrap_or_else(|| wavelet::default_levels(n));
+    if levels > wavelet::max_levels(n) {
+        return param(format!("{levels} levels is more than the {} an {n}×{n} image allows", wavelet::max_levels(n)));
+    }
+    let step = if opts.filter == Filter::LeGall53 { 1.0 } else { opts.step };
+    if !(step.is_finite() && step > 0.0) {
+        return param(format!("quantizer step {step} must be finite and positive"));
+    }
+    let len = n * n;
+    let centre = 1i32 << (grid.bit_depth - 1);
+    let mut q: [Vec<u32>; 3] = Default::default();
+    let mut neg: [Vec<bool>; 3] = Default::default();
+    for c in 0..3 {
+        let (qc, nc): (Vec<u32>, Vec<bool>) = match opts.filter {
+            Filter::LeGall53 => {
+                let mut plane: Vec<i32> = grid.samples.iter().map(|s| i32::from(s[c]) - centre).collect();
+                wavelet::forward_53(&mut plane, n, levels);
+                plane.iter().map(|&v| (v.unsigned_abs(), v < 0)).unzip()
+            }
+            Filter::Cdf97 => {
+                let mut plane: Vec<f64> = grid.samples.iter().map(|s| f64::from(s[c]) - f64::from(centre)).collect();
+                wavelet::forward_97(&mut plane, n, levels);
+                let mut out = Vec::with_capacity(len);
+                for &v in &plane {
+                    let m = (v.abs() / step).floor();
+                    if m >= f64::from(u32::MAX) {
+                        return param(format!("quantizer step {step} is too fine for this image"));
+                    }
+                    out.push((m as u32, v < 0.0));
+                }
+                out.into_iter().unzip()
+            }
+        };
+        q[c] = qc;
+        neg[c] = nc;
+    }
+    let bands = band_layout(n, levels);
+    let band_max: Vec<[u32; 3]> = bands
+        .iter()
+        .map(|b| {
+            let mut m = [0u32; 3];
+            for y in b.y0..b.y0 + b.h {
+                for x in b.x0..b.x0 + b.w {
+                    for (c, mc) in m.iter_mut().enumerate() {
+                        *mc = (*mc).max(q[c][y * n + x]);
+                    }
+                }
+            }
+            m
+        })
+        .collect();
+    let max_q = band_max.iter().flatten().copied().max().unwrap_or(0);
+    let planes = (32 - max_q.leading_zeros()) as u8;
+    let params = StreamParams {
+        n,
+        bit_depth: grid.bit_depth,
+        filter: opts.filter,
+        levels,
+        planes,
+        step,
+        recon_offset: opts.recon_offset,
+        contexts: opts.contexts,
+    };
+    let layout = ContextLayout::new(opts.contexts, levels, planes as usize);
+    let mut models = vec![BitModel::default(); layout.total];
+    let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
+    let truth = Truth { q, neg, band_max };
+    let mut sink = EncoderSink {
+        enc: RangeEncoder::new(),
+        decisions: 0,
+        segments: Vec::new(),
+        bytes_done: 0,
+        budget,
+        segment_bytes: opts.segment_bytes.max(64),
+    };
+    scan(n, planes, &bands, &layout, &mut models, &mut coefs, Some(&truth), &mut sink);
+    sink.close_segment();
+    Ok((params, sink.segments))
+}
+
+/// What decoding a stream found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StreamStats {
+    pub decisions: u64,
+    /// Every plane down to 0 was decoded.
+    pub complete: bool,
+}
+
+/// Decodes segments (complete ones, possibly followed by one cut prefix) to a sample grid.
+pub fn decode_grid(params: &StreamParams, segments: &[SegmentRef<'_>]) -> Result<(SampleGrid, StreamStats)> {
+    params.validate().map_err(FormatError::Header)?;
+    if segments.iter().any(|s| s.decisions == 0) {
+        return Err(FormatError::Stream("a segment holds zero decisions".into()).into());
+    }
+    let n = params.n;
+    let len = n * n;
+    let bands = band_layout(n, params.levels);
+    let layout = ContextLayout::new(params.contexts, params.levels, params.planes as usize);
+    let mut models = vec![BitModel::default(); layout.total];
+    let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
+    let mut source = DecoderSource { segments: segments.iter(), current: None, remaining: 0, decoded: 0 };
+    let complete = scan(n, params.planes, &bands, &layout, &mut models, &mut coefs, None, &mut source).is_some();
+    if complete && source.leftover() {
+        return Err(FormatError::Stream("the segments hold more decisions than the scan has".into()).into());
+    }
+    let grid = reconstruct(params, &coefs)?;
+    Ok((grid, StreamStats { decisions: source.decoded, complete }))
+}
+
+fn reconstruct(params: &StreamParams, coefs: &[Coefs; 3]) -> Result<SampleGrid> {
+    let n = params.n;
+    let len = n * n;
+    let centre = 1i64 << (params.bit_depth - 1);
+    let max = i64::from(max_sample(params.bit_depth));
+    let delta = f64::from(params.recon_offset) / 256.0;
+    let mut samples = vec![[0u16; 3]; len];
+    for (c, st) in coefs.iter().enumerate() {
+        match params.filter {
+            Filter::LeGall53 => {
+                let mut plane = vec![0i32; len];
+                for i in 0..len {
+                    if st.flags[i] & SIG != 0 {
+                        let lsb = u32::from(st.lsb[i]);
+                        let m = i64::from(st.mag[i]) + (delta * f64::from(1u32 << lsb)).floor() as i64;
+                        let m = m.min(i64::from(i32::MAX)) as i32;
+                        plane[i] = if st.flags[i] & NEG != 0 { -m } else { m };
+                    }
+                }
+                wavelet::inverse_53(&mut plane, n, params.levels);
+                for (s, &v) in samples.iter_mut().zip(&plane) {
+                    s[c] = (i64::from(v) + centre).clamp(0, max) as u16;
+                }
+            }
+            Filter::Cdf97 => {
+                let mut plane = vec![0f64; len];
+                for i in 0..len {
+                    if st.flags[i] & SIG != 0 {
+                        let lsb = i32::from(st.lsb[i]);
+                        let m = (f64::from(st.mag[i]) + delta * 2f64.powi(lsb)) * params.step;
+                        plane[i] = if st.flags[i] & NEG != 0 { -m } else { m };
+                    }
+                }
+                wavelet::inverse_97(&mut plane, n, params.levels);
+                for (s, &v) in samples.iter_mut().zip(&plane) {
+                    s[c] = (v + centre as f64).round().clamp(0.0, max as f64) as u16;
+                }
+            }
+        }
+    }
+    SampleGrid::new(n, params.bit_depth, samples).map_err(|e| match e {
+        Error::Parameter(s) => Error::Format(FormatError::Stream(s)),
+        e => e,
+    })
+}

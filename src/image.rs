@@ -1,0 +1,158 @@
+//! Sample grids: the n×n, three-channel integer images that the coder works on, and the frame that maps geometry
+//! samples to world coordinates.
+
+use crate::error::{param, Result};
+
+/// An n×n grid of three-channel unsigned samples of `bit_depth` bits, in raster order (index j·n + i).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SampleGrid {
+    pub n: usize,
+    pub bit_depth: u8,
+    pub samples: Vec<[u16; 3]>,
+}
+
+impl SampleGrid {
+    pub fn new(n: usize, bit_depth: u8, samples: Vec<[u16; 3]>) -> Result<Self> {
+        if n < 2 {
+            return param(format!("grid size n = {n}: must be at least 2"));
+        }
+        if !(1..=16).contains(&bit_depth) {
+            return param(format!("bit depth {bit_depth}: must be 1 to 16"));
+        }
+        if samples.len() != n * n {
+            return param(format!("{} samples given for a {n}×{n} grid", samples.len()));
+        }
+        let max = max_sample(bit_depth);
+        if let Some(bad) = samples.iter().flatten().find(|&&v| v > max) {
+            return param(format!("sample value {bad} does not fit in {bit_depth} bits"));
+        }
+        Ok(SampleGrid { n, bit_depth, samples })
+    }
+
+    pub fn get(&self, i: usize, j: usize) -> [u16; 3] {
+        self.samples[j * self.n + i]
+    }
+
+    /// One channel as a plane in raster order.
+    pub fn channel(&self, c: usize) -> Vec<u16> {
+        self.samples.iter().map(|s| s[c]).collect()
+    }
+
+    /// CRC-32 of the samples in raster order, channels in order, each as u16 little-endian: the conformance hash
+    /// of `spec/gim.md` §6.5.
+    pub fn conformance_hash(&self) -> u32 {
+        let mut h = crc32fast::Hasher::new();
+        for s in &self.samples {
+            for v in s {
+                h.update(&v.to_le_bytes());
+            }
+        }
+        h.finalize()
+    }
+}
+
+pub fn max_sample(bit_depth: u8) -> u16 {
+    ((1u32 << bit_depth) - 1) as u16
+}
+
+/// Maps integer samples to world coordinates: `origin + scale · sample`, one scale for all three axes so that
+/// image-domain squared error is proportional to 3-D squared error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    pub origin: [f64; 3],
+    pub scale: f64,
+}
+
+impl Frame {
+    /// The frame that spans the bounding box of `points` with the full range of `bit_depth`-bit samples along the
+    /// longest axis.
+    pub fn fit(points: &[[f64; 3]], bit_depth: u8) -> Result<Frame> {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in points {
+            for a in 0..3 {
+                if !p[a].is_finite() {
+                    return param(format!("non-finite coordinate {} in geometry", p[a]));
+                }
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        if points.is_empty() {
+            return param("no points to fit a frame to");
+        }
+        let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
+        let scale = if extent > 0.0 { extent / f64::from(max_sample(bit_depth)) } else { 1.0 };
+        Ok(Frame { origin: lo, scale })
+    }
+
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if !self.origin.iter().all(|v| v.is_finite()) {
+            return Err("frame origin is not finite".into());
+        }
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            return Err(format!("frame scale {} must be finite and positive", self.scale));
+        }
+        Ok(())
+    }
+
+    pub fn to_world(&self, s: [u16; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|a| self.origin[a] + self.scale * f64::from(s[a]))
+    }
+
+    pub fn to_world_f(&self, s: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|a| self.origin[a] + self.scale * s[a])
+    }
+
+    /// Nearest sample value of a world point, clamped to the representable range.
+    pub fn quantize(&self, p: [f64; 3], bit_depth: u8) -> [u16; 3] {
+        let max = f64::from(max_sample(bit_depth));
+        [0, 1, 2].map(|a| ((p[a] - self.origin[a]) / self.scale).round().clamp(0.0, max) as u16)
+    }
+}
+
+/// A geometry image: 12-bit [x, y, z] samples and the frame that places them in the world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeometryImage {
+    pub grid: SampleGrid,
+    pub frame: Frame,
+}
+
+impl GeometryImage {
+    /// Quantizes world positions (raster order, n×n) to `bit_depth` bits in the frame of their bounding box.
+    pub fn from_positions(n: usize, positions: &[[f64; 3]], bit_depth: u8) -> Result<Self> {
+        if positions.len() != n * n {
+            return param(format!("{} positions given for a {n}×{n} grid", positions.len()));
+        }
+        let frame = Frame::fit(positions, bit_depth)?;
+        let samples = positions.iter().map(|&p| frame.quantize(p, bit_depth)).collect();
+        Ok(GeometryImage { grid: SampleGrid::new(n, bit_depth, samples)?, frame })
+    }
+
+    pub fn n(&self) -> usize {
+        self.grid.n
+    }
+
+    /// World positions in raster order.
+    pub fn positions(&self) -> Vec<[f64; 3]> {
+        self.grid.samples.iter().map(|&s| self.frame.to_world(s)).collect()
+    }
+}
+
+/// Image-domain PSNR between two grids of the same shape: 20·log10(peak / rmse) over all 3n² samples, with peak
+/// the largest sample value. `f64::INFINITY` when they are equal.
+pub fn image_psnr(a: &SampleGrid, b: &SampleGrid) -> f64 {
+    assert_eq!(a.samples.len(), b.samples.len(), "image_psnr needs grids of the same size");
+    let mut se = 0.0f64;
+    for (x, y) in a.samples.iter().zip(&b.samples) {
+        for c in 0..3 {
+            let d = f64::from(x[c]) - f64::from(y[c]);
+            se += d * d;
+        }
+    }
+    let mse = se / (3 * a.samples.len()) as f64;
+    if mse == 0.0 {
+        return f64::INFINITY;
+    }
+    20.0 * (f64::from(max_sample(a.bit_depth)) / mse.sqrt()).log10()
+}

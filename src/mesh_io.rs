@@ -1,0 +1,39 @@
+//! Writing meshes: Wavefront OBJ and binary little-endian PLY.
+
+use crate::remesh::Mesh;
+use std::io::{self, Write};
+
+pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
+    writeln!(w, "# gimcodec {}", env!("CARGO_PKG_VERSION"))?;
+    for p in &mesh.positions {
+        writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+    }
+    for t in &mesh.triangles {
+        writeln!(w, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1)?;
+    }
+    w.flush()
+}
+
+pub fn write_ply<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\ncomment gimcodec {}\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        env!("CARGO_PKG_VERSION"),
+        mesh.positions.len(),
+        mesh.triangles.len()
+    )?;
+    let mut buf = Vec::with_capacity(mesh.positions.len() * 24 + mesh.triangles.len() * 13);
+    for p in &mesh.positions {
+        for c in p {
+            buf.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for t in &mesh.triangles {
+        buf.push(3);
+        for v in t {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    w.write_all(&buf)?;
+    w.flush()
+}

@@ -1,0 +1,207 @@
+//! The 2-D wavelet transforms of `spec/gim.md` §6.1–6.3: CDF 9/7 (f64 lifting) for lossy coding, LeGall 5/3
+//! (integer lifting) for lossless coding, both with whole-sample symmetric extension on any length ≥ 2, in the
+//! Mallat layout (low band top-left).
+
+mod cdf97;
+mod legall53;
+
+pub use cdf97::{forward_97_1d, inverse_97_1d};
+pub use legall53::{forward_53_1d, inverse_53_1d};
+
+/// Size of the low band after `level` levels: w_0 = n, w_l = ⌈w_{l−1}/2⌉.
+pub fn low_size(n: usize, level: usize) -> usize {
+    let mut w = n;
+    for _ in 0..level {
+        w = w.div_ceil(2);
+    }
+    w
+}
+
+/// Largest number of levels for an n×n image: no level acts on a 1×1 region.
+pub fn max_levels(n: usize) -> usize {
+    let mut l = 0;
+    let mut w = n;
+    while w >= 2 {
+        w = w.div_ceil(2);
+        l += 1;
+    }
+    l
+}
+
+/// gimcodec's default: the fewest levels that leave a low band of at most 9×9 (5 at 257, 6 at 513).
+pub fn default_levels(n: usize) -> usize {
+    let mut l = 0;
+    while low_size(n, l) > 9 && l < max_levels(n) {
+        l += 1;
+    }
+    l
+}
+
+/// Applies `f` to every row, then every column, of the top-left w×w region of an n-wide plane.
+fn separable<T: Copy + Default>(plane: &mut [T], n: usize, w: usize, scratch: &mut Vec<T>, f: &mut impl FnMut(&mut [T])) {
+    scratch.resize(w, T::default());
+    for j in 0..w {
+        f(&mut plane[j * n..j * n + w]);
+    }
+    for i in 0..w {
+        for j in 0..w {
+            scratch[j] = plane[j * n + i];
+        }
+        f(&mut scratch[..w]);
+        for j in 0..w {
+            plane[j * n + i] = scratch[j];
+        }
+    }
+}
+
+/// Same as `separable` but columns first, for the inverse.
+fn separable_inv<T: Copy + Default>(plane: &mut [T], n: usize, w: usize, scratch: &mut Vec<T>, f: &mut impl FnMut(&mut [T])) {
+    scratch.resize(w, T::default());
+    for i in 0..w {
+        for j in 0..w {
+            scratch[j] = plane[j * n + i];
+        }
+        f(&mut scratch[..w]);
+        for j in 0..w {
+            plane[j * n + i] = scratch[j];
+        }
+    }
+    for j in 0..w {
+        f(&mut plane[j * n..j * n + w]);
+    }
+}
+
+pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
+    let mut scratch = Vec::new();
+    let mut work = Vec::new();
+    for l in 0..levels {
+        let w = low_size(n, l);
+        separable(plane, n, w, &mut scratch, &mut |x| forward_97_1d(x, &mut work));
+    }
+}
+
+pub fn inverse_97(plane: &mut [f64], n: usize, levels: usize) {
+    let mut scratch = Vec::new();
+    let mut work = Vec::new();
+    for l in (0..levels).rev() {
+        let w = low_size(n, l);
+        separable_inv(plane, n, w, &mut scratch, &mut |x| inverse_97_1d(x, &mut work));
+    }
+}
+
+pub fn forward_53(plane: &mut [i32], n: usize, levels: usize) {
+    let mut scratch = Vec::new();
+    let mut work = Vec::new();
+    for l in 0..levels {
+        let w = low_size(n, l);
+        separable(plane, n, w, &mut scratch, &mut |x| forward_53_1d(x, &mut work));
+    }
+}
+
+pub fn inverse_53(plane: &mut [i32], n: usize, levels: usize) {
+    let mut scratch = Vec::new();
+    let mut work = Vec::new();
+    for l in (0..levels).rev() {
+        let w = low_size(n, l);
+        separable_inv(plane, n, w, &mut scratch, &mut |x| inverse_53_1d(x, &mut work));
+    }
+}
+
+/// Splits x into its even and odd samples (even first) through `work`.
+fn deinterleave<T: Copy + Default>(x: &mut [T], work: &mut Vec<T>) {
+    let w = x.len();
+    let ns = w.div_ceil(2);
+    work.clear();
+    work.extend(x.iter().step_by(2));
+    work.extend(x.iter().skip(1).step_by(2));
+    x.copy_from_slice(&work[..w]);
+    debug_assert_eq!(work.len(), w);
+    let _ = ns;
+}
+
+fn interleave<T: Copy + Default>(x: &mut [T], work: &mut Vec<T>) {
+    let w = x.len();
+    let ns = w.div_ceil(2);
+    work.clear();
+    work.resize(w, T::default());
+    for i in 0..ns {
+        work[2 * i] = x[i];
+    }
+    for i in 0..w / 2 {
+        work[2 * i + 1] = x[ns + i];
+    }
+    x.copy_from_slice(work);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_counts() {
+        assert_eq!(default_levels(257), 5);
+        assert_eq!(low_size(257, 5), 9);
+        assert_eq!(default_levels(513), 6);
+        assert_eq!(default_levels(1025), 7);
+        assert_eq!(max_levels(257), 9);
+        assert_eq!(max_levels(2), 1);
+        for k in 1..8 {
+            let n = (1 << k) + 1;
+            for l in 0..k {
+                assert_eq!(low_size(n, l), (1 << (k - l)) + 1);
+            }
+        }
+    }
+
+    fn pseudo(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 40) % 4096) as f64 - 2048.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn cdf97_inverts_on_all_sizes() {
+        for n in [2usize, 3, 4, 5, 9, 16, 17, 33, 100, 129, 257] {
+            let levels = max_levels(n);
+            let orig = pseudo(n * n, n as u64);
+            let mut x = orig.clone();
+            forward_97(&mut x, n, levels);
+            inverse_97(&mut x, n, levels);
+            let err = orig.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-9, "n = {n}: max error {err}");
+        }
+    }
+
+    #[test]
+    fn legall53_is_exactly_reversible() {
+        for n in [2usize, 3, 5, 8, 17, 65, 130] {
+            let orig: Vec<i32> = pseudo(n * n, 3).iter().map(|&v| v as i32).collect();
+            let mut x = orig.clone();
+            forward_53(&mut x, n, max_levels(n));
+            assert_ne!(x, orig);
+            inverse_53(&mut x, n, max_levels(n));
+            assert_eq!(x, orig, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn cdf97_is_close_to_orthonormal() {
+        // Energy of each band's synthesis functions: near 1, so one step size for all bands is near-optimal.
+        let n = 65;
+        let levels = 4;
+        let mut worst: f64 = 0.0;
+        // Interior functions only: those at the image edge are cut by the mirror.
+        for (i, j) in [(2usize, 2usize), (10, 2), (2, 10), (40, 40), (20, 20), (6, 6)] {
+            let mut x = vec![0.0; n * n];
+            x[j * n + i] = 1.0;
+            inverse_97(&mut x, n, levels);
+            let e: f64 = x.iter().map(|v| v * v).sum();
+            worst = worst.max((e - 1.0).abs());
+        }
+        assert!(worst < 0.2, "synthesis energies deviate by {worst}");
+    }
+}
