@@ -70,7 +70,10 @@ impl Surface {
                 let z = 2.0 * t;
                 let r = 0.5 + 0.15 * (PI * z).sin();
                 let dr = 0.15 * PI * (PI * z).cos();
-                ([r * u.cos(), r * u.sin(), z], normalize([u.cos(), u.sin(), -dr]))
+                (
+                    [r * u.cos(), r * u.sin(), z],
+                    normalize([u.cos(), u.sin(), -dr]),
+                )
             }
         }
     }
@@ -96,7 +99,12 @@ impl Surface {
         let max = f64::from(max_sample(bit_depth));
         let samples = (0..m * m)
             .map(|k| {
-                let nrm = self.eval(((k % m) as f64 + 0.5) / m as f64, ((k / m) as f64 + 0.5) / m as f64).1;
+                let nrm = self
+                    .eval(
+                        ((k % m) as f64 + 0.5) / m as f64,
+                        ((k / m) as f64 + 0.5) / m as f64,
+                    )
+                    .1;
                 nrm.map(|v| ((v + 1.0) / 2.0 * max).round().clamp(0.0, max) as u16)
             })
             .collect();

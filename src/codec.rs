@@ -32,7 +32,11 @@ pub struct EncodeOptions {
 
 impl Default for EncodeOptions {
     fn default() -> Self {
-        EncodeOptions { rate: Rate::Full, coder: CoderOptions::default(), normal_share: 0.25 }
+        EncodeOptions {
+            rate: Rate::Full,
+            coder: CoderOptions::default(),
+            normal_share: 0.25,
+        }
     }
 }
 
@@ -47,7 +51,12 @@ pub struct EncodeInput<'a> {
 
 impl<'a> EncodeInput<'a> {
     pub fn new(image: &'a GeometryImage) -> Self {
-        EncodeInput { image, sideband: None, normal_map: None, metadata: &[] }
+        EncodeInput {
+            image,
+            sideband: None,
+            normal_map: None,
+            metadata: &[],
+        }
     }
 }
 
@@ -55,17 +64,26 @@ impl<'a> EncodeInput<'a> {
 pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> {
     let n = input.image.n();
     if n > container::header::MAX_N {
-        return param(format!("grid size {n} is over the format's limit of {}", container::header::MAX_N));
+        return param(format!(
+            "grid size {n} is over the format's limit of {}",
+            container::header::MAX_N
+        ));
     }
     input.image.frame.validate().map_err(Error::Parameter)?;
     if let Some(s) = input.sideband {
         if s.n() != n {
-            return param(format!("the sideband is for a {0}×{0} image, the image is {n}×{n}", s.n()));
+            return param(format!(
+                "the sideband is for a {0}×{0} image, the image is {n}×{n}",
+                s.n()
+            ));
         }
     }
     if let Some(nm) = input.normal_map {
         if nm.bit_depth < 8 {
-            return param(format!("normal maps need 8 or more bits, not {}", nm.bit_depth));
+            return param(format!(
+                "normal maps need 8 or more bits, not {}",
+                nm.bit_depth
+            ));
         }
     }
     container::validate_metadata(input.metadata)?;
@@ -109,12 +127,20 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         Some(nm) => {
             let mut nopts = copts;
             nopts.levels = None;
-            let (p, segs) = coder::encode_grid(nm, &nopts, normal_budget.filter(|&b| b > coder::SEGMENT_OVERHEAD))?;
+            let (p, segs) = coder::encode_grid(
+                nm,
+                &nopts,
+                normal_budget.filter(|&b| b > coder::SEGMENT_OVERHEAD),
+            )?;
             Some((p, segs))
         }
         None => None,
     };
-    let header = GeometryHeader { version: container::header::FORMAT_VERSION, stream, frame: input.image.frame };
+    let header = GeometryHeader {
+        version: container::header::FORMAT_VERSION,
+        stream,
+        frame: input.image.frame,
+    };
     let bytes = container::write_file(&FileParts {
         header,
         sideband: input.sideband,
@@ -123,7 +149,11 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         normal: normal.as_ref().map(|(p, s)| (*p, s.as_slice())),
     });
     if let Some(b) = budget {
-        debug_assert!(bytes.len() <= b, "{} bytes over a budget of {b}", bytes.len());
+        debug_assert!(
+            bytes.len() <= b,
+            "{} bytes over a budget of {b}",
+            bytes.len()
+        );
     }
     Ok(bytes)
 }
@@ -140,7 +170,11 @@ pub struct DecodeOptions {
 
 impl Default for DecodeOptions {
     fn default() -> Self {
-        DecodeOptions { strict: false, normal_map: true, limits: Limits::default() }
+        DecodeOptions {
+            strict: false,
+            normal_map: true,
+            limits: Limits::default(),
+        }
     }
 }
 
@@ -160,7 +194,10 @@ pub struct Decoded {
 
 impl Decoded {
     pub fn meta(&self, key: &str) -> Option<&str> {
-        self.metadata.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+        self.metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
     }
 }
 
@@ -181,7 +218,10 @@ pub fn decode(bytes: &[u8], opts: &DecodeOptions) -> Result<Decoded> {
     };
     Ok(Decoded {
         header: file.header,
-        image: GeometryImage { grid, frame: file.header.frame },
+        image: GeometryImage {
+            grid,
+            frame: file.header.frame,
+        },
         sideband: file.sideband,
         metadata: file.metadata,
         normal_map,
@@ -193,5 +233,7 @@ pub fn decode(bytes: &[u8], opts: &DecodeOptions) -> Result<Decoded> {
 
 /// Stream parameters of a file's geometry, for callers that only want the header.
 pub fn read_header(bytes: &[u8]) -> Result<StreamParams> {
-    Ok(container::parse(bytes, false, &Limits::default())?.header.stream)
+    Ok(container::parse(bytes, false, &Limits::default())?
+        .header
+        .stream)
 }

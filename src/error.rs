@@ -34,14 +34,24 @@ impl fmt::Display for FormatError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             FormatError::Signature => write!(f, "not a .gim file (bad signature)"),
-            FormatError::Truncated { what } => write!(f, "file is truncated: it ends inside {what}"),
-            FormatError::Crc { chunk } => write!(f, "CRC mismatch in chunk {chunk}: the file is corrupt"),
+            FormatError::Truncated { what } => {
+                write!(f, "file is truncated: it ends inside {what}")
+            }
+            FormatError::Crc { chunk } => {
+                write!(f, "CRC mismatch in chunk {chunk}: the file is corrupt")
+            }
             FormatError::UnknownCritical { chunk } => {
-                write!(f, "unknown critical chunk {chunk} (written by a newer encoder?)")
+                write!(
+                    f,
+                    "unknown critical chunk {chunk} (written by a newer encoder?)"
+                )
             }
             FormatError::ChunkOrder(s) => write!(f, "bad chunk order: {s}"),
             FormatError::ChunkLength { chunk, length } => {
-                write!(f, "chunk {chunk} claims {length} bytes, more than the file or the format allows")
+                write!(
+                    f,
+                    "chunk {chunk} claims {length} bytes, more than the file or the format allows"
+                )
             }
             FormatError::Header(s) => write!(f, "bad header: {s}"),
             FormatError::Sideband(s) => write!(f, "bad topological sideband: {s}"),
@@ -50,6 +60,8 @@ impl fmt::Display for FormatError {
         }
     }
 }
+
+impl std::error::Error for FormatError {}
 
 /// Every error the library returns.
 #[derive(Debug)]

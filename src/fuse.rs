@@ -55,7 +55,11 @@ fn diffuse_inward(n: usize, border: &[[f64; 3]]) -> Vec<[f64; 3]> {
     let ring_row = |j: usize| j < w || j > n - 1 - w;
     for _ in 0..4 * w {
         for j in 1..n - 1 {
-            let (left, right) = if ring_row(j) { (n - 1, n - 1) } else { (w.min(n - 1), (n - w).max(1)) };
+            let (left, right) = if ring_row(j) {
+                (n - 1, n - 1)
+            } else {
+                (w.min(n - 1), (n - w).max(1))
+            };
             for i in (1..left).chain(right.max(left)..n - 1) {
                 let k = j * n + i;
                 for a in 0..3 {

@@ -20,13 +20,22 @@ impl SampleGrid {
             return param(format!("bit depth {bit_depth}: must be 1 to 16"));
         }
         if samples.len() != n * n {
-            return param(format!("{} samples given for a {n}×{n} grid", samples.len()));
+            return param(format!(
+                "{} samples given for a {n}×{n} grid",
+                samples.len()
+            ));
         }
         let max = max_sample(bit_depth);
         if let Some(bad) = samples.iter().flatten().find(|&&v| v > max) {
-            return param(format!("sample value {bad} does not fit in {bit_depth} bits"));
+            return param(format!(
+                "sample value {bad} does not fit in {bit_depth} bits"
+            ));
         }
-        Ok(SampleGrid { n, bit_depth, samples })
+        Ok(SampleGrid {
+            n,
+            bit_depth,
+            samples,
+        })
     }
 
     pub fn get(&self, i: usize, j: usize) -> [u16; 3] {
@@ -82,7 +91,11 @@ impl Frame {
             return param("no points to fit a frame to");
         }
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
-        let scale = if extent > 0.0 { extent / f64::from(max_sample(bit_depth)) } else { 1.0 };
+        let scale = if extent > 0.0 {
+            extent / f64::from(max_sample(bit_depth))
+        } else {
+            1.0
+        };
         Ok(Frame { origin: lo, scale })
     }
 
@@ -91,7 +104,10 @@ impl Frame {
             return Err("frame origin is not finite".into());
         }
         if !(self.scale.is_finite() && self.scale > 0.0) {
-            return Err(format!("frame scale {} must be finite and positive", self.scale));
+            return Err(format!(
+                "frame scale {} must be finite and positive",
+                self.scale
+            ));
         }
         Ok(())
     }
@@ -107,7 +123,11 @@ impl Frame {
     /// Nearest sample value of a world point, clamped to the representable range.
     pub fn quantize(&self, p: [f64; 3], bit_depth: u8) -> [u16; 3] {
         let max = f64::from(max_sample(bit_depth));
-        [0, 1, 2].map(|a| ((p[a] - self.origin[a]) / self.scale).round().clamp(0.0, max) as u16)
+        [0, 1, 2].map(|a| {
+            ((p[a] - self.origin[a]) / self.scale)
+                .round()
+                .clamp(0.0, max) as u16
+        })
     }
 }
 
@@ -122,11 +142,20 @@ impl GeometryImage {
     /// Quantizes world positions (raster order, n×n) to `bit_depth` bits in the frame of their bounding box.
     pub fn from_positions(n: usize, positions: &[[f64; 3]], bit_depth: u8) -> Result<Self> {
         if positions.len() != n * n {
-            return param(format!("{} positions given for a {n}×{n} grid", positions.len()));
+            return param(format!(
+                "{} positions given for a {n}×{n} grid",
+                positions.len()
+            ));
         }
         let frame = Frame::fit(positions, bit_depth)?;
-        let samples = positions.iter().map(|&p| frame.quantize(p, bit_depth)).collect();
-        Ok(GeometryImage { grid: SampleGrid::new(n, bit_depth, samples)?, frame })
+        let samples = positions
+            .iter()
+            .map(|&p| frame.quantize(p, bit_depth))
+            .collect();
+        Ok(GeometryImage {
+            grid: SampleGrid::new(n, bit_depth, samples)?,
+            frame,
+        })
     }
 
     pub fn n(&self) -> usize {
@@ -135,14 +164,22 @@ impl GeometryImage {
 
     /// World positions in raster order.
     pub fn positions(&self) -> Vec<[f64; 3]> {
-        self.grid.samples.iter().map(|&s| self.frame.to_world(s)).collect()
+        self.grid
+            .samples
+            .iter()
+            .map(|&s| self.frame.to_world(s))
+            .collect()
     }
 }
 
 /// Image-domain PSNR between two grids of the same shape: 20·log10(peak / rmse) over all 3n² samples, with peak
 /// the largest sample value. `f64::INFINITY` when they are equal.
 pub fn image_psnr(a: &SampleGrid, b: &SampleGrid) -> f64 {
-    assert_eq!(a.samples.len(), b.samples.len(), "image_psnr needs grids of the same size");
+    assert_eq!(
+        a.samples.len(),
+        b.samples.len(),
+        "image_psnr needs grids of the same size"
+    );
     let mut se = 0.0f64;
     for (x, y) in a.samples.iter().zip(&b.samples) {
         for c in 0..3 {

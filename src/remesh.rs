@@ -33,12 +33,18 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
     let mut seen = HashSet::new();
     for j in 0..n - 1 {
         for i in 0..n - 1 {
-            let (k00, k10, k01, k11) = (j * n + i, j * n + i + 1, (j + 1) * n + i, (j + 1) * n + i + 1);
-            let tris = if dist2(positions[k00], positions[k11]) <= dist2(positions[k10], positions[k01]) {
-                [[k00, k10, k11], [k00, k11, k01]]
-            } else {
-                [[k00, k10, k01], [k10, k11, k01]]
-            };
+            let (k00, k10, k01, k11) = (
+                j * n + i,
+                j * n + i + 1,
+                (j + 1) * n + i,
+                (j + 1) * n + i + 1,
+            );
+            let tris =
+                if dist2(positions[k00], positions[k11]) <= dist2(positions[k10], positions[k01]) {
+                    [[k00, k10, k11], [k00, k11, k01]]
+                } else {
+                    [[k00, k10, k01], [k10, k11, k01]]
+                };
             for t in tris {
                 let v = t.map(|k| vertex_of[k]);
                 if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
@@ -119,7 +125,10 @@ impl Mesh {
         // Boundary loops: follow boundary edges; each directed boundary edge is used once.
         let mut loops = 0;
         let mut used: HashSet<(u32, u32)> = HashSet::new();
-        let mut starts: Vec<(u32, u32)> = next.iter().flat_map(|(&a, bs)| bs.iter().map(move |&b| (a, b))).collect();
+        let mut starts: Vec<(u32, u32)> = next
+            .iter()
+            .flat_map(|(&a, bs)| bs.iter().map(move |&b| (a, b)))
+            .collect();
         starts.sort_unstable();
         for (a, b) in starts {
             if used.contains(&(a, b)) {
@@ -129,7 +138,9 @@ impl Mesh {
             let (mut u, mut v) = (a, b);
             while used.insert((u, v)) {
                 let Some(cands) = next.get(&v) else { break };
-                let Some(&w) = cands.iter().find(|&&w| !used.contains(&(v, w))) else { break };
+                let Some(&w) = cands.iter().find(|&&w| !used.contains(&(v, w))) else {
+                    break;
+                };
                 u = v;
                 v = w;
             }

@@ -51,13 +51,19 @@ fn bad(msg: impl Into<String>) -> FormatError {
 impl Sideband {
     /// Checks the rules of §5: labels opened before they close and each closed once, every path at least one step,
     /// mates of equal length, lengths summing to the perimeter 4(n−1).
-    pub fn new(n: usize, start: u32, paths: Vec<CutPath>) -> std::result::Result<Self, FormatError> {
+    pub fn new(
+        n: usize,
+        start: u32,
+        paths: Vec<CutPath>,
+    ) -> std::result::Result<Self, FormatError> {
         if n < 2 {
             return Err(bad(format!("grid size {n} is below 2")));
         }
         let per = perimeter(n);
         if u64::from(start) >= per {
-            return Err(bad(format!("start position {start} is outside the border of {per} positions")));
+            return Err(bad(format!(
+                "start position {start} is outside the border of {per} positions"
+            )));
         }
         if paths.is_empty() || paths.len() as u64 > per {
             return Err(bad(format!("{} paths: must be 1 to {per}", paths.len())));
@@ -79,11 +85,16 @@ impl Sideband {
                 }
                 PathKind::Close { label } => {
                     let Some(at) = open.iter().position(|&(l, _)| l == label) else {
-                        return Err(bad(format!("path {k} closes label {label}, which is not open")));
+                        return Err(bad(format!(
+                            "path {k} closes label {label}, which is not open"
+                        )));
                     };
                     let (_, len) = open.remove(at);
                     if len != p.len {
-                        return Err(bad(format!("path {k} has length {} but its mate has {len}", p.len)));
+                        return Err(bad(format!(
+                            "path {k} has length {} but its mate has {len}",
+                            p.len
+                        )));
                     }
                 }
                 PathKind::Boundary => {}
@@ -94,7 +105,9 @@ impl Sideband {
             return Err(bad(format!("label {label} has no mate")));
         }
         if total != per {
-            return Err(bad(format!("path lengths sum to {total}, not the border's {per}")));
+            return Err(bad(format!(
+                "path lengths sum to {total}, not the border's {per}"
+            )));
         }
         Ok(Sideband { n, start, paths })
     }
@@ -131,7 +144,10 @@ impl Sideband {
                     }
                     PathKind::Close { label } => {
                         w.write_var::<u8>(2, 0b10)?;
-                        let at = open.iter().position(|&l| l == label).expect("validated sideband");
+                        let at = open
+                            .iter()
+                            .position(|&l| l == label)
+                            .expect("validated sideband");
                         w.write_var::<u64>(bits_for(open.len() as u64), at as u64)?;
                         open.remove(at);
                     }
@@ -170,23 +186,40 @@ impl Sideband {
                 let label = next_label;
                 next_label += 1;
                 open.push((label, len as u32));
-                CutPath { kind: PathKind::Open { label }, len: len as u32 }
+                CutPath {
+                    kind: PathKind::Open { label },
+                    len: len as u32,
+                }
             } else if !r.read_bit().map_err(eof)? {
                 if open.is_empty() {
                     return Err(bad("a path closes a label while none is open"));
                 }
-                let at = r.read_var::<u64>(bits_for(open.len() as u64)).map_err(eof)? as usize;
+                let at = r
+                    .read_var::<u64>(bits_for(open.len() as u64))
+                    .map_err(eof)? as usize;
                 if at >= open.len() {
-                    return Err(bad(format!("mate index {at} but only {} labels are open", open.len())));
+                    return Err(bad(format!(
+                        "mate index {at} but only {} labels are open",
+                        open.len()
+                    )));
                 }
                 let (label, len) = open.remove(at);
-                CutPath { kind: PathKind::Close { label }, len }
+                CutPath {
+                    kind: PathKind::Close { label },
+                    len,
+                }
             } else {
                 let len = r.read_var::<u64>(b1).map_err(eof)?;
-                CutPath { kind: PathKind::Boundary, len: len as u32 }
+                CutPath {
+                    kind: PathKind::Boundary,
+                    len: len as u32,
+                }
             };
             if u64::from(path.len) > per {
-                return Err(bad(format!("path length {} exceeds the border's {per}", path.len)));
+                return Err(bad(format!(
+                    "path length {} exceeds the border's {per}",
+                    path.len
+                )));
             }
             paths.push(path);
         }
@@ -330,10 +363,17 @@ fn read_gamma<R: BitRead>(r: &mut R) -> std::io::Result<u64> {
     while !r.read_bit()? {
         zeros += 1;
         if zeros > 40 {
-            return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, "gamma code too long"));
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "gamma code too long",
+            ));
         }
     }
-    let rest = if zeros > 0 { r.read_var::<u64>(zeros)? } else { 0 };
+    let rest = if zeros > 0 {
+        r.read_var::<u64>(zeros)?
+    } else {
+        0
+    };
     Ok((1 << zeros) | rest)
 }
 
@@ -346,10 +386,22 @@ impl Sideband {
             n,
             0,
             vec![
-                CutPath { kind: PathKind::Open { label: 0 }, len: m },
-                CutPath { kind: PathKind::Open { label: 1 }, len: m },
-                CutPath { kind: PathKind::Close { label: 0 }, len: m },
-                CutPath { kind: PathKind::Close { label: 1 }, len: m },
+                CutPath {
+                    kind: PathKind::Open { label: 0 },
+                    len: m,
+                },
+                CutPath {
+                    kind: PathKind::Open { label: 1 },
+                    len: m,
+                },
+                CutPath {
+                    kind: PathKind::Close { label: 0 },
+                    len: m,
+                },
+                CutPath {
+                    kind: PathKind::Close { label: 1 },
+                    len: m,
+                },
             ],
         )?)
     }
@@ -357,13 +409,21 @@ impl Sideband {
     /// Octahedral sphere: each side folds at its midpoint, `a ā b b̄ c c̄ d d̄`; the four corners are one point.
     pub fn octahedral(n: usize) -> Result<Sideband> {
         if (n - 1) % 2 != 0 {
-            return Err(crate::error::Error::Parameter(format!("octahedral layout needs odd n, not {n}")));
+            return Err(crate::error::Error::Parameter(format!(
+                "octahedral layout needs odd n, not {n}"
+            )));
         }
         let h = ((n - 1) / 2) as u32;
         let mut paths = Vec::new();
         for label in 0..4 {
-            paths.push(CutPath { kind: PathKind::Open { label }, len: h });
-            paths.push(CutPath { kind: PathKind::Close { label }, len: h });
+            paths.push(CutPath {
+                kind: PathKind::Open { label },
+                len: h,
+            });
+            paths.push(CutPath {
+                kind: PathKind::Close { label },
+                len: h,
+            });
         }
         Ok(Sideband::new(n, 0, paths)?)
     }
@@ -375,10 +435,22 @@ impl Sideband {
             n,
             0,
             vec![
-                CutPath { kind: PathKind::Boundary, len: m },
-                CutPath { kind: PathKind::Open { label: 0 }, len: m },
-                CutPath { kind: PathKind::Boundary, len: m },
-                CutPath { kind: PathKind::Close { label: 0 }, len: m },
+                CutPath {
+                    kind: PathKind::Boundary,
+                    len: m,
+                },
+                CutPath {
+                    kind: PathKind::Open { label: 0 },
+                    len: m,
+                },
+                CutPath {
+                    kind: PathKind::Boundary,
+                    len: m,
+                },
+                CutPath {
+                    kind: PathKind::Close { label: 0 },
+                    len: m,
+                },
             ],
         )?)
     }
@@ -392,7 +464,10 @@ mod tests {
     fn torus_classes() {
         let n = 9;
         let s = Sideband::torus(n).unwrap();
-        assert_eq!(s.label_string(), "a b ā\u{0304} b\u{0304}".replace("ā\u{0304}", "a\u{0304}"));
+        assert_eq!(
+            s.label_string(),
+            "a b ā\u{0304} b\u{0304}".replace("ā\u{0304}", "a\u{0304}")
+        );
         let classes = s.classes();
         // 4 corners in one class, every other border point paired with the opposite side.
         let corners = classes.iter().find(|c| c.len() == 4).unwrap();
@@ -425,7 +500,10 @@ mod tests {
         assert!(Sideband::new(
             n,
             0,
-            vec![p(PathKind::Open { label: 0 }, 10), p(PathKind::Close { label: 0 }, 22)]
+            vec![
+                p(PathKind::Open { label: 0 }, 10),
+                p(PathKind::Close { label: 0 }, 22)
+            ]
         )
         .is_err());
         assert!(Sideband::unpack(&[], n).is_err());

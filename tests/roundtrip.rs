@@ -9,8 +9,18 @@ use gimcodec::{fuse, remesh};
 
 fn encode_surface(s: Surface, n: usize, rate: Rate, contexts: bool) -> Vec<u8> {
     let (image, sideband) = s.geometry_image(n).unwrap();
-    let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
-    let opts = EncodeOptions { rate, coder: CoderOptions { contexts, ..Default::default() }, ..Default::default() };
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        ..EncodeInput::new(&image)
+    };
+    let opts = EncodeOptions {
+        rate,
+        coder: CoderOptions {
+            contexts,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
     encode(&input, &opts).unwrap()
 }
 
@@ -20,7 +30,14 @@ fn lossless_is_bit_exact() {
         for n in [17, 65, 129] {
             let (image, _) = s.geometry_image(n).unwrap();
             let bytes = encode_surface(s, n, Rate::Lossless, true);
-            let d = decode(&bytes, &DecodeOptions { strict: true, ..Default::default() }).unwrap();
+            let d = decode(
+                &bytes,
+                &DecodeOptions {
+                    strict: true,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
             assert_eq!(d.image.grid, image.grid, "{} n={n}", s.name());
             assert!(d.stats.complete);
             assert_eq!(d.image.frame, image.frame);
@@ -36,14 +53,26 @@ fn psnr_rises_with_rate_and_budget_is_hit() {
         let mut last = 0.0;
         for bytes in [400usize, 800, 1600, 3200, 6400, 12800] {
             let file = encode_surface(s, 129, Rate::Bytes(bytes), true);
-            assert!(file.len() <= bytes, "{} bytes over budget {bytes}", file.len());
+            assert!(
+                file.len() <= bytes,
+                "{} bytes over budget {bytes}",
+                file.len()
+            );
             if bytes < lossless {
-                assert!(file.len() as f64 >= 0.99 * bytes as f64, "{} bytes for budget {bytes}", file.len());
+                assert!(
+                    file.len() as f64 >= 0.99 * bytes as f64,
+                    "{} bytes for budget {bytes}",
+                    file.len()
+                );
             }
             let d = decode(&file, &DecodeOptions::default()).unwrap();
             let psnr = image_psnr(&image.grid, &d.image.grid);
             eprintln!("{} 129 {bytes} B: {psnr:.2} dB", s.name());
-            assert!(psnr > last, "{}: {psnr} dB at {bytes} B is not above {last}", s.name());
+            assert!(
+                psnr > last,
+                "{}: {psnr} dB at {bytes} B is not above {last}",
+                s.name()
+            );
             last = psnr;
         }
     }
@@ -55,11 +84,18 @@ fn contexts_beat_plain_models() {
         let (image, _) = s.geometry_image(129).unwrap();
         for bytes in [600usize, 2400] {
             let psnr = |contexts| {
-                let d = decode(&encode_surface(s, 129, Rate::Bytes(bytes), contexts), &DecodeOptions::default()).unwrap();
+                let d = decode(
+                    &encode_surface(s, 129, Rate::Bytes(bytes), contexts),
+                    &DecodeOptions::default(),
+                )
+                .unwrap();
                 image_psnr(&image.grid, &d.image.grid)
             };
             let (on, off) = (psnr(true), psnr(false));
-            eprintln!("{} {bytes}: contexts {on:.2} dB, plain {off:.2} dB", s.name());
+            eprintln!(
+                "{} {bytes}: contexts {on:.2} dB, plain {off:.2} dB",
+                s.name()
+            );
             assert!(on > off + 0.3, "{}: contexts {on} vs plain {off}", s.name());
         }
     }
@@ -78,12 +114,22 @@ fn every_cut_of_a_file_decodes() {
             continue;
         }
         let d = r.unwrap_or_else(|e| panic!("cut at {cut}: {e}"));
-        assert!(d.stats.decisions >= last_decisions, "cut {cut}: fewer decisions than a shorter cut");
+        assert!(
+            d.stats.decisions >= last_decisions,
+            "cut {cut}: fewer decisions than a shorter cut"
+        );
         last_decisions = d.stats.decisions;
         assert_eq!(d.truncated, cut < file.len());
         let _ = image_psnr(&image.grid, &d.image.grid);
     }
-    assert!(decode(&file[..file.len() - 1], &DecodeOptions { strict: true, ..Default::default() }).is_err());
+    assert!(decode(
+        &file[..file.len() - 1],
+        &DecodeOptions {
+            strict: true,
+            ..Default::default()
+        }
+    )
+    .is_err());
 }
 
 #[test]

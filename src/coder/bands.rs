@@ -51,15 +51,31 @@ pub fn band_layout(n: usize, levels: usize) -> Vec<Band> {
     for l in (1..=levels).rev() {
         let lo = low_size(n, l);
         let hi = low_size(n, l - 1) - lo;
-        for (k, orient) in [Orientation::HL, Orientation::LH, Orientation::HH].into_iter().enumerate() {
+        for (k, orient) in [Orientation::HL, Orientation::LH, Orientation::HH]
+            .into_iter()
+            .enumerate()
+        {
             let (x0, y0, w, h) = match orient {
                 Orientation::HL => (lo, 0, hi, lo),
                 Orientation::LH => (0, lo, lo, hi),
                 _ => (lo, lo, hi, hi),
             };
             let index = bands.len();
-            let coarser = if l == levels { Some(0) } else { Some(index - 3) };
-            bands.push(Band { x0, y0, w, h, level: l, orient, coarser, has_parent: l < levels });
+            let coarser = if l == levels {
+                Some(0)
+            } else {
+                Some(index - 3)
+            };
+            bands.push(Band {
+                x0,
+                y0,
+                w,
+                h,
+                level: l,
+                orient,
+                coarser,
+                has_parent: l < levels,
+            });
             debug_assert_eq!(index, 1 + 3 * (levels - l) + k);
         }
     }
@@ -83,7 +99,10 @@ mod tests {
                     }
                 }
             }
-            assert!(covered.iter().all(|&c| c == 1), "n = {n}, levels = {levels}");
+            assert!(
+                covered.iter().all(|&c| c == 1),
+                "n = {n}, levels = {levels}"
+            );
         }
     }
 }

@@ -22,7 +22,11 @@ impl ContextLayout {
         let a_base = 0;
         let s_base = a_base + nbands * 3 * 2;
         let (s_len, sign_len, r_len) = if contexts {
-            ((levels + 1) * 3 * 2 * 3 * 9, 3 * 3 * 3 * 3, (levels + 1) * 3 * 3)
+            (
+                (levels + 1) * 3 * 2 * 3 * 9,
+                3 * 3 * 3 * 3,
+                (levels + 1) * 3 * 3,
+            )
         } else {
             let per = nbands * 3 * planes.max(1);
             (per, per, per)
@@ -30,7 +34,17 @@ impl ContextLayout {
         let sign_base = s_base + s_len;
         let r_base = sign_base + sign_len;
         let total = r_base + r_len;
-        ContextLayout { contexts, nbands, levels, planes, a_base, s_base, sign_base, r_base, total }
+        ContextLayout {
+            contexts,
+            nbands,
+            levels,
+            planes,
+            a_base,
+            s_base,
+            sign_base,
+            r_base,
+            total,
+        }
     }
 
     #[inline]
@@ -57,15 +71,28 @@ impl ContextLayout {
         if !self.contexts {
             return self.plain(self.sign_base, band, c, plane);
         }
-        self.sign_base + ((c * 3 + n.cross_sign) * 3 + (n.sign_h + 1) as usize) * 3 + (n.sign_v + 1) as usize
+        self.sign_base
+            + ((c * 3 + n.cross_sign) * 3 + (n.sign_h + 1) as usize) * 3
+            + (n.sign_v + 1) as usize
     }
 
     #[inline]
-    pub fn refinement(&self, n: &Neighbourhood, refined: bool, band: usize, c: usize, plane: usize) -> usize {
+    pub fn refinement(
+        &self,
+        n: &Neighbourhood,
+        refined: bool,
+        band: usize,
+        c: usize,
+        plane: usize,
+    ) -> usize {
         if !self.contexts {
             return self.plain(self.r_base, band, c, plane);
         }
-        let rho = if refined { 2 } else { usize::from(n.h + n.v + n.d > 0) };
+        let rho = if refined {
+            2
+        } else {
+            usize::from(n.h + n.v + n.d > 0)
+        };
         self.r_base + (n.level * 3 + c) * 3 + rho
     }
 }
@@ -99,7 +126,11 @@ impl Neighbourhood {
     /// EBCOT's nine zero-coding classes.
     #[inline]
     pub fn class(&self) -> usize {
-        let (h, v) = if self.orient_hl { (self.v, self.h) } else { (self.h, self.v) };
+        let (h, v) = if self.orient_hl {
+            (self.v, self.h)
+        } else {
+            (self.h, self.v)
+        };
         let d = self.d;
         if self.orient_hh {
             let hv = h + v;

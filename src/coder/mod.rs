@@ -74,10 +74,16 @@ impl StreamParams {
             ));
         }
         if self.planes > MAX_PLANES {
-            return Err(format!("{} bit planes is more than {MAX_PLANES}", self.planes));
+            return Err(format!(
+                "{} bit planes is more than {MAX_PLANES}",
+                self.planes
+            ));
         }
         if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(format!("quantizer step {} must be finite and positive", self.step));
+            return Err(format!(
+                "quantizer step {} must be finite and positive",
+                self.step
+            ));
         }
         if self.filter == Filter::LeGall53 && self.step != 1.0 {
             return Err(format!("the 5/3 filter needs step 1, not {}", self.step));
@@ -147,7 +153,11 @@ struct Coefs {
 
 impl Coefs {
     fn new(len: usize) -> Self {
-        Coefs { flags: vec![0; len], mag: vec![0; len], lsb: vec![0; len] }
+        Coefs {
+            flags: vec![0; len],
+            mag: vec![0; len],
+            lsb: vec![0; len],
+        }
     }
 }
 
@@ -186,14 +196,20 @@ fn scan<D: Decisions>(
                 if !active[bi][c] {
                     let coarser = band.coarser.is_some_and(|cb| active[cb][c]);
                     let ctx = layout.activation(bi, c, coarser);
-                    active[bi][c] = io.code(&mut models[ctx], || truth.unwrap().band_max[bi][c] >> plane != 0)?;
+                    active[bi][c] = io.code(&mut models[ctx], || {
+                        truth.unwrap().band_max[bi][c] >> plane != 0
+                    })?;
                 }
             }
             let act = active[bi];
             if !act.iter().any(|&a| a) {
                 continue;
             }
-            let parent_band = if band.has_parent { band.coarser.map(|b| bands[b]) } else { None };
+            let parent_band = if band.has_parent {
+                band.coarser.map(|b| bands[b])
+            } else {
+                None
+            };
             let base_nb = Neighbourhood::for_band(band.level, band.orient);
             for y in 0..band.h {
                 for x in 0..band.w {
@@ -213,10 +229,12 @@ fn scan<D: Decisions>(
                         let f = coefs[c].flags[idx];
                         if f & SIG == 0 {
                             let ctx = layout.significance(&nb, bi, c, plane);
-                            let s = io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
+                            let s =
+                                io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
                             if s {
                                 let ctx = layout.sign(&nb, bi, c, plane);
-                                let neg = io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])?;
+                                let neg =
+                                    io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])?;
                                 let st = &mut coefs[c];
                                 st.flags[idx] = SIG | if neg { NEG } else { 0 };
                                 st.mag[idx] = 1 << plane;
@@ -224,7 +242,8 @@ fn scan<D: Decisions>(
                             }
                         } else {
                             let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
-                            let r = io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
+                            let r =
+                                io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
                             let st = &mut coefs[c];
                             if r {
                                 st.mag[idx] |= 1 << plane;
@@ -331,7 +350,10 @@ impl EncoderSink {
         if self.decisions > 0 {
             let payload = enc.finish();
             self.bytes_done += SEGMENT_OVERHEAD + payload.len();
-            self.segments.push(Segment { decisions: self.decisions, payload });
+            self.segments.push(Segment {
+                decisions: self.decisions,
+                payload,
+            });
         }
         self.decisions = 0;
     }
@@ -402,9 +424,16 @@ pub fn encode_grid(
     let n = grid.n;
     let levels = opts.levels.unwrap_or_else(|| wavelet::default_levels(n));
     if levels > wavelet::max_levels(n) {
-        return param(format!("{levels} levels is more than the {} an {n}×{n} image allows", wavelet::max_levels(n)));
+        return param(format!(
+            "{levels} levels is more than the {} an {n}×{n} image allows",
+            wavelet::max_levels(n)
+        ));
     }
-    let step = if opts.filter == Filter::LeGall53 { 1.0 } else { opts.step };
+    let step = if opts.filter == Filter::LeGall53 {
+        1.0
+    } else {
+        opts.step
+    };
     if !(step.is_finite() && step > 0.0) {
         return param(format!("quantizer step {step} must be finite and positive"));
     }
@@ -415,12 +444,20 @@ pub fn encode_grid(
     for c in 0..3 {
         let (qc, nc): (Vec<u32>, Vec<bool>) = match opts.filter {
             Filter::LeGall53 => {
-                let mut plane: Vec<i32> = grid.samples.iter().map(|s| i32::from(s[c]) - centre).collect();
+                let mut plane: Vec<i32> = grid
+                    .samples
+                    .iter()
+                    .map(|s| i32::from(s[c]) - centre)
+                    .collect();
                 wavelet::forward_53(&mut plane, n, levels);
                 plane.iter().map(|&v| (v.unsigned_abs(), v < 0)).unzip()
             }
             Filter::Cdf97 => {
-                let mut plane: Vec<f64> = grid.samples.iter().map(|s| f64::from(s[c]) - f64::from(centre)).collect();
+                let mut plane: Vec<f64> = grid
+                    .samples
+                    .iter()
+                    .map(|s| f64::from(s[c]) - f64::from(centre))
+                    .collect();
                 wavelet::forward_97(&mut plane, n, levels);
                 let mut out = Vec::with_capacity(len);
                 for &v in &plane {
@@ -475,7 +512,16 @@ pub fn encode_grid(
         budget,
         segment_bytes: opts.segment_bytes.max(64),
     };
-    scan(n, planes, &bands, &layout, &mut models, &mut coefs, Some(&truth), &mut sink);
+    scan(
+        n,
+        planes,
+        &bands,
+        &layout,
+        &mut models,
+        &mut coefs,
+        Some(&truth),
+        &mut sink,
+    );
     sink.close_segment();
     Ok((params, sink.segments))
 }
@@ -489,7 +535,10 @@ pub struct StreamStats {
 }
 
 /// Decodes segments (complete ones, possibly followed by one cut prefix) to a sample grid.
-pub fn decode_grid(params: &StreamParams, segments: &[SegmentRef<'_>]) -> Result<(SampleGrid, StreamStats)> {
+pub fn decode_grid(
+    params: &StreamParams,
+    segments: &[SegmentRef<'_>],
+) -> Result<(SampleGrid, StreamStats)> {
     params.validate().map_err(FormatError::Header)?;
     if segments.iter().any(|s| s.decisions == 0) {
         return Err(FormatError::Stream("a segment holds zero decisions".into()).into());
@@ -500,13 +549,37 @@ pub fn decode_grid(params: &StreamParams, segments: &[SegmentRef<'_>]) -> Result
     let layout = ContextLayout::new(params.contexts, params.levels, params.planes as usize);
     let mut models = vec![BitModel::default(); layout.total];
     let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
-    let mut source = DecoderSource { segments: segments.iter(), current: None, remaining: 0, decoded: 0 };
-    let complete = scan(n, params.planes, &bands, &layout, &mut models, &mut coefs, None, &mut source).is_some();
+    let mut source = DecoderSource {
+        segments: segments.iter(),
+        current: None,
+        remaining: 0,
+        decoded: 0,
+    };
+    let complete = scan(
+        n,
+        params.planes,
+        &bands,
+        &layout,
+        &mut models,
+        &mut coefs,
+        None,
+        &mut source,
+    )
+    .is_some();
     if complete && source.leftover() {
-        return Err(FormatError::Stream("the segments hold more decisions than the scan has".into()).into());
+        return Err(FormatError::Stream(
+            "the segments hold more decisions than the scan has".into(),
+        )
+        .into());
     }
     let grid = reconstruct(params, &coefs)?;
-    Ok((grid, StreamStats { decisions: source.decoded, complete }))
+    Ok((
+        grid,
+        StreamStats {
+            decisions: source.decoded,
+            complete,
+        },
+    ))
 }
 
 fn reconstruct(params: &StreamParams, coefs: &[Coefs; 3]) -> Result<SampleGrid> {
@@ -523,7 +596,8 @@ fn reconstruct(params: &StreamParams, coefs: &[Coefs; 3]) -> Result<SampleGrid> 
                 for i in 0..len {
                     if st.flags[i] & SIG != 0 {
                         let lsb = u32::from(st.lsb[i]);
-                        let m = i64::from(st.mag[i]) + (delta * f64::from(1u32 << lsb)).floor() as i64;
+                        let m =
+                            i64::from(st.mag[i]) + (delta * f64::from(1u32 << lsb)).floor() as i64;
                         let m = m.min(i64::from(i32::MAX)) as i32;
                         plane[i] = if st.flags[i] & NEG != 0 { -m } else { m };
                     }

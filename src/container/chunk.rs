@@ -20,7 +20,15 @@ pub fn is_critical(ty: [u8; 4]) -> bool {
 }
 
 pub fn type_name(ty: [u8; 4]) -> String {
-    ty.iter().map(|&b| if b.is_ascii_graphic() { char::from(b) } else { '?' }).collect()
+    ty.iter()
+        .map(|&b| {
+            if b.is_ascii_graphic() {
+                char::from(b)
+            } else {
+                '?'
+            }
+        })
+        .collect()
 }
 
 pub fn crc(ty: [u8; 4], data: &[u8]) -> u32 {
@@ -56,7 +64,9 @@ pub struct RawChunk<'a> {
 pub fn split_chunks(bytes: &[u8]) -> Result<Vec<RawChunk<'_>>, FormatError> {
     if bytes.len() < SIGNATURE.len() {
         return if SIGNATURE.starts_with(bytes) {
-            Err(FormatError::Truncated { what: "the signature" })
+            Err(FormatError::Truncated {
+                what: "the signature",
+            })
         } else {
             Err(FormatError::Signature)
         };
@@ -80,19 +90,36 @@ pub fn split_chunks(bytes: &[u8]) -> Result<Vec<RawChunk<'_>>, FormatError> {
             )));
         }
         if u64::from(length) > MAX_CHUNK_LEN {
-            return Err(FormatError::ChunkLength { chunk: type_name(ty), length: u64::from(length) });
+            return Err(FormatError::ChunkLength {
+                chunk: type_name(ty),
+                length: u64::from(length),
+            });
         }
         let start = pos + 8;
         let end = start as u64 + u64::from(length);
         if end + 4 > bytes.len() as u64 {
             let data = &bytes[start..(end.min(bytes.len() as u64) as usize)];
-            chunks.push(RawChunk { offset: pos, ty, length, data, complete: false, crc_ok: false });
+            chunks.push(RawChunk {
+                offset: pos,
+                ty,
+                length,
+                data,
+                complete: false,
+                crc_ok: false,
+            });
             break;
         }
         let end = end as usize;
         let data = &bytes[start..end];
         let stored = u32::from_le_bytes(bytes[end..end + 4].try_into().expect("4 bytes"));
-        chunks.push(RawChunk { offset: pos, ty, length, data, complete: true, crc_ok: stored == crc(ty, data) });
+        chunks.push(RawChunk {
+            offset: pos,
+            ty,
+            length,
+            data,
+            complete: true,
+            crc_ok: stored == crc(ty, data),
+        });
         pos = end + 4;
     }
     Ok(chunks)

@@ -63,16 +63,24 @@ impl GeometryHeader {
 
     pub fn parse(d: &[u8]) -> Result<Self, FormatError> {
         if d.len() != GHDR_LEN {
-            return Err(header_err(format!("GHDR has {} bytes, not {GHDR_LEN}", d.len())));
+            return Err(header_err(format!(
+                "GHDR has {} bytes, not {GHDR_LEN}",
+                d.len()
+            )));
         }
         let version = u16::from_le_bytes([d[0], d[1]]);
         if version != FORMAT_VERSION {
-            return Err(header_err(format!("format version {version} (this decoder reads version {FORMAT_VERSION})")));
+            return Err(header_err(format!(
+                "format version {version} (this decoder reads version {FORMAT_VERSION})"
+            )));
         }
-        let filter = Filter::from_id(d[2]).ok_or_else(|| header_err(format!("unknown filter id {}", d[2])))?;
+        let filter = Filter::from_id(d[2])
+            .ok_or_else(|| header_err(format!("unknown filter id {}", d[2])))?;
         let n = u32::from_le_bytes(d[4..8].try_into().expect("4 bytes")) as usize;
         if !(2..=MAX_N).contains(&n) {
-            return Err(header_err(format!("grid size n = {n} is outside 2…{MAX_N}")));
+            return Err(header_err(format!(
+                "grid size n = {n} is outside 2…{MAX_N}"
+            )));
         }
         if d[9] != 3 {
             return Err(header_err(format!("{} channels (geometry has 3)", d[9])));
@@ -94,9 +102,16 @@ impl GeometryHeader {
             contexts: parse_flags(d[11])?,
         };
         stream.validate().map_err(header_err)?;
-        let frame = Frame { origin: [f64_at(d, 24), f64_at(d, 32), f64_at(d, 40)], scale: f64_at(d, 48) };
+        let frame = Frame {
+            origin: [f64_at(d, 24), f64_at(d, 32), f64_at(d, 40)],
+            scale: f64_at(d, 48),
+        };
         frame.validate().map_err(header_err)?;
-        Ok(GeometryHeader { version, stream, frame })
+        Ok(GeometryHeader {
+            version,
+            stream,
+            frame,
+        })
     }
 }
 
@@ -119,16 +134,25 @@ pub fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
 
 pub fn parse_normal_header(d: &[u8]) -> Result<StreamParams, FormatError> {
     if d.len() != NHDR_LEN {
-        return Err(header_err(format!("nHDR has {} bytes, not {NHDR_LEN}", d.len())));
+        return Err(header_err(format!(
+            "nHDR has {} bytes, not {NHDR_LEN}",
+            d.len()
+        )));
     }
     let m = u32::from_le_bytes(d[0..4].try_into().expect("4 bytes")) as usize;
     if !(2..=MAX_N).contains(&m) {
-        return Err(header_err(format!("normal-map size {m} is outside 2…{MAX_N}")));
+        return Err(header_err(format!(
+            "normal-map size {m} is outside 2…{MAX_N}"
+        )));
     }
     if !(8..=16).contains(&d[4]) {
-        return Err(header_err(format!("normal-map bit depth {} is not 8 to 16", d[4])));
+        return Err(header_err(format!(
+            "normal-map bit depth {} is not 8 to 16",
+            d[4]
+        )));
     }
-    let filter = Filter::from_id(d[5]).ok_or_else(|| header_err(format!("unknown normal-map filter id {}", d[5])))?;
+    let filter = Filter::from_id(d[5])
+        .ok_or_else(|| header_err(format!("unknown normal-map filter id {}", d[5])))?;
     let s = StreamParams {
         n: m,
         bit_depth: d[4],
@@ -140,7 +164,9 @@ pub fn parse_normal_header(d: &[u8]) -> Result<StreamParams, FormatError> {
         contexts: parse_flags(d[7])?,
     };
     if d[10..12] != [0, 0] || d[20..24] != [0; 4] {
-        return Err(header_err("reserved normal-map header bytes are not zero".into()));
+        return Err(header_err(
+            "reserved normal-map header bytes are not zero".into(),
+        ));
     }
     s.validate().map_err(header_err)?;
     Ok(s)

@@ -21,7 +21,10 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits { max_n: 16385, max_alloc: 2 << 30 }
+        Limits {
+            max_n: 16385,
+            max_alloc: 2 << 30,
+        }
     }
 }
 
@@ -32,9 +35,14 @@ const DECODE_BYTES_PER_SAMPLE: u64 = 3 * (1 + 4 + 1) + 8 + 6 + 24;
 impl Limits {
     pub fn check(&self, n: usize, what: &str) -> Result<()> {
         if n > self.max_n {
-            return Err(Error::LimitsExceeded(format!("{what} size {n} is over the limit of {}", self.max_n)));
+            return Err(Error::LimitsExceeded(format!(
+                "{what} size {n} is over the limit of {}",
+                self.max_n
+            )));
         }
-        let bytes = (n as u64).checked_mul(n as u64).and_then(|s| s.checked_mul(DECODE_BYTES_PER_SAMPLE));
+        let bytes = (n as u64)
+            .checked_mul(n as u64)
+            .and_then(|s| s.checked_mul(DECODE_BYTES_PER_SAMPLE));
         match bytes {
             Some(b) if b <= self.max_alloc => Ok(()),
             _ => Err(Error::LimitsExceeded(format!(
@@ -86,7 +94,11 @@ fn segment(data: &[u8], complete: bool) -> Option<SegmentRef<'_>> {
         return None;
     }
     let decisions = u32::from_le_bytes(data[..4].try_into().expect("4 bytes"));
-    Some(SegmentRef { decisions, payload: &data[4..], complete })
+    Some(SegmentRef {
+        decisions,
+        payload: &data[4..],
+        complete,
+    })
 }
 
 fn order(msg: impl Into<String>) -> Error {
@@ -124,10 +136,18 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         if !c.complete {
             truncated = true;
             if strict {
-                return Err(FormatError::Truncated { what: "a chunk (strict mode refuses cut files)" }.into());
+                return Err(FormatError::Truncated {
+                    what: "a chunk (strict mode refuses cut files)",
+                }
+                .into());
             }
             match c.ty {
-                GHDR => return Err(FormatError::Truncated { what: "the GHDR header" }.into()),
+                GHDR => {
+                    return Err(FormatError::Truncated {
+                        what: "the GHDR header",
+                    }
+                    .into())
+                }
                 GDAT if matches!(stage, Stage::Header | Stage::Geometry) => {
                     geometry.extend(segment(c.data, false));
                 }
@@ -147,7 +167,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
             if critical {
                 return Err(FormatError::Crc { chunk: name }.into());
             }
-            warnings.push(format!("skipped ancillary chunk {name} at offset {}: CRC mismatch", c.offset));
+            warnings.push(format!(
+                "skipped ancillary chunk {name} at offset {}: CRC mismatch",
+                c.offset
+            ));
             continue;
         }
         if stage == Stage::Start && c.ty != GHDR {
@@ -182,15 +205,19 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
             }
             META => match parse_meta(c.data) {
                 Some(kv) if stage == Stage::Header => metadata.push(kv),
-                Some(_) => warnings.push(format!("skipped mETA at offset {}: after the geometry data", c.offset)),
+                Some(_) => warnings.push(format!(
+                    "skipped mETA at offset {}: after the geometry data",
+                    c.offset
+                )),
                 None => warnings.push(format!("skipped malformed mETA at offset {}", c.offset)),
             },
             GDAT => {
                 if !matches!(stage, Stage::Header | Stage::Geometry) {
                     return Err(order("GDAT chunks are not consecutive"));
                 }
-                let s = segment(c.data, true)
-                    .ok_or_else(|| FormatError::Stream("a GDAT chunk is shorter than 4 bytes".into()))?;
+                let s = segment(c.data, true).ok_or_else(|| {
+                    FormatError::Stream("a GDAT chunk is shorter than 4 bytes".into())
+                })?;
                 geometry.push(s);
                 stage = Stage::Geometry;
             }
@@ -212,7 +239,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
                 let in_run = stage == Stage::Normal;
                 match (normal.as_mut(), segment(c.data, true)) {
                     (Some((_, segs)), Some(s)) if in_run && s.decisions > 0 => segs.push(s),
-                    _ => warnings.push(format!("skipped nDAT at offset {}: out of place or malformed", c.offset)),
+                    _ => warnings.push(format!(
+                        "skipped nDAT at offset {}: out of place or malformed",
+                        c.offset
+                    )),
                 }
             }
             GEND => {
@@ -222,12 +252,20 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
                 stage = Stage::End;
             }
             _ if critical => return Err(FormatError::UnknownCritical { chunk: name }.into()),
-            _ => warnings.push(format!("skipped unknown ancillary chunk {name} at offset {}", c.offset)),
+            _ => warnings.push(format!(
+                "skipped unknown ancillary chunk {name} at offset {}",
+                c.offset
+            )),
         }
     }
     let header = match header {
         Some(h) => h,
-        None if raw.is_empty() => return Err(FormatError::Truncated { what: "the GHDR header" }.into()),
+        None if raw.is_empty() => {
+            return Err(FormatError::Truncated {
+                what: "the GHDR header",
+            }
+            .into())
+        }
         None => return Err(order("no GHDR chunk")),
     };
     if stage == Stage::End && end != bytes.len() {
@@ -236,7 +274,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
     if stage != Stage::End {
         truncated = true;
         if strict {
-            return Err(FormatError::Truncated { what: "the chunk list (no GEND)" }.into());
+            return Err(FormatError::Truncated {
+                what: "the chunk list (no GEND)",
+            }
+            .into());
         }
     }
     if let Some((p, segs)) = &normal {
@@ -245,7 +286,16 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         }
         let _ = p;
     }
-    Ok(GimFile { header, sideband, metadata, geometry, normal, chunks, truncated, warnings })
+    Ok(GimFile {
+        header,
+        sideband,
+        metadata,
+        geometry,
+        normal,
+        chunks,
+        truncated,
+        warnings,
+    })
 }
 
 fn parse_meta(d: &[u8]) -> Option<(String, String)> {
@@ -268,7 +318,11 @@ pub struct FileParts<'a> {
 }
 
 /// Bytes of everything but the data segments: signature, headers, sideband, metadata and `GEND`.
-pub fn fixed_size(sideband: Option<&Sideband>, metadata: &[(String, String)], normal: bool) -> usize {
+pub fn fixed_size(
+    sideband: Option<&Sideband>,
+    metadata: &[(String, String)],
+    normal: bool,
+) -> usize {
     let mut n = SIGNATURE.len() + CHUNK_OVERHEAD + header::GHDR_LEN + CHUNK_OVERHEAD;
     if let Some(s) = sideband {
         n += CHUNK_OVERHEAD + s.pack().len();
@@ -285,7 +339,9 @@ pub fn fixed_size(sideband: Option<&Sideband>, metadata: &[(String, String)], no
 pub fn validate_metadata(metadata: &[(String, String)]) -> Result<()> {
     for (k, _) in metadata {
         if k.is_empty() || k.len() > 79 || !k.bytes().all(|b| (0x21..=0x7E).contains(&b)) {
-            return Err(Error::Parameter(format!("metadata key {k:?} must be 1 to 79 printable ASCII characters")));
+            return Err(Error::Parameter(format!(
+                "metadata key {k:?} must be 1 to 79 printable ASCII characters"
+            )));
         }
     }
     Ok(())

@@ -9,7 +9,10 @@ pub struct BitModel {
 
 impl Default for BitModel {
     fn default() -> Self {
-        BitModel { p: 1 << 30, count: 0 }
+        BitModel {
+            p: 1 << 30,
+            count: 0,
+        }
     }
 }
 

@@ -30,7 +30,14 @@ impl Default for RangeEncoder {
 
 impl RangeEncoder {
     pub fn new() -> Self {
-        RangeEncoder { low: 0, range: u32::MAX, cache: 0, pending: 1, first: true, out: Vec::new() }
+        RangeEncoder {
+            low: 0,
+            range: u32::MAX,
+            cache: 0,
+            pending: 1,
+            first: true,
+            out: Vec::new(),
+        }
     }
 
     /// Codes `bit` with probability `p1`/65536 of a 1.
@@ -116,7 +123,12 @@ pub struct RangeDecoder<'a> {
 
 impl<'a> RangeDecoder<'a> {
     pub fn new(data: &'a [u8]) -> Self {
-        let mut d = RangeDecoder { data, pos: 0, range: u32::MAX, code: 0 };
+        let mut d = RangeDecoder {
+            data,
+            pos: 0,
+            range: u32::MAX,
+            code: 0,
+        };
         for _ in 0..4 {
             d.code = (d.code << 8) | u32::from(d.next_byte());
         }
@@ -162,7 +174,9 @@ mod tests {
     use crate::entropy::BitModel;
 
     fn lcg(seed: &mut u64) -> u32 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 33) as u32
     }
 
@@ -205,8 +219,9 @@ mod tests {
     fn every_prefix_decodes_exact_decisions_while_bytes_are_real() {
         let mut seed = 99;
         let mut models = vec![BitModel::default(); 4];
-        let bits: Vec<(usize, bool)> =
-            (0..5000).map(|i| (i % 4, lcg(&mut seed) % 7 < (i % 4) as u32 + 1)).collect();
+        let bits: Vec<(usize, bool)> = (0..5000)
+            .map(|i| (i % 4, lcg(&mut seed) % 7 < (i % 4) as u32 + 1))
+            .collect();
         let mut enc = RangeEncoder::new();
         for &(c, b) in &bits {
             enc.encode(b, models[c].p1());

@@ -38,7 +38,13 @@ pub fn default_levels(n: usize) -> usize {
 }
 
 /// Applies `f` to every row, then every column, of the top-left w×w region of an n-wide plane.
-fn separable<T: Copy + Default>(plane: &mut [T], n: usize, w: usize, scratch: &mut Vec<T>, f: &mut impl FnMut(&mut [T])) {
+fn separable<T: Copy + Default>(
+    plane: &mut [T],
+    n: usize,
+    w: usize,
+    scratch: &mut Vec<T>,
+    f: &mut impl FnMut(&mut [T]),
+) {
     scratch.resize(w, T::default());
     for j in 0..w {
         f(&mut plane[j * n..j * n + w]);
@@ -55,7 +61,13 @@ fn separable<T: Copy + Default>(plane: &mut [T], n: usize, w: usize, scratch: &m
 }
 
 /// Same as `separable` but columns first, for the inverse.
-fn separable_inv<T: Copy + Default>(plane: &mut [T], n: usize, w: usize, scratch: &mut Vec<T>, f: &mut impl FnMut(&mut [T])) {
+fn separable_inv<T: Copy + Default>(
+    plane: &mut [T],
+    n: usize,
+    w: usize,
+    scratch: &mut Vec<T>,
+    f: &mut impl FnMut(&mut [T]),
+) {
     scratch.resize(w, T::default());
     for i in 0..w {
         for j in 0..w {
@@ -76,7 +88,9 @@ pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in 0..levels {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, &mut |x| forward_97_1d(x, &mut work));
+        separable(plane, n, w, &mut scratch, &mut |x| {
+            forward_97_1d(x, &mut work)
+        });
     }
 }
 
@@ -85,7 +99,9 @@ pub fn inverse_97(plane: &mut [f64], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in (0..levels).rev() {
         let w = low_size(n, l);
-        separable_inv(plane, n, w, &mut scratch, &mut |x| inverse_97_1d(x, &mut work));
+        separable_inv(plane, n, w, &mut scratch, &mut |x| {
+            inverse_97_1d(x, &mut work)
+        });
     }
 }
 
@@ -94,7 +110,9 @@ pub fn forward_53(plane: &mut [i32], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in 0..levels {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, &mut |x| forward_53_1d(x, &mut work));
+        separable(plane, n, w, &mut scratch, &mut |x| {
+            forward_53_1d(x, &mut work)
+        });
     }
 }
 
@@ -103,7 +121,9 @@ pub fn inverse_53(plane: &mut [i32], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in (0..levels).rev() {
         let w = low_size(n, l);
-        separable_inv(plane, n, w, &mut scratch, &mut |x| inverse_53_1d(x, &mut work));
+        separable_inv(plane, n, w, &mut scratch, &mut |x| {
+            inverse_53_1d(x, &mut work)
+        });
     }
 }
 
@@ -157,7 +177,9 @@ mod tests {
         let mut s = seed;
         (0..n)
             .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 ((s >> 40) % 4096) as f64 - 2048.0
             })
             .collect()
@@ -171,7 +193,11 @@ mod tests {
             let mut x = orig.clone();
             forward_97(&mut x, n, levels);
             inverse_97(&mut x, n, levels);
-            let err = orig.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let err = orig
+                .iter()
+                .zip(&x)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
             assert!(err < 1e-9, "n = {n}: max error {err}");
         }
     }
@@ -195,7 +221,14 @@ mod tests {
         let levels = 4;
         let mut worst: f64 = 0.0;
         // Interior functions only: those at the image edge are cut by the mirror.
-        for (i, j) in [(2usize, 2usize), (10, 2), (2, 10), (40, 40), (20, 20), (6, 6)] {
+        for (i, j) in [
+            (2usize, 2usize),
+            (10, 2),
+            (2, 10),
+            (40, 40),
+            (20, 20),
+            (6, 6),
+        ] {
             let mut x = vec![0.0; n * n];
             x[j * n + i] = 1.0;
             inverse_97(&mut x, n, levels);

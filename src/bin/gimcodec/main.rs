@@ -1,1 +1,394 @@
-fn main(){}
+//! `gimcodec`: encode, decode and inspect `.gim` geometry images, and run the built-in demo.
+
+mod demo;
+mod info;
+mod output;
+mod pictures;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use gimcodec::analytic::Surface;
+use gimcodec::codec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Rate};
+use gimcodec::coder::CoderOptions;
+use gimcodec::image::GeometryImage;
+use gimcodec::{fuse, mesh_io, remesh, SampleGrid, Sideband};
+use output::{extension, read_input, refuse_overwriting_input, write_atomic};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "gimcodec",
+    version,
+    about = "Geometry images: embedded wavelet coding with a topological sideband"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Encode a geometry image (.gim or .exr) to a .gim file at a chosen size.
+    Encode(EncodeArgs),
+    /// Decode a .gim file to a mesh (.obj, .ply), a float image (.exr) or a picture (.png).
+    Decode(DecodeArgs),
+    /// Show a .gim file's header, chunks, sideband and sizes.
+    Info {
+        input: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Encode the built-in analytic surfaces at several sizes and rates, decode them and print a table.
+    Demo {
+        /// Folder for the .gim files, decoded meshes and pictures.
+        #[arg(long, default_value = "demo-out")]
+        out: PathBuf,
+    },
+    /// Write a built-in analytic surface (torus, sphere, tube) as a lossless .gim, an .exr or a .png.
+    Generate {
+        /// torus, sphere or tube.
+        surface: String,
+        /// Grid size n (odd, e.g. 257).
+        #[arg(long, default_value_t = 257)]
+        size: usize,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also store an m×m 8-bit normal map (in .gim output).
+        #[arg(long)]
+        normal_map: Option<usize>,
+    },
+}
+
+#[derive(Args)]
+#[group(id = "rate", multiple = false)]
+struct RateArgs {
+    /// Whole-file size in bytes (headers and sideband included).
+    #[arg(long, group = "rate")]
+    bytes: Option<usize>,
+    /// Bits per grid sample (n² samples).
+    #[arg(long, group = "rate")]
+    bpp: Option<f64>,
+    /// Reversible 5/3 coding: the decoded 12-bit image equals the input.
+    #[arg(long, group = "rate")]
+    lossless: bool,
+}
+
+#[derive(Args)]
+struct EncodeArgs {
+    input: PathBuf,
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    rate: RateArgs,
+    /// Wavelet levels (default: the fewest that leave a low band of at most 9×9).
+    #[arg(long)]
+    levels: Option<usize>,
+    /// Davis-style zeroth-order models per band and plane instead of neighbour/parent/channel contexts.
+    #[arg(long)]
+    no_contexts: bool,
+    /// Reconstruction point inside a quantizer bin, 0…1 (0.5 = midpoint).
+    #[arg(long, default_value_t = 0.375)]
+    recon_offset: f64,
+    /// Share of a byte budget given to the normal map, if the input has one.
+    #[arg(long, default_value_t = 0.25)]
+    normal_share: f64,
+}
+
+#[derive(Args)]
+struct DecodeArgs {
+    input: PathBuf,
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Leave the cut unfused (the border samples as decoded; the mesh has cracks).
+    #[arg(long)]
+    no_fuse: bool,
+    /// Decode only the first N bytes of the file, as a progressive decoder would.
+    #[arg(long)]
+    max_bytes: Option<usize>,
+    /// Refuse cut files instead of decoding what is there.
+    #[arg(long)]
+    strict: bool,
+    /// Also write the normal map (if the file has one) as a PNG.
+    #[arg(long)]
+    normal_map: Option<PathBuf>,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Encode(a) => cmd_encode(a),
+        Command::Decode(a) => cmd_decode(a),
+        Command::Info { input, json } => info::run(&input, json),
+        Command::Demo { out } => demo::run(&out),
+        Command::Generate {
+            surface,
+            size,
+            output,
+            normal_map,
+        } => cmd_generate(&surface, size, &output, normal_map),
+    };
+    if let Err(e) = result {
+        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        eprintln!("gimcodec: error: {}", chain.join(": "));
+        std::process::exit(1);
+    }
+}
+
+/// A geometry image and what travels with it, read from .gim or .exr.
+struct Source {
+    image: GeometryImage,
+    sideband: Option<Sideband>,
+    normal_map: Option<SampleGrid>,
+    metadata: Vec<(String, String)>,
+}
+
+fn read_source(path: &Path) -> Result<Source> {
+    let ext = extension(path, &["gim", "exr"])?;
+    let bytes = read_input(path)?;
+    if ext == "exr" {
+        let (image, sideband) =
+            pictures::read_exr(&bytes).with_context(|| format!("reading {}", path.display()))?;
+        return Ok(Source {
+            image,
+            sideband,
+            normal_map: None,
+            metadata: Vec::new(),
+        });
+    }
+    let d = decode(&bytes, &DecodeOptions::default())
+        .with_context(|| format!("decoding {}", path.display()))?;
+    if d.truncated {
+        eprintln!(
+            "gimcodec: warning: {} is cut short; re-encoding what it holds",
+            path.display()
+        );
+    }
+    Ok(Source {
+        image: d.image,
+        sideband: d.sideband,
+        normal_map: d.normal_map,
+        metadata: d.metadata,
+    })
+}
+
+fn cmd_encode(a: EncodeArgs) -> Result<()> {
+    extension(&a.output, &["gim"])?;
+    refuse_overwriting_input(&a.output, &[&a.input])?;
+    if !(0.0..1.0).contains(&a.recon_offset) {
+        bail!("--recon-offset {} must be in [0, 1)", a.recon_offset);
+    }
+    let src = read_source(&a.input)?;
+    let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless) {
+        (Some(b), _, _) => Rate::Bytes(b),
+        (_, Some(r), _) => Rate::Bpp(r),
+        (_, _, true) => Rate::Lossless,
+        _ => Rate::Full,
+    };
+    let coder = CoderOptions {
+        levels: a.levels,
+        contexts: !a.no_contexts,
+        recon_offset: (a.recon_offset * 256.0).round() as u8,
+        ..CoderOptions::default()
+    };
+    let mut metadata = src.metadata.clone();
+    set_meta(
+        &mut metadata,
+        "generator",
+        &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
+    );
+    let input = EncodeInput {
+        image: &src.image,
+        sideband: src.sideband.as_ref(),
+        normal_map: src.normal_map.as_ref(),
+        metadata: &metadata,
+    };
+    let start = std::time::Instant::now();
+    let bytes = encode(
+        &input,
+        &EncodeOptions {
+            rate,
+            coder,
+            normal_share: a.normal_share,
+        },
+    )?;
+    let secs = start.elapsed().as_secs_f64();
+    write_atomic(&a.output, &bytes)?;
+    let n = src.image.n();
+    let check = decode(
+        &bytes,
+        &DecodeOptions {
+            normal_map: false,
+            ..Default::default()
+        },
+    )?;
+    let psnr = gimcodec::image::image_psnr(&src.image.grid, &check.image.grid);
+    eprintln!(
+        "{}: {} bytes, {:.4} bits/sample, {n}×{n}, image PSNR {}, {:.3} s",
+        a.output.display(),
+        bytes.len(),
+        bytes.len() as f64 * 8.0 / (n * n) as f64,
+        fmt_db(psnr),
+        secs
+    );
+    Ok(())
+}
+
+pub fn fmt_db(v: f64) -> String {
+    if v.is_infinite() {
+        "∞ (exact)".into()
+    } else {
+        format!("{v:.2} dB")
+    }
+}
+
+fn set_meta(meta: &mut Vec<(String, String)>, key: &str, value: &str) {
+    meta.retain(|(k, _)| k != key);
+    meta.push((key.to_string(), value.to_string()));
+}
+
+/// Fused (unless asked not to) world positions of a decoded file.
+pub fn reconstruct(d: &Decoded, fuse_cut: bool) -> Vec<[f64; 3]> {
+    let n = d.image.n();
+    let pos = d.image.positions();
+    match (&d.sideband, fuse_cut) {
+        (Some(sb), true) => fuse::fuse(n, &pos, sb, true),
+        _ => pos,
+    }
+}
+
+pub fn mesh_of(d: &Decoded, fuse_cut: bool) -> remesh::Mesh {
+    let n = d.image.n();
+    let pos = reconstruct(d, fuse_cut);
+    let map = d
+        .sideband
+        .as_ref()
+        .filter(|_| fuse_cut)
+        .map(|s| s.fuse_map());
+    remesh::remesh(n, &pos, map.as_deref())
+}
+
+pub fn mesh_bytes(mesh: &remesh::Mesh, ext: &str) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    match ext {
+        "obj" => mesh_io::write_obj(mesh, &mut out)?,
+        _ => mesh_io::write_ply(mesh, &mut out)?,
+    }
+    Ok(out)
+}
+
+fn cmd_decode(a: DecodeArgs) -> Result<()> {
+    let ext = extension(&a.output, &["obj", "ply", "exr", "png"])?;
+    refuse_overwriting_input(&a.output, &[&a.input])?;
+    if let Some(p) = &a.normal_map {
+        extension(p, &["png"])?;
+        refuse_overwriting_input(p, &[&a.input])?;
+    }
+    let mut bytes = read_input(&a.input)?;
+    if let Some(m) = a.max_bytes {
+        bytes.truncate(m);
+    }
+    let d = decode(
+        &bytes,
+        &DecodeOptions {
+            strict: a.strict,
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("decoding {}", a.input.display()))?;
+    for w in &d.warnings {
+        eprintln!("gimcodec: warning: {w}");
+    }
+    if d.sideband.is_none() && !a.no_fuse {
+        eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
+    }
+    let n = d.image.n();
+    let out = match ext.as_str() {
+        "obj" | "ply" => {
+            let mesh = mesh_of(&d, !a.no_fuse);
+            let t = mesh.topology();
+            eprintln!(
+                "mesh: {} vertices, {} triangles, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
+                t.vertices,
+                t.faces,
+                t.boundary_edges,
+                t.boundary_loops,
+                t.euler,
+                t.genus().map(|g| format!(", genus {g}")).unwrap_or_default()
+            );
+            mesh_bytes(&mesh, &ext)?
+        }
+        "exr" => pictures::write_exr(
+            n,
+            &reconstruct(&d, !a.no_fuse),
+            &d.image.frame,
+            d.sideband.as_ref(),
+        )?,
+        _ => pictures::grid_png(&d.image.grid)?,
+    };
+    write_atomic(&a.output, &out)?;
+    if let Some(p) = &a.normal_map {
+        match &d.normal_map {
+            Some(nm) => write_atomic(p, &pictures::grid_png(nm)?)?,
+            None => eprintln!(
+                "gimcodec: note: the file has no normal map; {} not written",
+                p.display()
+            ),
+        }
+    }
+    eprintln!(
+        "{}: decoded {} of {} bytes{}, {} decisions{}",
+        a.output.display(),
+        bytes.len(),
+        std::fs::metadata(&a.input).map(|m| m.len()).unwrap_or(0),
+        if d.truncated {
+            " (cut file: progressive decode)"
+        } else {
+            ""
+        },
+        d.stats.decisions,
+        if d.stats.complete {
+            ", every bit plane"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+fn cmd_generate(surface: &str, n: usize, output: &Path, normal_map: Option<usize>) -> Result<()> {
+    let s = Surface::from_name(surface)
+        .with_context(|| format!("unknown surface {surface:?}; use torus, sphere or tube"))?;
+    let ext = extension(output, &["gim", "exr", "png"])?;
+    let (image, sideband) = s.geometry_image(n)?;
+    let bytes = match ext.as_str() {
+        "exr" => pictures::write_exr(n, &image.positions(), &image.frame, Some(&sideband))?,
+        "png" => pictures::grid_png(&image.grid)?,
+        _ => {
+            let nm = normal_map.map(|m| s.normal_map(m, 8)).transpose()?;
+            let meta = demo::surface_metadata(s);
+            let input = EncodeInput {
+                image: &image,
+                sideband: Some(&sideband),
+                normal_map: nm.as_ref(),
+                metadata: &meta,
+            };
+            encode(
+                &input,
+                &EncodeOptions {
+                    rate: Rate::Lossless,
+                    ..Default::default()
+                },
+            )?
+        }
+    };
+    write_atomic(output, &bytes)?;
+    eprintln!(
+        "{}: {} {n}×{n}, sideband {}, {} bytes",
+        output.display(),
+        s.name(),
+        sideband.label_string(),
+        bytes.len()
+    );
+    Ok(())
+}

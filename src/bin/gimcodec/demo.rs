@@ -1,0 +1,131 @@
+//! `gimcodec demo`: the built-in analytic surfaces through the whole codec, with a table of rate and quality.
+
+use crate::output::write_atomic;
+use crate::{fmt_db, mesh_bytes, mesh_of, pictures};
+use anyhow::{Context, Result};
+use gimcodec::analytic::Surface;
+use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::coder::CoderOptions;
+use gimcodec::image::image_psnr;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::Path;
+
+const SIZES: [usize; 3] = [65, 129, 257];
+const BPP: [f64; 5] = [0.05, 0.1, 0.2, 0.5, 1.0];
+
+pub fn surface_metadata(s: Surface) -> Vec<(String, String)> {
+    let (g, b) = s.topology();
+    vec![
+        (
+            "generator".into(),
+            format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
+        ),
+        ("source".into(), format!("analytic {}", s.name())),
+        ("source.genus".into(), g.to_string()),
+        ("source.boundary_loops".into(), b.to_string()),
+    ]
+}
+
+pub fn run(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let total = (Surface::ALL.len() * SIZES.len() * (BPP.len() + 1)) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+            .expect("valid progress template"),
+    );
+    let mut rows = Vec::new();
+    for s in Surface::ALL {
+        // Only the source name: at 0.05 bits/sample every byte of metadata is a byte less of geometry.
+        let meta = vec![("source".to_string(), format!("analytic {}", s.name()))];
+        for n in SIZES {
+            let (image, sideband) = s.geometry_image(n)?;
+            let input = EncodeInput {
+                sideband: Some(&sideband),
+                metadata: &meta,
+                ..EncodeInput::new(&image)
+            };
+            let rates: Vec<(String, Rate)> = BPP
+                .iter()
+                .map(|&r| (format!("{r}bpp"), Rate::Bpp(r)))
+                .chain([("lossless".to_string(), Rate::Lossless)])
+                .collect();
+            for (label, rate) in rates {
+                bar.set_message(format!("{} {n} {label}", s.name()));
+                let mut measured = Vec::new();
+                for contexts in [true, false] {
+                    let opts = EncodeOptions {
+                        rate,
+                        coder: CoderOptions {
+                            contexts,
+                            ..Default::default()
+                        },
+                        ..Default::default()
+                    };
+                    let bytes = match encode(&input, &opts) {
+                        Ok(b) => b,
+                        // A budget below the fixed overhead at this size: leave the row out.
+                        Err(gimcodec::Error::Parameter(_)) => break,
+                        Err(e) => return Err(e.into()),
+                    };
+                    let d = decode(&bytes, &DecodeOptions::default())?;
+                    let psnr = image_psnr(&image.grid, &d.image.grid);
+                    if contexts {
+                        let stem = format!("{}-{n}-{label}", s.name());
+                        write_atomic(&out.join(format!("{stem}.gim")), &bytes)?;
+                        if n == 257 && (label == "0.1bpp" || label == "lossless") {
+                            write_atomic(
+                                &out.join(format!("{stem}.ply")),
+                                &mesh_bytes(&mesh_of(&d, true), "ply")?,
+                            )?;
+                        }
+                        if n == 257 && label == "0.05bpp" {
+                            write_atomic(
+                                &out.join(format!("{stem}.png")),
+                                &pictures::grid_png(&d.image.grid)?,
+                            )?;
+                        }
+                    }
+                    measured.push((bytes.len(), psnr));
+                }
+                if measured.len() == 2 {
+                    rows.push((s.name(), n, label, measured[0], measured[1]));
+                }
+                bar.inc(1);
+            }
+            if n == 257 {
+                write_atomic(
+                    &out.join(format!("{}-257.png", s.name())),
+                    &pictures::grid_png(&image.grid)?,
+                )?;
+                let nm = s.normal_map(512, 8)?;
+                write_atomic(
+                    &out.join(format!("{}-normals-512.png", s.name())),
+                    &pictures::grid_png(&nm)?,
+                )?;
+            }
+        }
+    }
+    bar.finish_and_clear();
+    println!(
+        "{:<7} {:>4} {:>9} {:>8} {:>10} {:>14} {:>8} {:>14}",
+        "surface", "n", "rate", "bytes", "bits/samp", "PSNR contexts", "bytes", "PSNR plain"
+    );
+    for (name, n, label, (b1, p1), (b0, p0)) in rows {
+        println!(
+            "{:<7} {:>4} {:>9} {:>8} {:>10.4} {:>14} {:>8} {:>14}",
+            name,
+            n,
+            label,
+            b1,
+            b1 as f64 * 8.0 / (n * n) as f64,
+            fmt_db(p1),
+            b0,
+            fmt_db(p0)
+        );
+    }
+    println!(
+        "\nimage-domain PSNR = 20·log10(4095 / rms sample error); files in {}",
+        out.display()
+    );
+    Ok(())
+}
