@@ -28,9 +28,10 @@ pub fn max_levels(n: usize) -> usize {
     l
 }
 
-/// gimcodec's default: the fewest levels that leave a low band of at most 9×9 (5 at 257, 6 at 513).
+/// gimcodec's default: the fewest levels that leave a low band of at most 9×9 (5 at 257, 6 at 513), and at least
+/// two where the size allows, so that even tiny images are transformed.
 pub fn default_levels(n: usize) -> usize {
-    let mut l = 0;
+    let mut l = max_levels(n).min(2);
     while low_size(n, l) > 9 && l < max_levels(n) {
         l += 1;
     }
