@@ -11,17 +11,27 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for n in [257usize, 513, 1025] {
         let (image, sideband) = Surface::Sphere.geometry_image(n).unwrap();
-        let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
+        let input = EncodeInput {
+            sideband: Some(&sideband),
+            ..EncodeInput::new(&image)
+        };
         g.throughput(Throughput::Elements((n * n) as u64));
         for (name, rate) in [("0.5bpp", Rate::Bpp(0.5)), ("lossless", Rate::Lossless)] {
-            let opts = EncodeOptions { rate, ..Default::default() };
-            g.bench_with_input(BenchmarkId::new(format!("sphere.encode.{name}"), n), &n, |b, _| {
-                b.iter(|| black_box(encode(&input, &opts).unwrap()))
-            });
+            let opts = EncodeOptions {
+                rate,
+                ..Default::default()
+            };
+            g.bench_with_input(
+                BenchmarkId::new(format!("sphere.encode.{name}"), n),
+                &n,
+                |b, _| b.iter(|| black_box(encode(&input, &opts).unwrap())),
+            );
             let file = encode(&input, &opts).unwrap();
-            g.bench_with_input(BenchmarkId::new(format!("sphere.decode.{name}"), n), &n, |b, _| {
-                b.iter(|| black_box(decode(&file, &DecodeOptions::default()).unwrap()))
-            });
+            g.bench_with_input(
+                BenchmarkId::new(format!("sphere.decode.{name}"), n),
+                &n,
+                |b, _| b.iter(|| black_box(decode(&file, &DecodeOptions::default()).unwrap())),
+            );
         }
     }
     g.finish();

@@ -10,7 +10,9 @@ fn decisions() -> Vec<(usize, bool)> {
     let mut s = 1u64;
     (0..N)
         .map(|i| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let ctx = i % 64;
             (ctx, ((s >> 33) % 100) < (ctx as u64 + 1))
         })

@@ -5,7 +5,9 @@ use gimcodec::wavelet;
 use std::hint::black_box;
 
 fn plane(n: usize) -> Vec<f64> {
-    (0..n * n).map(|k| ((k % n) as f64 * 0.01).sin() * 1000.0 + (k / n) as f64).collect()
+    (0..n * n)
+        .map(|k| ((k % n) as f64 * 0.01).sin() * 1000.0 + (k / n) as f64)
+        .collect()
 }
 
 fn bench(c: &mut Criterion) {

@@ -40,25 +40,110 @@ fn cases() -> Vec<Case> {
         what,
     };
     vec![
-        c("sphere-9-lossless.gim", Surface::Sphere, 9, Rate::Lossless, true, None, None, "smallest sphere, 5/3 lossless (the spec's hex-dump example)"),
-        c("torus-65-lossless.gim", Surface::Torus, 65, Rate::Lossless, true, None, None, "torus, 5/3 lossless"),
-        c("torus-65-600B.gim", Surface::Torus, 65, Rate::Bytes(600), true, None, None, "torus, 9/7 at 600 bytes, contexts"),
-        c("sphere-65-800B-plain.gim", Surface::Sphere, 65, Rate::Bytes(800), false, None, None, "sphere, 9/7 at 800 bytes, plain models"),
-        c("tube-33-lossless.gim", Surface::Tube, 33, Rate::Lossless, true, None, None, "open tube with two boundary loops, lossless"),
-        c("sphere-129-0.3bpp.gim", Surface::Sphere, 129, Rate::Bpp(0.3), true, None, None, "sphere, 9/7 at 0.3 bits/sample"),
-        c("torus-33-normals.gim", Surface::Torus, 33, Rate::Bytes(3000), true, Some(64), None, "torus with a 64×64 normal map"),
-        c("sphere-65-cut.gim", Surface::Sphere, 65, Rate::Bytes(2000), true, None, Some(1234), "a 2000-byte file cut at byte 1234 inside its GDAT"),
+        c(
+            "sphere-9-lossless.gim",
+            Surface::Sphere,
+            9,
+            Rate::Lossless,
+            true,
+            None,
+            None,
+            "smallest sphere, 5/3 lossless (the spec's hex-dump example)",
+        ),
+        c(
+            "torus-65-lossless.gim",
+            Surface::Torus,
+            65,
+            Rate::Lossless,
+            true,
+            None,
+            None,
+            "torus, 5/3 lossless",
+        ),
+        c(
+            "torus-65-600B.gim",
+            Surface::Torus,
+            65,
+            Rate::Bytes(600),
+            true,
+            None,
+            None,
+            "torus, 9/7 at 600 bytes, contexts",
+        ),
+        c(
+            "sphere-65-800B-plain.gim",
+            Surface::Sphere,
+            65,
+            Rate::Bytes(800),
+            false,
+            None,
+            None,
+            "sphere, 9/7 at 800 bytes, plain models",
+        ),
+        c(
+            "tube-33-lossless.gim",
+            Surface::Tube,
+            33,
+            Rate::Lossless,
+            true,
+            None,
+            None,
+            "open tube with two boundary loops, lossless",
+        ),
+        c(
+            "sphere-129-0.3bpp.gim",
+            Surface::Sphere,
+            129,
+            Rate::Bpp(0.3),
+            true,
+            None,
+            None,
+            "sphere, 9/7 at 0.3 bits/sample",
+        ),
+        c(
+            "torus-33-normals.gim",
+            Surface::Torus,
+            33,
+            Rate::Bytes(3000),
+            true,
+            Some(64),
+            None,
+            "torus with a 64×64 normal map",
+        ),
+        c(
+            "sphere-65-cut.gim",
+            Surface::Sphere,
+            65,
+            Rate::Bytes(2000),
+            true,
+            None,
+            Some(1234),
+            "a 2000-byte file cut at byte 1234 inside its GDAT",
+        ),
     ]
 }
 
 fn build(case: &Case) -> Vec<u8> {
     let (image, sideband) = case.surface.geometry_image(case.n).unwrap();
-    let nm = case.normal_map.map(|m| case.surface.normal_map(m, 8).unwrap());
-    let meta = vec![("source".to_string(), format!("analytic {}", case.surface.name()))];
-    let input = EncodeInput { image: &image, sideband: Some(&sideband), normal_map: nm.as_ref(), metadata: &meta };
+    let nm = case
+        .normal_map
+        .map(|m| case.surface.normal_map(m, 8).unwrap());
+    let meta = vec![(
+        "source".to_string(),
+        format!("analytic {}", case.surface.name()),
+    )];
+    let input = EncodeInput {
+        image: &image,
+        sideband: Some(&sideband),
+        normal_map: nm.as_ref(),
+        metadata: &meta,
+    };
     let opts = EncodeOptions {
         rate: case.rate,
-        coder: CoderOptions { contexts: case.contexts, ..Default::default() },
+        coder: CoderOptions {
+            contexts: case.contexts,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut bytes = encode(&input, &opts).unwrap();
@@ -86,9 +171,14 @@ fn failures() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     out.push(("x_unknown_critical.gim", unk, "UnknownCritical"));
     // A SIDE chunk whose bits parse to an impossible sideband (a path longer than the whole border).
     let mut side = good[..ghdr_end].to_vec();
-    write_chunk(&mut side, *b"SIDE", &[0b0010_0000, 0b0001_1100, 0x0e, 0x43, 0x80]);
+    write_chunk(
+        &mut side,
+        *b"SIDE",
+        &[0b0010_0000, 0b0001_1100, 0x0e, 0x43, 0x80],
+    );
     let side_start = ghdr_end;
-    let side_len = u32::from_le_bytes(good[side_start..side_start + 4].try_into().unwrap()) as usize;
+    let side_len =
+        u32::from_le_bytes(good[side_start..side_start + 4].try_into().unwrap()) as usize;
     side.extend_from_slice(&good[side_start + 12 + side_len..]);
     out.push(("x_bad_sideband.gim", side, "Sideband"));
     let mut trailing = good.clone();
@@ -130,12 +220,17 @@ fn error_kind(e: &Error) -> String {
 }
 
 fn manifest() -> Vec<(String, String, String)> {
-    let text = std::fs::read_to_string(dir().join("manifest.txt")).expect("corpus/conformance/manifest.txt");
+    let text = std::fs::read_to_string(dir().join("manifest.txt"))
+        .expect("corpus/conformance/manifest.txt");
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {
             let mut p = l.splitn(3, ' ');
-            (p.next().unwrap().to_string(), p.next().unwrap().to_string(), p.next().unwrap_or("").to_string())
+            (
+                p.next().unwrap().to_string(),
+                p.next().unwrap().to_string(),
+                p.next().unwrap_or("").to_string(),
+            )
         })
         .collect()
 }
@@ -148,7 +243,9 @@ fn conformance_files_decode_to_their_hashes() {
         let bytes = std::fs::read(dir().join(&name)).unwrap();
         let r = decode(&bytes, &DecodeOptions::default());
         if name.starts_with("x_") {
-            let e = r.err().unwrap_or_else(|| panic!("{name} decoded but must fail"));
+            let e = r
+                .err()
+                .unwrap_or_else(|| panic!("{name} decoded but must fail"));
             assert_eq!(error_kind(&e), expect, "{name}: {e}");
         } else {
             let d = r.unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -162,15 +259,27 @@ fn conformance_files_decode_to_their_hashes() {
 fn the_encoder_still_writes_the_conformance_files() {
     for case in cases() {
         let on_disk = std::fs::read(dir().join(case.name)).unwrap();
-        assert!(build(&case) == on_disk, "{}: the encoder's output changed; regenerate deliberately", case.name);
+        assert!(
+            build(&case) == on_disk,
+            "{}: the encoder's output changed; regenerate deliberately",
+            case.name
+        );
     }
 }
 
 #[test]
 fn analytic_corpus_files_decode_to_the_generator_output() {
     for s in Surface::ALL {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
-        let d = decode(&std::fs::read(&path).unwrap(), &DecodeOptions { strict: true, ..Default::default() }).unwrap();
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
+        let d = decode(
+            &std::fs::read(&path).unwrap(),
+            &DecodeOptions {
+                strict: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let (image, sideband) = s.geometry_image(257).unwrap();
         assert_eq!(d.image, image, "{}", path.display());
         assert_eq!(d.sideband.as_ref(), Some(&sideband));
@@ -189,7 +298,13 @@ fn regenerate() {
         let bytes = build(&case);
         std::fs::write(dir().join(case.name), &bytes).unwrap();
         let d = decode(&bytes, &DecodeOptions::default()).unwrap();
-        let _ = writeln!(manifest, "{} {:08x} {}", case.name, d.image.grid.conformance_hash(), case.what);
+        let _ = writeln!(
+            manifest,
+            "{} {:08x} {}",
+            case.name,
+            d.image.grid.conformance_hash(),
+            case.what
+        );
     }
     for (name, bytes, kind) in failures() {
         std::fs::write(dir().join(name), &bytes).unwrap();
@@ -203,18 +318,38 @@ fn regenerate() {
         let nm = s.normal_map(512, 8).unwrap();
         let (g, b) = s.topology();
         let meta = vec![
-            ("generator".to_string(), format!("gimcodec {}", env!("CARGO_PKG_VERSION"))),
+            (
+                "generator".to_string(),
+                format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
+            ),
             ("source".to_string(), format!("analytic {}", s.name())),
             ("source.genus".to_string(), g.to_string()),
             ("source.boundary_loops".to_string(), b.to_string()),
         ];
-        let input = EncodeInput { image: &image, sideband: Some(&sideband), normal_map: Some(&nm), metadata: &meta };
-        let bytes = encode(&input, &EncodeOptions { rate: Rate::Lossless, ..Default::default() }).unwrap();
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
+        let input = EncodeInput {
+            image: &image,
+            sideband: Some(&sideband),
+            normal_map: Some(&nm),
+            metadata: &meta,
+        };
+        let bytes = encode(
+            &input,
+            &EncodeOptions {
+                rate: Rate::Lossless,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
         std::fs::write(path, bytes).unwrap();
     }
     let example = build(&cases()[0]);
-    std::fs::write(Path::new(env!("CARGO_MANIFEST_DIR")).join("spec/example.md"), hex_example(&example)).unwrap();
+    std::fs::write(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("spec/example.md"),
+        hex_example(&example),
+    )
+    .unwrap();
 }
 
 fn hex_line(bytes: &[u8], offset: usize, note: &str) -> String {
@@ -234,7 +369,11 @@ fn hex_example(f: &[u8]) -> String {
     while at + 8 <= f.len() {
         let len = u32::from_le_bytes(f[at..at + 4].try_into().unwrap()) as usize;
         let ty = String::from_utf8_lossy(&f[at + 4..at + 8]).to_string();
-        o += &hex_line(&f[at..at + 8], at, &format!("chunk length {len}, type {ty}"));
+        o += &hex_line(
+            &f[at..at + 8],
+            at,
+            &format!("chunk length {len}, type {ty}"),
+        );
         let d = at + 8;
         match ty.as_str() {
             "GHDR" => {
@@ -266,17 +405,31 @@ fn hex_example(f: &[u8]) -> String {
                     "sideband bits: q=8 (Elias-γ 0001000), start (5 bits), then 4×(0 + 6-bit length 4, 10 = close open label 0)",
                 );
             }
-            "mETA" => o += &hex_line(&f[d..d + len], d, "key \"source\", 0, value \"analytic sphere\""),
+            "mETA" => {
+                o += &hex_line(
+                    &f[d..d + len],
+                    d,
+                    "key \"source\", 0, value \"analytic sphere\"",
+                )
+            }
             "GDAT" => {
                 o += &hex_line(&f[d..d + 4], d, "decisions in this segment (u32)");
                 for (k, chunk) in f[d + 4..d + len].chunks(16).enumerate() {
-                    o += &hex_line(chunk, d + 4 + 16 * k, if k == 0 { "range-coded payload" } else { "" });
+                    o += &hex_line(
+                        chunk,
+                        d + 4 + 16 * k,
+                        if k == 0 { "range-coded payload" } else { "" },
+                    );
                 }
             }
             _ => {}
         }
         at = d + len;
-        o += &hex_line(&f[at..at + 4], at, &format!("CRC-32 of \"{ty}\" and its data"));
+        o += &hex_line(
+            &f[at..at + 4],
+            at,
+            &format!("CRC-32 of \"{ty}\" and its data"),
+        );
         at += 4;
     }
     o += "```\n";

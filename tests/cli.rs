@@ -1,0 +1,182 @@
+//! The command-line tool as a user drives it: a full session on a generated surface, and bad input that must
+//! give a one-line error, a non-zero exit and no output file.
+
+#![cfg(feature = "cli")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gimcodec"))
+        .args(args)
+        .output()
+        .expect("run gimcodec")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gimcodec-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn fails_cleanly(o: &Output) -> String {
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(err.starts_with("gimcodec: error: "), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn session_generate_encode_decode_info() {
+    let src = tmp("torus.gim");
+    ok(&gim(&["generate", "torus", "--size", "65", "-o", s(&src)]));
+    let small = tmp("small.gim");
+    ok(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&small),
+        "--bytes",
+        "900",
+    ]));
+    let len = std::fs::metadata(&small).unwrap().len();
+    assert!((891..=900).contains(&len), "{len} bytes for --bytes 900");
+    ok(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&tmp("bpp.gim")),
+        "--bpp",
+        "1.0",
+    ]));
+    assert!(std::fs::metadata(tmp("bpp.gim")).unwrap().len() <= 65 * 65 / 8);
+
+    let obj = tmp("small.obj");
+    let out = gim(&["decode", s(&small), "-o", s(&obj)]);
+    ok(&out);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        log.contains("0 boundary edges") && log.contains("genus 1"),
+        "{log}"
+    );
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("v ")).count(),
+        64 * 64
+    );
+    let unfused = gim(&[
+        "decode",
+        s(&small),
+        "-o",
+        s(&tmp("cracked.ply")),
+        "--no-fuse",
+    ]);
+    ok(&unfused);
+    assert!(!String::from_utf8_lossy(&unfused.stderr).contains(" 0 boundary edges"));
+    let part = gim(&[
+        "decode",
+        s(&small),
+        "-o",
+        s(&tmp("part.ply")),
+        "--max-bytes",
+        "400",
+    ]);
+    ok(&part);
+    assert!(String::from_utf8_lossy(&part.stderr).contains("cut file"));
+    ok(&gim(&["decode", s(&small), "-o", s(&tmp("small.png"))]));
+    assert!(std::fs::read(tmp("small.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+
+    // .exr carries the sideband and frame, so lossless → exr → lossless gives back the same samples.
+    let exr = tmp("torus.exr");
+    ok(&gim(&["decode", s(&src), "-o", s(&exr)]));
+    let back = tmp("back.gim");
+    ok(&gim(&["encode", s(&exr), "-o", s(&back), "--lossless"]));
+    let a = gimcodec::decode(&std::fs::read(&src).unwrap(), &Default::default()).unwrap();
+    let b = gimcodec::decode(&std::fs::read(&back).unwrap(), &Default::default()).unwrap();
+    assert_eq!(a.image.grid, b.image.grid);
+    assert_eq!(a.sideband, b.sideband);
+
+    let info = gim(&["info", s(&small), "--json"]);
+    ok(&info);
+    let j = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        j.contains("\"n\": 65")
+            && j.contains("\"labels\": \"a b")
+            && j.contains("\"truncated\": false"),
+        "{j}"
+    );
+    let text = gim(&["info", s(&src)]);
+    ok(&text);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("sideband"));
+}
+
+#[test]
+fn bad_input_fails_cleanly_without_output() {
+    let garbage = tmp("garbage.gim");
+    std::fs::write(&garbage, b"this is not a geometry image").unwrap();
+    let out = tmp("never.obj");
+    let e = fails_cleanly(&gim(&["decode", s(&garbage), "-o", s(&out)]));
+    assert!(e.contains("signature"), "{e}");
+    assert!(!out.exists());
+    fails_cleanly(&gim(&["decode", s(&tmp("missing.gim")), "-o", s(&out)]));
+    fails_cleanly(&gim(&["decode", s(&garbage), "-o", s(&tmp("x.docx"))]));
+
+    let src = tmp("sphere.gim");
+    ok(&gim(&["generate", "sphere", "--size", "33", "-o", s(&src)]));
+    let before = std::fs::read(&src).unwrap();
+    let e = fails_cleanly(&gim(&["encode", s(&src), "-o", s(&src), "--bytes", "500"]));
+    assert!(e.contains("input"), "{e}");
+    assert_eq!(
+        std::fs::read(&src).unwrap(),
+        before,
+        "the input was touched"
+    );
+    let e = fails_cleanly(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&tmp("tiny.gim")),
+        "--bytes",
+        "20",
+    ]));
+    assert!(e.contains("budget"), "{e}");
+    assert!(!tmp("tiny.gim").exists());
+    fails_cleanly(&gim(&["generate", "klein-bottle", "-o", s(&tmp("k.gim"))]));
+    // A corrupted file: CRC error, named.
+    let mut bad = before.clone();
+    bad[40] ^= 0xFF;
+    std::fs::write(tmp("corrupt.gim"), &bad).unwrap();
+    let e = fails_cleanly(&gim(&["info", s(&tmp("corrupt.gim"))]));
+    assert!(e.contains("CRC"), "{e}");
+    let leftovers: Vec<_> = std::fs::read_dir(tmp("").parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left behind");
+}
