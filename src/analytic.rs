@@ -80,7 +80,7 @@ impl Surface {
 
     /// The n×n geometry image (12-bit) and its sideband.
     pub fn geometry_image(self, n: usize) -> Result<(GeometryImage, Sideband)> {
-        if n < 3 || (n - 1) % 2 != 0 {
+        if n < 3 || !(n - 1).is_multiple_of(2) {
             return param(format!("analytic surfaces need an odd n ≥ 3, not {n}"));
         }
         let sideband = self.sideband(n)?;

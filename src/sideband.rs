@@ -408,7 +408,7 @@ impl Sideband {
 
     /// Octahedral sphere: each side folds at its midpoint, `a ā b b̄ c c̄ d d̄`; the four corners are one point.
     pub fn octahedral(n: usize) -> Result<Sideband> {
-        if (n - 1) % 2 != 0 {
+        if !(n - 1).is_multiple_of(2) {
             return Err(crate::error::Error::Parameter(format!(
                 "octahedral layout needs odd n, not {n}"
             )));

@@ -218,7 +218,7 @@ mod tests {
     #[test]
     fn every_prefix_decodes_exact_decisions_while_bytes_are_real() {
         let mut seed = 99;
-        let mut models = vec![BitModel::default(); 4];
+        let mut models = [BitModel::default(); 4];
         let bits: Vec<(usize, bool)> = (0..5000)
             .map(|i| (i % 4, lcg(&mut seed) % 7 < (i % 4) as u32 + 1))
             .collect();
@@ -230,7 +230,7 @@ mod tests {
         let out = enc.finish();
         let mut last = 0;
         for cut in 0..=out.len() {
-            let mut models = vec![BitModel::default(); 4];
+            let mut models = [BitModel::default(); 4];
             let mut dec = RangeDecoder::new(&out[..cut]);
             let mut k = 0;
             while k < bits.len() && dec.all_bytes_real() {
