@@ -1,43 +1,49 @@
-/// An adaptive probability that the next bit is 1, with a rate that starts fast (a count-based estimate) and
-/// settles at 1/128. The 31-bit state lets long runs of zeros in sparse bit planes reach probabilities near the
-/// coder's 1/65536 floor instead of stalling at 2^r/2^16 as a 16-bit state would.
+/// An adaptive probability that the next bit is 1: the mean of a fast estimate (rate 1/16, for local statistics)
+/// and a slow one (rate 1/128, for precision), both starting with count-based rates so that the first decisions of
+/// a context learn quickly. The 31-bit states let long runs of zeros in sparse bit planes reach probabilities near
+/// the coder's 1/65536 floor instead of stalling at 2^r/2^16 as a 16-bit state would.
 #[derive(Debug, Clone, Copy)]
 pub struct BitModel {
-    p: u32,
+    fast: u32,
+    slow: u32,
     count: u8,
 }
 
 impl Default for BitModel {
     fn default() -> Self {
-        BitModel {
-            p: 1 << 30,
-            count: 0,
-        }
+        BitModel { fast: 1 << 30, slow: 1 << 30, count: 0 }
     }
 }
 
 const ONE: u32 = 1 << 31;
+const FAST_RATE: u32 = 3;
+const SLOW_RATE: u32 = 7;
+
+#[inline]
+fn adapt(p: &mut u32, bit: bool, rate: u32) {
+    if bit {
+        *p += (ONE - *p) >> rate;
+    } else {
+        *p -= *p >> rate;
+    }
+}
 
 impl BitModel {
     /// The probability of a 1 in units of 1/65536, in [1, 65535].
     #[inline]
     pub fn p1(&self) -> u32 {
-        (self.p >> 15).clamp(1, 65535)
+        ((self.fast >> 16) + (self.slow >> 16)).clamp(1, 65535)
     }
 
     #[inline]
     pub fn update(&mut self, bit: bool) {
-        let k = u32::from(self.count);
-        let rate = (1 + (k + 1).ilog2()).min(7);
-        if bit {
-            self.p += (ONE - self.p) >> rate;
-        } else {
-            self.p -= self.p >> rate;
-        }
+        let warm = 1 + (u32::from(self.count) + 1).ilog2();
+        adapt(&mut self.fast, bit, warm.min(FAST_RATE));
+        adapt(&mut self.slow, bit, warm.min(SLOW_RATE));
         self.count = self.count.saturating_add(1);
     }
 
-    /// Cost of coding `bit` in 1/256 bit units (for estimates; not used by the format).
+    /// Cost of coding `bit` in bits (for estimates; not used by the format).
     pub fn cost(&self, bit: bool) -> f64 {
         let p1 = f64::from(self.p1()) / 65536.0;
         -(if bit { p1 } else { 1.0 - p1 }).log2()

@@ -201,7 +201,8 @@ mod tests {
         for &(b, p) in &bits {
             assert_eq!(dec.decode(p), b);
         }
-        // Adaptive models on a skewed source compress close to its entropy.
+        // Adaptive models on a stationary skewed source compress close to its entropy (the fast half of the model
+        // costs a few percent here and wins on real, non-stationary coefficient data).
         let mut m = BitModel::default();
         let mut enc = RangeEncoder::new();
         let n = 100_000;
@@ -212,7 +213,7 @@ mod tests {
         }
         let bytes = enc.finish().len() as f64;
         let entropy = -(0.05f64 * 0.05f64.log2() + 0.95 * 0.95f64.log2()) * n as f64 / 8.0;
-        assert!(bytes < entropy * 1.03, "{bytes} bytes vs entropy {entropy}");
+        assert!(bytes < entropy * 1.08, "{bytes} bytes vs entropy {entropy}");
     }
 
     #[test]
