@@ -7,33 +7,62 @@ use gimcodec::coder::CoderOptions;
 use gimcodec::image::image_psnr;
 
 fn main() -> gimcodec::Result<()> {
-    let n: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(257);
-    println!("{:<7} {:>6} {:>8} {:>14} {:>14} {:>8}", "surface", "n", "bytes", "PSNR contexts", "PSNR plain", "gain");
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(257);
+    println!(
+        "{:<7} {:>6} {:>8} {:>14} {:>14} {:>8}",
+        "surface", "n", "bytes", "PSNR contexts", "PSNR plain", "gain"
+    );
     for s in Surface::ALL {
         let (image, sideband) = s.geometry_image(n)?;
-        let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
+        let input = EncodeInput {
+            sideband: Some(&sideband),
+            ..EncodeInput::new(&image)
+        };
         for bytes in [300usize, 600, 1200, 2400, 4800, 9600] {
             let psnr = |contexts| -> gimcodec::Result<f64> {
                 let opts = EncodeOptions {
                     rate: Rate::Bytes(bytes),
-                    coder: CoderOptions { contexts, ..Default::default() },
+                    coder: CoderOptions {
+                        contexts,
+                        ..Default::default()
+                    },
                     ..Default::default()
                 };
                 let d = decode(&encode(&input, &opts)?, &DecodeOptions::default())?;
                 Ok(image_psnr(&image.grid, &d.image.grid))
             };
             let (on, off) = (psnr(true)?, psnr(false)?);
-            println!("{:<7} {:>6} {:>8} {:>11.2} dB {:>11.2} dB {:>+6.2}", s.name(), n, bytes, on, off, on - off);
+            println!(
+                "{:<7} {:>6} {:>8} {:>11.2} dB {:>11.2} dB {:>+6.2}",
+                s.name(),
+                n,
+                bytes,
+                on,
+                off,
+                on - off
+            );
         }
         let lossless = |contexts| {
             let opts = EncodeOptions {
                 rate: Rate::Lossless,
-                coder: CoderOptions { contexts, ..Default::default() },
+                coder: CoderOptions {
+                    contexts,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             encode(&input, &opts).map(|b| b.len())
         };
-        println!("{:<7} {:>6} lossless: {} bytes with contexts, {} plain", s.name(), n, lossless(true)?, lossless(false)?);
+        println!(
+            "{:<7} {:>6} lossless: {} bytes with contexts, {} plain",
+            s.name(),
+            n,
+            lossless(true)?,
+            lossless(false)?
+        );
     }
     Ok(())
 }

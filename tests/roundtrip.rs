@@ -150,6 +150,16 @@ fn fused_meshes_are_watertight_with_the_right_topology() {
                 }
             }
             let mesh = remesh::remesh(65, &fused, Some(&sb.fuse_map()));
+            let mut keys = std::collections::HashSet::new();
+            for t in &mesh.triangles {
+                assert!(
+                    t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
+                    "degenerate triangle {t:?}"
+                );
+                let mut k = *t;
+                k.sort_unstable();
+                assert!(keys.insert(k), "duplicate triangle {t:?}");
+            }
             let topo = mesh.topology();
             assert_eq!(topo.bad_edges, 0, "{}: {topo:?}", s.name());
             assert_eq!(topo.boundary_loops as u32, b, "{}: {topo:?}", s.name());
@@ -160,4 +170,80 @@ fn fused_meshes_are_watertight_with_the_right_topology() {
             }
         }
     }
+}
+
+/// The largest jump of the correction that fusing applies (fused − decoded) between the border and the first
+/// interior row or column: averaging alone moves the border and not its neighbours, a step of the full
+/// displacement; diffusion spreads the displacement inward.
+fn border_step(n: usize, fused: &[[f64; 3]], decoded: &[[f64; 3]]) -> f64 {
+    let e = |k: usize| [0, 1, 2].map(|a| fused[k][a] - decoded[k][a]);
+    let jump = |a: usize, b: usize| {
+        (0..3)
+            .map(|c| (e(a)[c] - e(b)[c]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let mut worst = 0.0f64;
+    for t in 1..n - 1 {
+        worst = worst.max(jump(t, n + t)); // top row
+        worst = worst.max(jump(t * n, t * n + 1)); // left column
+        worst = worst.max(jump((n - 1) * n + t, (n - 2) * n + t)); // bottom row
+        worst = worst.max(jump(t * n + n - 1, t * n + n - 2)); // right column
+    }
+    worst
+}
+
+#[test]
+fn diffusion_removes_the_step_next_to_the_cut() {
+    let n = 129;
+    let file = encode_surface(Surface::Torus, n, Rate::Bytes(500), true);
+    let d = decode(&file, &DecodeOptions::default()).unwrap();
+    let sb = d.sideband.as_ref().unwrap();
+    let pos = d.image.positions();
+    let stepped = border_step(n, &fuse::fuse(n, &pos, sb, false), &pos);
+    let diffused = border_step(n, &fuse::fuse(n, &pos, sb, true), &pos);
+    assert!(stepped > 0.0, "lossy decoding must leave mates apart");
+    eprintln!("largest correction step at the border: averaged only {stepped:.3e}, diffused {diffused:.3e}");
+    assert!(
+        diffused < 0.5 * stepped,
+        "diffusion must smooth the border: {diffused} vs {stepped}"
+    );
+}
+
+#[test]
+fn normal_maps_travel_with_the_geometry() {
+    let s = Surface::Sphere;
+    let (image, sideband) = s.geometry_image(65).unwrap();
+    let nm = s.normal_map(128, 8).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        normal_map: Some(&nm),
+        ..EncodeInput::new(&image)
+    };
+    let lossless = encode(
+        &input,
+        &EncodeOptions {
+            rate: Rate::Lossless,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let d = decode(&lossless, &DecodeOptions::default()).unwrap();
+    assert_eq!(d.normal_map.as_ref(), Some(&nm));
+    assert_eq!(d.image.grid, image.grid);
+    let lossy = encode(
+        &input,
+        &EncodeOptions {
+            rate: Rate::Bytes(4000),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(lossy.len() <= 4000 && lossy.len() >= 3960);
+    let d = decode(&lossy, &DecodeOptions::default()).unwrap();
+    let npsnr = image_psnr(&nm, d.normal_map.as_ref().unwrap());
+    assert!(npsnr > 30.0, "normal map PSNR {npsnr}");
+    // A cut inside the normal map leaves the geometry whole.
+    let geo_only = decode(&lossy[..lossy.len() - 200], &DecodeOptions::default()).unwrap();
+    assert_eq!(geo_only.image.grid, d.image.grid);
 }

@@ -11,7 +11,11 @@ pub struct BitModel {
 
 impl Default for BitModel {
     fn default() -> Self {
-        BitModel { fast: 1 << 30, slow: 1 << 30, count: 0 }
+        BitModel {
+            fast: 1 << 30,
+            slow: 1 << 30,
+            count: 0,
+        }
     }
 }
 

@@ -1,0 +1,61 @@
+//! Property tests of the coder on arbitrary small images of any size n ≥ 2 (not only 2^k + 1): lossless is exact,
+//! a budget is never exceeded, and a prefix never decodes to more than the whole.
+
+use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::coder::CoderOptions;
+use gimcodec::image::{image_psnr, Frame, GeometryImage, SampleGrid};
+use proptest::prelude::*;
+
+fn arb_image() -> impl Strategy<Value = GeometryImage> {
+    (2usize..24, 1u8..=12, any::<bool>()).prop_flat_map(|(n, bits, smooth)| {
+        let max = (1u32 << bits) - 1;
+        prop::collection::vec(prop::array::uniform3(0..=max as u16), n * n).prop_map(
+            move |mut samples| {
+                if smooth {
+                    // Smooth ramps plus a little noise, like a geometry image.
+                    for (k, s) in samples.iter_mut().enumerate() {
+                        let (i, j) = ((k % n) as u32, (k / n) as u32);
+                        for c in 0..3 {
+                            let ramp = (i * (c as u32 + 1) * 37 + j * 53) % (max + 1);
+                            s[c] = ((ramp + u32::from(s[c]) / 64).min(max)) as u16;
+                        }
+                    }
+                }
+                GeometryImage {
+                    grid: SampleGrid::new(n, bits, samples).unwrap(),
+                    frame: Frame {
+                        origin: [0.0; 3],
+                        scale: 1.0,
+                    },
+                }
+            },
+        )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn lossless_round_trip_is_exact(image in arb_image(), contexts in any::<bool>()) {
+        let opts = EncodeOptions {
+            rate: Rate::Lossless,
+            coder: CoderOptions { contexts, ..Default::default() },
+            ..Default::default()
+        };
+        let bytes = encode(&EncodeInput::new(&image), &opts).unwrap();
+        let d = decode(&bytes, &DecodeOptions { strict: true, ..Default::default() }).unwrap();
+        prop_assert_eq!(&d.image.grid, &image.grid);
+    }
+
+    #[test]
+    fn budgets_hold_and_prefixes_degrade_gracefully(image in arb_image(), budget in 120usize..1500) {
+        let opts = EncodeOptions { rate: Rate::Bytes(budget), ..Default::default() };
+        let bytes = encode(&EncodeInput::new(&image), &opts).unwrap();
+        prop_assert!(bytes.len() <= budget);
+        let full = decode(&bytes, &DecodeOptions::default()).unwrap();
+        let half = decode(&bytes[..bytes.len() * 2 / 3], &DecodeOptions::default()).unwrap();
+        prop_assert!(half.stats.decisions <= full.stats.decisions);
+        let _ = image_psnr(&image.grid, &half.image.grid);
+    }
+}
