@@ -23,7 +23,7 @@ impl ContextLayout {
         let s_base = a_base + nbands * 3 * 2;
         let (s_len, sign_len, r_len) = if contexts {
             (
-                (levels + 1) * 3 * 2 * 3 * 9,
+                (levels + 1) * 3 * 3 * 3 * 9,
                 3 * 3 * 3 * 3,
                 (levels + 1) * 3 * 3,
             )
@@ -63,7 +63,7 @@ impl ContextLayout {
             return self.plain(self.s_base, band, c, plane);
         }
         let kappa = n.class();
-        self.s_base + (((n.level * 3 + c) * 2 + usize::from(n.parent)) * 3 + n.cross) * 9 + kappa
+        self.s_base + (((n.level * 3 + c) * 3 + n.parent) * 3 + n.cross) * 9 + kappa
     }
 
     #[inline]
@@ -106,7 +106,8 @@ pub struct Neighbourhood {
     pub h: u8,
     pub v: u8,
     pub d: u8,
-    pub parent: bool,
+    /// 0: parent not significant; 1: significant, below 4× the current threshold; 2: above.
+    pub parent: usize,
     pub cross: usize,
     pub cross_sign: usize,
     pub sign_h: i8,

@@ -222,7 +222,7 @@ fn scan<D: Decisions>(
                             continue;
                         }
                         let nb = if layout.contexts {
-                            neighbourhood(base_nb, coefs, c, idx, pidx, n, x, y, band)
+                            neighbourhood(base_nb, coefs, c, idx, pidx, n, x, y, band, plane)
                         } else {
                             base_nb
                         };
@@ -271,6 +271,7 @@ fn neighbourhood(
     x: usize,
     y: usize,
     band: &Band,
+    plane: usize,
 ) -> Neighbourhood {
     let fl = &coefs[c].flags;
     let left = x > 0;
@@ -320,7 +321,10 @@ fn neighbourhood(
     nb.d = d;
     nb.sign_h = sh.clamp(-1, 1);
     nb.sign_v = sv.clamp(-1, 1);
-    nb.parent = pidx.is_some_and(|p| fl[p] & SIG != 0);
+    nb.parent = match pidx {
+        Some(p) if fl[p] & SIG != 0 => 1 + usize::from(coefs[c].mag[p] >> (plane + 2) != 0),
+        _ => 0,
+    };
     nb.cross = (0..c).filter(|&k| coefs[k].flags[idx] & SIG != 0).count();
     nb.cross_sign = if c == 0 {
         0
