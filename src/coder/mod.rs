@@ -389,6 +389,10 @@ struct DecoderSource<'a> {
     current: Option<(RangeDecoder<'a>, bool)>,
     remaining: u32,
     decoded: u64,
+    /// Index of the current segment.
+    index: usize,
+    /// A complete segment that needed bytes past its end: corrupt (the encoder's flush makes this impossible).
+    overrun: Option<usize>,
 }
 
 impl DecoderSource<'_> {
@@ -404,9 +408,13 @@ impl Decisions for DecoderSource<'_> {
             let s = self.segments.next()?;
             self.current = Some((RangeDecoder::new(s.payload), s.complete));
             self.remaining = s.decisions;
+            self.index += usize::from(self.decoded > 0);
         }
         let (dec, complete) = self.current.as_mut()?;
-        if !*complete && !dec.all_bytes_real() {
+        if !dec.all_bytes_real() {
+            if *complete {
+                self.overrun = Some(self.index);
+            }
             self.remaining = 0;
             self.segments = [].iter();
             return None;
@@ -558,6 +566,8 @@ pub fn decode_grid(
         current: None,
         remaining: 0,
         decoded: 0,
+        index: 0,
+        overrun: None,
     };
     let complete = scan(
         n,
@@ -570,6 +580,9 @@ pub fn decode_grid(
         &mut source,
     )
     .is_some();
+    if let Some(k) = source.overrun {
+        return Err(FormatError::Stream(format!("segment {k} claims more decisions than its bytes hold")).into());
+    }
     if complete && source.leftover() {
         return Err(FormatError::Stream(
             "the segments hold more decisions than the scan has".into(),
