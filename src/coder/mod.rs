@@ -581,7 +581,10 @@ pub fn decode_grid(
     )
     .is_some();
     if let Some(k) = source.overrun {
-        return Err(FormatError::Stream(format!("segment {k} claims more decisions than its bytes hold")).into());
+        return Err(FormatError::Stream(format!(
+            "segment {k} claims more decisions than its bytes hold"
+        ))
+        .into());
     }
     if complete && source.leftover() {
         return Err(FormatError::Stream(

@@ -106,12 +106,19 @@ pub fn run(out: &Path) -> Result<()> {
         }
     }
     bar.finish_and_clear();
-    println!(
+    outln!(
         "{:<7} {:>4} {:>9} {:>8} {:>10} {:>14} {:>8} {:>14}",
-        "surface", "n", "rate", "bytes", "bits/samp", "PSNR contexts", "bytes", "PSNR plain"
+        "surface",
+        "n",
+        "rate",
+        "bytes",
+        "bits/samp",
+        "PSNR contexts",
+        "bytes",
+        "PSNR plain"
     );
     for (name, n, label, (b1, p1), (b0, p0)) in rows {
-        println!(
+        outln!(
             "{:<7} {:>4} {:>9} {:>8} {:>10.4} {:>14} {:>8} {:>14}",
             name,
             n,
@@ -123,7 +130,7 @@ pub fn run(out: &Path) -> Result<()> {
             fmt_db(p0)
         );
     }
-    println!(
+    outln!(
         "\nimage-domain PSNR = 20·log10(4095 / rms sample error); files in {}",
         out.display()
     );

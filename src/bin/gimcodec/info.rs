@@ -127,10 +127,10 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         let warnings: Vec<String> = f.warnings.iter().map(|w| json_str(w)).collect();
         let _ = writeln!(o, "  \"warnings\": [{}]", warnings.join(", "));
         o.push('}');
-        println!("{o}");
+        outln!("{o}");
         return Ok(());
     }
-    println!(
+    outln!(
         "{}: .gim version {}{}",
         path.display(),
         h.version,
@@ -140,23 +140,24 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             ""
         }
     );
-    println!(
+    outln!(
         "  size          {} bytes, {:.4} bits per grid sample",
         bytes.len(),
         bps
     );
-    println!(
+    outln!(
         "  grid          {0}×{0}, {1} bits × 3 channels (x, y, z)",
-        s.n, s.bit_depth
+        s.n,
+        s.bit_depth
     );
-    println!(
+    outln!(
         "  transform     {}, {} levels, low band {}×{}",
         s.filter.name(),
         s.levels,
         gimcodec::wavelet::low_size(s.n, s.levels),
         gimcodec::wavelet::low_size(s.n, s.levels)
     );
-    println!(
+    outln!(
         "  coder         {} bit planes, step {}, reconstruction offset {}, {}",
         s.planes,
         s.step,
@@ -167,33 +168,36 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             "plain per-layer models"
         }
     );
-    println!(
+    outln!(
         "  frame         origin ({}, {}, {}), scale {} per step",
-        h.frame.origin[0], h.frame.origin[1], h.frame.origin[2], h.frame.scale
+        h.frame.origin[0],
+        h.frame.origin[1],
+        h.frame.origin[2],
+        h.frame.scale
     );
     match &f.sideband {
         Some(sb) => {
             let lens: Vec<String> = sb.paths().iter().map(|p| p.len.to_string()).collect();
-            println!(
+            outln!(
                 "  sideband      {} ({} bytes)",
                 sb.label_string(),
                 side_bytes
             );
-            println!(
+            outln!(
                 "                lengths {} from border position {}",
                 lens.join(" "),
                 sb.start()
             );
         }
-        None => println!("  sideband      none (the cut cannot be fused)"),
+        None => outln!("  sideband      none (the cut cannot be fused)"),
     }
-    println!(
+    outln!(
         "  geometry      {} bytes in {} segments",
         geo_bytes,
         f.geometry.len()
     );
     if let Some((p, segs)) = &f.normal {
-        println!(
+        outln!(
             "  normal map    {0}×{0}, {1} bits, {2} bytes in {3} segments",
             p.n,
             p.bit_depth,
@@ -202,11 +206,11 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         );
     }
     for (k, v) in &f.metadata {
-        println!("  meta          {k} = {v}");
+        outln!("  meta          {k} = {v}");
     }
-    println!("  chunks");
+    outln!("  chunks");
     for c in &f.chunks {
-        println!(
+        outln!(
             "    {:>8}  {}  {:>8} bytes{}{}",
             c.offset,
             c.ty,
@@ -220,7 +224,7 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         );
     }
     for w in &f.warnings {
-        println!("  warning       {w}");
+        outln!("  warning       {w}");
     }
     Ok(())
 }

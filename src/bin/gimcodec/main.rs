@@ -1,5 +1,11 @@
 //! `gimcodec`: encode, decode and inspect `.gim` geometry images, and run the built-in demo.
 
+/// `println!` that ends the program quietly when stdout is closed (`gimcodec info x.gim | head`) instead of
+/// panicking.
+macro_rules! outln {
+    ($($t:tt)*) => { $crate::output::stdout_line(format_args!($($t)*)) };
+}
+
 mod demo;
 mod info;
 mod output;

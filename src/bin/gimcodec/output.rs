@@ -69,3 +69,16 @@ pub fn extension(path: &Path, accepted: &[&str]) -> Result<String> {
 pub fn read_input(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))
 }
+
+/// Writes one line to stdout; a closed pipe ends the program with success, as it does for other Unix tools.
+pub fn stdout_line(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{args}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("gimcodec: error: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
