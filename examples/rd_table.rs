@@ -66,10 +66,20 @@ fn main() -> gimcodec::Result<()> {
     }
     // How close `--bytes` lands to its budget, over a sweep of budgets on the sphere.
     let (image, sideband) = Surface::Sphere.geometry_image(n)?;
-    let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        ..EncodeInput::new(&image)
+    };
     let (mut worst_gap, mut worst_ratio, mut count) = (0usize, 1.0f64, 0);
     for budget in (200..30_000).step_by(373) {
-        let len = encode(&input, &EncodeOptions { rate: Rate::Bytes(budget), ..Default::default() })?.len();
+        let len = encode(
+            &input,
+            &EncodeOptions {
+                rate: Rate::Bytes(budget),
+                ..Default::default()
+            },
+        )?
+        .len();
         assert!(len <= budget);
         worst_gap = worst_gap.max(budget - len);
         worst_ratio = worst_ratio.min(len as f64 / budget as f64);

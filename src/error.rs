@@ -75,6 +75,9 @@ pub enum Error {
     Parameter(String),
     /// The input is valid but larger than the configured limits allow.
     LimitsExceeded(String),
+    /// An input mesh is malformed or not a connected orientable 2-manifold.
+    #[cfg(feature = "convert")]
+    Mesh(crate::mesh::MeshError),
 }
 
 impl fmt::Display for Error {
@@ -84,6 +87,8 @@ impl fmt::Display for Error {
             Error::Format(e) => e.fmt(f),
             Error::Parameter(s) => write!(f, "invalid parameter: {s}"),
             Error::LimitsExceeded(s) => write!(f, "limit exceeded: {s}"),
+            #[cfg(feature = "convert")]
+            Error::Mesh(e) => e.fmt(f),
         }
     }
 }

@@ -40,6 +40,8 @@ pub mod entropy;
 pub mod error;
 pub mod fuse;
 pub mod image;
+#[cfg(feature = "convert")]
+pub mod mesh;
 pub mod mesh_io;
 pub mod remesh;
 pub mod sideband;

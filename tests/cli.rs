@@ -180,3 +180,37 @@ fn bad_input_fails_cleanly_without_output() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left behind");
 }
+
+#[test]
+fn check_reports_topology_and_refuses_non_manifold_meshes() {
+    let off = tmp("tetra.off");
+    std::fs::write(
+        &off,
+        "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+    )
+    .unwrap();
+    let o = gim(&["check", s(&off)]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("4 faces") && text.contains("genus 0") && text.contains("0 boundary loops"),
+        "{text}"
+    );
+    let cow = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/bad/cow.obj");
+    if cow.exists() {
+        let e = fails_cleanly(&gim(&["check", s(&cow)]));
+        assert!(
+            e.contains("vertex-manifold") && e.contains("first: vertex"),
+            "{e}"
+        );
+    } else {
+        eprintln!("notice: ../shared/corpus is absent; skipping the cow check");
+    }
+    let broken = tmp("broken.ply");
+    std::fs::write(
+        &broken,
+        "ply\nformat ascii 1.0\nelement vertex 99999999\nend_header\n",
+    )
+    .unwrap();
+    fails_cleanly(&gim(&["check", s(&broken)]));
+}

@@ -51,6 +51,14 @@ enum Command {
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
     },
+    /// Read a triangle mesh (.obj, .ply, .off, .stl), clean it and check that a geometry image can represent it:
+    /// one connected, orientable 2-manifold. Prints faces, genus, boundary loops and what cleaning did.
+    Check {
+        mesh: PathBuf,
+        /// Keep the largest connected component instead of failing on several.
+        #[arg(long)]
+        largest_component: bool,
+    },
     /// Write a built-in analytic surface (torus, sphere, tube) as a lossless .gim, an .exr or a .png.
     Generate {
         /// torus, sphere or tube.
@@ -133,6 +141,10 @@ fn main() {
             output,
             normal_map,
         } => cmd_generate(&surface, size, &output, normal_map),
+        Command::Check {
+            mesh,
+            largest_component,
+        } => cmd_check(&mesh, largest_component),
     };
     if let Err(e) = result {
         let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
@@ -395,6 +407,43 @@ fn cmd_generate(surface: &str, n: usize, output: &Path, normal_map: Option<usize
         s.name(),
         sideband.label_string(),
         bytes.len()
+    );
+    Ok(())
+}
+
+fn cmd_check(path: &Path, largest_component: bool) -> Result<()> {
+    let start = std::time::Instant::now();
+    let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
+    let (mesh, r) = gimcodec::mesh::clean(&raw);
+    let v = gimcodec::mesh::validate(&mesh, largest_component)
+        .with_context(|| format!("checking {}", path.display()))?;
+    outln!(
+        "{}: {} faces, {} vertices, {} edges, genus {}, {} boundary loops, Euler characteristic {}",
+        path.display(),
+        v.faces,
+        v.vertices,
+        v.edges,
+        v.genus,
+        v.boundary_loops,
+        v.euler
+    );
+    outln!(
+        "  cleaning: {} welded, {} unreferenced and {} degenerate dropped, {} duplicate faces dropped, {} zero-area faces kept",
+        r.welded,
+        r.unreferenced,
+        r.degenerate,
+        r.duplicate,
+        r.zero_area
+    );
+    outln!(
+        "  orientation: {} faces flipped{}; {:.2} s",
+        v.flipped_faces,
+        if v.dropped_faces > 0 {
+            format!("; {} faces of smaller components dropped", v.dropped_faces)
+        } else {
+            String::new()
+        },
+        start.elapsed().as_secs_f64()
     );
     Ok(())
 }

@@ -1,0 +1,623 @@
+//! Mesh file readers. Faces are indexed by position only (texture seams in an OBJ must not become boundaries);
+//! polygons are split into fans. Every count in a header is checked against the bytes that follow before anything
+//! is allocated.
+
+use super::{MeshError, TriMesh};
+use std::path::Path;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshFormat {
+    Obj,
+    Ply,
+    Off,
+    Stl,
+}
+
+impl MeshFormat {
+    pub fn from_path(path: &Path) -> Option<MeshFormat> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "obj" => Some(MeshFormat::Obj),
+            "ply" => Some(MeshFormat::Ply),
+            "off" => Some(MeshFormat::Off),
+            "stl" => Some(MeshFormat::Stl),
+            _ => None,
+        }
+    }
+}
+
+/// Reads a mesh file, choosing the reader by extension.
+pub fn load(path: &Path) -> crate::Result<TriMesh> {
+    let format = MeshFormat::from_path(path).ok_or_else(|| {
+        crate::Error::Parameter(format!(
+            "{}: not a mesh file (use .obj, .ply, .off or .stl)",
+            path.display()
+        ))
+    })?;
+    let bytes = std::fs::read(path)?;
+    Ok(read_mesh(&bytes, format)?)
+}
+
+pub fn read_mesh(bytes: &[u8], format: MeshFormat) -> Result<TriMesh, MeshError> {
+    match format {
+        MeshFormat::Obj => read_obj(bytes),
+        MeshFormat::Ply => read_ply(bytes),
+        MeshFormat::Off => read_off(bytes),
+        MeshFormat::Stl => read_stl(bytes),
+    }
+}
+
+fn parse_err(format: &'static str, at: impl Into<String>, msg: impl Into<String>) -> MeshError {
+    MeshError::Parse {
+        format,
+        at: at.into(),
+        msg: msg.into(),
+    }
+}
+
+/// Appends a polygon as a fan of triangles, checking its indices.
+fn push_polygon(
+    out: &mut Vec<[u32; 3]>,
+    poly: &[u32],
+    nverts: usize,
+    format: &'static str,
+    at: &dyn Fn() -> String,
+) -> Result<(), MeshError> {
+    if poly.len() < 3 {
+        return Err(parse_err(
+            format,
+            at(),
+            format!("a face with {} vertices", poly.len()),
+        ));
+    }
+    if let Some(&bad) = poly.iter().find(|&&v| v as usize >= nverts) {
+        return Err(parse_err(
+            format,
+            at(),
+            format!("vertex index {bad} but the file has {nverts} vertices"),
+        ));
+    }
+    for k in 1..poly.len() - 1 {
+        out.push([poly[0], poly[k], poly[k + 1]]);
+    }
+    Ok(())
+}
+
+fn read_obj(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ..Default::default()
+    };
+    let mut reader = std::io::BufReader::new(bytes);
+    let (models, _) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+            .map_err(|e| parse_err("OBJ", "somewhere", e.to_string()))?;
+    let mut mesh = TriMesh::default();
+    for m in models {
+        let base = mesh.positions.len() as u32;
+        let nverts = m.mesh.positions.len() / 3;
+        mesh.positions.extend(
+            m.mesh
+                .positions
+                .chunks_exact(3)
+                .map(|p| [p[0], p[1], p[2]].map(f64::from)),
+        );
+        for (k, t) in m.mesh.indices.chunks_exact(3).enumerate() {
+            push_polygon(&mut mesh.triangles, t, nverts, "OBJ", &|| {
+                format!("face {k} of object {:?}", m.name)
+            })?;
+            let last = mesh.triangles.len() - 1;
+            mesh.triangles[last] = mesh.triangles[last].map(|v| v + base);
+        }
+    }
+    Ok(mesh)
+}
+
+/// Whitespace-separated tokens of a text format, skipping `#` comments, with line numbers for errors.
+struct Tokens<'a> {
+    lines: std::iter::Enumerate<std::str::Lines<'a>>,
+    current: std::str::SplitWhitespace<'a>,
+    line: usize,
+}
+
+impl<'a> Tokens<'a> {
+    fn new(text: &'a str) -> Self {
+        Tokens {
+            lines: text.lines().enumerate(),
+            current: "".split_whitespace(),
+            line: 0,
+        }
+    }
+
+    fn next(&mut self) -> Option<&'a str> {
+        loop {
+            if let Some(t) = self.current.next() {
+                return Some(t);
+            }
+            let (k, l) = self.lines.next()?;
+            self.line = k + 1;
+            self.current = l.split('#').next().unwrap_or("").split_whitespace();
+        }
+    }
+
+    fn parse<T: std::str::FromStr>(
+        &mut self,
+        format: &'static str,
+        what: &str,
+    ) -> Result<T, MeshError> {
+        let line = self.line;
+        let t = self.next().ok_or_else(|| {
+            parse_err(
+                format,
+                format!("line {line}"),
+                format!("file ends before {what}"),
+            )
+        })?;
+        t.parse().map_err(|_| {
+            parse_err(
+                format,
+                format!("line {}", self.line),
+                format!("{what}: {t:?} is not a number"),
+            )
+        })
+    }
+}
+
+fn read_off(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| parse_err("OFF", format!("byte {}", e.valid_up_to()), "not text"))?;
+    let mut t = Tokens::new(text);
+    let magic = t
+        .next()
+        .ok_or_else(|| parse_err("OFF", "line 1", "empty file"))?;
+    if !magic.ends_with("OFF") {
+        return Err(parse_err(
+            "OFF",
+            "line 1",
+            format!("expected OFF, found {magic:?}"),
+        ));
+    }
+    let nv: usize = t.parse("OFF", "the vertex count")?;
+    let nf: usize = t.parse("OFF", "the face count")?;
+    let _ne: usize = t.parse("OFF", "the edge count")?;
+    // Each vertex takes at least 6 bytes of text ("0 0 0\n"), each face at least 8.
+    if nv.saturating_mul(6) > bytes.len() || nf.saturating_mul(8) > bytes.len() {
+        return Err(MeshError::TooLarge(format!(
+            "the header claims {nv} vertices and {nf} faces in {} bytes",
+            bytes.len()
+        )));
+    }
+    let mut mesh = TriMesh {
+        positions: Vec::with_capacity(nv),
+        triangles: Vec::with_capacity(nf),
+    };
+    for _ in 0..nv {
+        let p = [
+            t.parse("OFF", "x")?,
+            t.parse("OFF", "y")?,
+            t.parse("OFF", "z")?,
+        ];
+        mesh.positions.push(p);
+        // Colour or normal columns after x y z are not read: OFF puts one vertex per line.
+        t.current = "".split_whitespace();
+    }
+    let mut poly = Vec::new();
+    for f in 0..nf {
+        let k: usize = t.parse("OFF", "a face's vertex count")?;
+        if k > nv.max(3) {
+            return Err(parse_err(
+                "OFF",
+                format!("line {}", t.line),
+                format!("a face with {k} vertices"),
+            ));
+        }
+        poly.clear();
+        for _ in 0..k {
+            poly.push(t.parse::<u32>("OFF", "a vertex index")?);
+        }
+        t.current = "".split_whitespace();
+        let line = t.line;
+        push_polygon(&mut mesh.triangles, &poly, nv, "OFF", &|| {
+            format!("line {line} (face {f})")
+        })?;
+    }
+    Ok(mesh)
+}
+
+fn read_stl(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let binary_count = bytes
+        .get(80..84)
+        .map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes")) as usize);
+    let is_binary = binary_count
+        .is_some_and(|n| n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()));
+    let mut mesh = TriMesh::default();
+    if is_binary {
+        let n = binary_count.unwrap_or(0);
+        mesh.positions.reserve(3 * n);
+        for k in 0..n {
+            let rec = &bytes[84 + 50 * k..84 + 50 * (k + 1)];
+            for v in 0..3 {
+                let at = 12 + 12 * v;
+                let p = [0, 1, 2].map(|a| {
+                    f64::from(f32::from_le_bytes(
+                        rec[at + 4 * a..at + 4 * a + 4].try_into().expect("4 bytes"),
+                    ))
+                });
+                mesh.positions.push(p);
+            }
+            let b = 3 * k as u32;
+            mesh.triangles.push([b, b + 1, b + 2]);
+        }
+        return Ok(mesh);
+    }
+    let text = std::str::from_utf8(bytes).map_err(|_| {
+        parse_err(
+            "STL",
+            "start",
+            "neither binary STL (size does not match its triangle count) nor text",
+        )
+    })?;
+    let mut t = Tokens::new(text);
+    if t.next() != Some("solid") {
+        return Err(parse_err(
+            "STL",
+            "line 1",
+            "ASCII STL must start with \"solid\"",
+        ));
+    }
+    while let Some(tok) = t.next() {
+        if tok == "vertex" {
+            let p = [
+                t.parse("STL", "x")?,
+                t.parse("STL", "y")?,
+                t.parse("STL", "z")?,
+            ];
+            mesh.positions.push(p);
+        } else if tok == "endfacet" {
+            let n = mesh.positions.len();
+            if n % 3 != 0 || n == 0 {
+                return Err(parse_err(
+                    "STL",
+                    format!("line {}", t.line),
+                    "a facet without exactly three vertices",
+                ));
+            }
+            let b = (n - 3) as u32;
+            if mesh.triangles.len() * 3 != n - 3 {
+                return Err(parse_err(
+                    "STL",
+                    format!("line {}", t.line),
+                    "a facet without exactly three vertices",
+                ));
+            }
+            mesh.triangles.push([b, b + 1, b + 2]);
+        }
+    }
+    Ok(mesh)
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Scalar> {
+        Some(match s {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+}
+
+struct Property {
+    name: String,
+    /// `Some(count type)` for a list property.
+    list: Option<Scalar>,
+    ty: Scalar,
+}
+
+struct Element {
+    name: String,
+    count: usize,
+    props: Vec<Property>,
+}
+
+/// Reads values of one PLY body, ASCII or binary.
+struct PlyBody<'a> {
+    data: &'a [u8],
+    pos: usize,
+    mode: u8, // 0 ascii, 1 little endian, 2 big endian
+    tokens: Option<Tokens<'a>>,
+}
+
+impl PlyBody<'_> {
+    fn value(&mut self, ty: Scalar) -> Result<f64, MeshError> {
+        if self.mode == 0 {
+            let t = self.tokens.as_mut().expect("ascii body has tokens");
+            return t.parse("PLY", "a value");
+        }
+        let n = ty.size();
+        let b = self.data.get(self.pos..self.pos + n).ok_or_else(|| {
+            parse_err(
+                "PLY",
+                format!("byte {}", self.pos),
+                "the file ends inside the data",
+            )
+        })?;
+        self.pos += n;
+        let mut a = [0u8; 8];
+        a[..n].copy_from_slice(b);
+        if self.mode == 2 {
+            a[..n].reverse();
+        }
+        Ok(match ty {
+            Scalar::I8 => f64::from(a[0] as i8),
+            Scalar::U8 => f64::from(a[0]),
+            Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
+            Scalar::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
+            Scalar::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            Scalar::F64 => f64::from_le_bytes(a),
+        })
+    }
+}
+
+fn read_ply(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let end = bytes
+        .windows(10)
+        .position(|w| w == b"end_header")
+        .ok_or_else(|| parse_err("PLY", "header", "no end_header line"))?;
+    let header = std::str::from_utf8(&bytes[..end])
+        .map_err(|_| parse_err("PLY", "header", "the header is not text"))?;
+    let mut body_start = end + 10;
+    while body_start < bytes.len() && bytes[body_start] != b'\n' {
+        body_start += 1;
+    }
+    body_start += 1;
+    let mut lines = header.lines();
+    if lines.next().map(str::trim) != Some("ply") {
+        return Err(parse_err(
+            "PLY",
+            "line 1",
+            "the file does not start with \"ply\"",
+        ));
+    }
+    let mut mode = None;
+    let mut elements: Vec<Element> = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let at = || format!("header line {}", k + 2);
+        let w: Vec<&str> = line.split_whitespace().collect();
+        match w.as_slice() {
+            ["format", f, _] => {
+                mode = Some(match *f {
+                    "ascii" => 0,
+                    "binary_little_endian" => 1,
+                    "binary_big_endian" => 2,
+                    _ => return Err(parse_err("PLY", at(), format!("unknown format {f}"))),
+                })
+            }
+            ["element", name, count] => {
+                let count = count
+                    .parse()
+                    .map_err(|_| parse_err("PLY", at(), format!("bad count {count}")))?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    props: Vec::new(),
+                });
+            }
+            ["property", "list", ct, ty, name] => {
+                let (ct, ty) = (Scalar::parse(ct), Scalar::parse(ty));
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| parse_err("PLY", at(), "property before any element"))?;
+                match (ct, ty) {
+                    (Some(ct), Some(ty)) => el.props.push(Property {
+                        name: name.to_string(),
+                        list: Some(ct),
+                        ty,
+                    }),
+                    _ => return Err(parse_err("PLY", at(), "unknown property type")),
+                }
+            }
+            ["property", ty, name] => {
+                let ty = Scalar::parse(ty)
+                    .ok_or_else(|| parse_err("PLY", at(), format!("unknown type {ty}")))?;
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| parse_err("PLY", at(), "property before any element"))?;
+                el.props.push(Property {
+                    name: name.to_string(),
+                    list: None,
+                    ty,
+                });
+            }
+            ["comment", ..] | ["obj_info", ..] | [] => {}
+            _ => {
+                return Err(parse_err(
+                    "PLY",
+                    at(),
+                    format!("unexpected header line {line:?}"),
+                ))
+            }
+        }
+    }
+    let mode = mode.ok_or_else(|| parse_err("PLY", "header", "no format line"))?;
+    let body = &bytes[body_start.min(bytes.len())..];
+    // Every element record takes at least one byte (binary) or two (text): refuse absurd counts up front.
+    let total: usize = elements
+        .iter()
+        .map(|e| e.count)
+        .fold(0usize, |a, b| a.saturating_add(b));
+    if total > body.len() {
+        return Err(MeshError::TooLarge(format!(
+            "the header claims {total} records in {} bytes",
+            body.len()
+        )));
+    }
+    let tokens = if mode == 0 {
+        Some(Tokens::new(std::str::from_utf8(body).map_err(|_| {
+            parse_err("PLY", "body", "ASCII body is not text")
+        })?))
+    } else {
+        None
+    };
+    let mut r = PlyBody {
+        data: body,
+        pos: 0,
+        mode,
+        tokens,
+    };
+    let mut mesh = TriMesh::default();
+    let mut nverts = 0;
+    let mut poly = Vec::new();
+    for el in &elements {
+        let is_vertex = el.name == "vertex";
+        let is_face = el.name == "face";
+        let xyz: Vec<Option<usize>> = ["x", "y", "z"]
+            .iter()
+            .map(|n| el.props.iter().position(|p| &p.name == n))
+            .collect();
+        if is_vertex && xyz.iter().any(Option::is_none) {
+            return Err(parse_err(
+                "PLY",
+                "header",
+                "the vertex element lacks x, y or z",
+            ));
+        }
+        if is_vertex {
+            nverts = el.count;
+            mesh.positions.reserve(el.count);
+        }
+        for rec in 0..el.count {
+            let mut p = [0.0; 3];
+            for (k, prop) in el.props.iter().enumerate() {
+                match prop.list {
+                    Some(ct) => {
+                        let len = r.value(ct)?;
+                        if !(0.0..=1e6).contains(&len) {
+                            return Err(parse_err(
+                                "PLY",
+                                format!("{} {rec}", el.name),
+                                format!("list length {len}"),
+                            ));
+                        }
+                        let wanted = is_face
+                            && (prop.name == "vertex_indices" || prop.name == "vertex_index");
+                        poly.clear();
+                        for _ in 0..len as usize {
+                            let v = r.value(prop.ty)?;
+                            if wanted {
+                                if !(0.0..4.0e9).contains(&v) {
+                                    return Err(parse_err(
+                                        "PLY",
+                                        format!("face {rec}"),
+                                        format!("vertex index {v}"),
+                                    ));
+                                }
+                                poly.push(v as u32);
+                            }
+                        }
+                        if wanted {
+                            push_polygon(&mut mesh.triangles, &poly, nverts, "PLY", &|| {
+                                format!("face {rec}")
+                            })?;
+                        }
+                    }
+                    None => {
+                        let v = r.value(prop.ty)?;
+                        if is_vertex {
+                            if let Some(a) = xyz.iter().position(|&i| i == Some(k)) {
+                                p[a] = v;
+                            }
+                        }
+                    }
+                }
+            }
+            if is_vertex {
+                mesh.positions.push(p);
+            }
+            if mode == 0 {
+                // One record per line: skip anything past the properties we know.
+                if let Some(t) = r.tokens.as_mut() {
+                    t.current = "".split_whitespace();
+                }
+            }
+        }
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_every_format_of_a_tetrahedron() {
+        let off = b"OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+        let m = read_mesh(off, MeshFormat::Off).unwrap();
+        assert_eq!((m.positions.len(), m.triangles.len()), (4, 4));
+        let ply = b"ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
+        let m = read_mesh(ply, MeshFormat::Ply).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n";
+        let m = read_mesh(obj, MeshFormat::Obj).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        let stl = b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+        let m = read_mesh(stl, MeshFormat::Stl).unwrap();
+        assert_eq!(m.triangles.len(), 1);
+        let mut bin = vec![0u8; 80];
+        bin.extend_from_slice(&1u32.to_le_bytes());
+        bin.extend_from_slice(&[0u8; 12]);
+        for v in [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.]] {
+            for c in v {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        bin.extend_from_slice(&[0, 0]);
+        assert_eq!(
+            read_mesh(&bin, MeshFormat::Stl).unwrap().positions[1],
+            [1.0, 0.0, 0.0]
+        );
+    }
+
+    #[test]
+    fn bad_files_give_errors() {
+        assert!(read_mesh(b"OFF\n99999999 1 0\n", MeshFormat::Off).is_err());
+        assert!(read_mesh(
+            b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+            MeshFormat::Off
+        )
+        .is_err());
+        assert!(read_mesh(b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nend_header\n", MeshFormat::Ply).is_err());
+        assert!(read_mesh(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2\n", MeshFormat::Ply).is_err());
+        assert!(read_mesh(b"\xff\xfe", MeshFormat::Off).is_err());
+        assert!(read_mesh(b"v 0 0 0\nf 1 2 3\n", MeshFormat::Obj).is_err());
+        assert!(read_mesh(b"solid\nvertex 1 2\n", MeshFormat::Stl).is_err());
+    }
+}

@@ -1,0 +1,62 @@
+//! The real test meshes of ../shared/corpus: each imports, cleans and validates with the topology its README
+//! states; the non-manifold cow is refused with an error naming the pinched vertex. Skips with a notice when the
+//! corpus is absent (CI always has it).
+
+#![cfg(feature = "convert")]
+
+use gimcodec::mesh::{clean, load, validate, MeshError};
+use std::path::{Path, PathBuf};
+
+fn corpus() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("notice: ../shared/corpus is absent; skipping the real-mesh tests");
+        None
+    }
+}
+
+#[test]
+fn corpus_meshes_validate_with_their_stated_topology() {
+    let Some(dir) = corpus() else { return };
+    // file, faces, vertices, genus, boundary loops (from ../shared/corpus/README.md)
+    let table = [
+        ("spot.obj", 5856, 2930, 0, 0),
+        ("fertility.obj", 9000, 4494, 4, 0),
+        ("rocker-arm.obj", 20088, 10044, 1, 0),
+        ("stanford-bunny.obj", 69451, 34834, 0, 5),
+        ("horse.ply", 96966, 48485, 0, 0),
+        ("igea.obj", 268686, 134345, 0, 0),
+    ];
+    for (name, faces, vertices, genus, loops) in table {
+        let t = std::time::Instant::now();
+        let raw = load(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (mesh, report) = clean(&raw);
+        let v = validate(&mesh, false).unwrap_or_else(|e| panic!("{name}: {e}"));
+        eprintln!(
+            "{name}: {report:?}; {} flipped; {:.2} s",
+            v.flipped_faces,
+            t.elapsed().as_secs_f64()
+        );
+        assert_eq!(
+            (v.faces, v.vertices, v.genus, v.boundary_loops as i64),
+            (faces, vertices, genus, loops),
+            "{name}"
+        );
+        assert!(
+            gimcodec::mesh::signed_volume(&v.mesh) > 0.0 || loops > 0,
+            "{name} is not oriented outward"
+        );
+    }
+}
+
+#[test]
+fn the_non_manifold_cow_is_refused_by_name() {
+    let Some(dir) = corpus() else { return };
+    let (mesh, _) = clean(&load(&dir.join("bad/cow.obj")).unwrap());
+    match validate(&mesh, false) {
+        Err(e @ MeshError::NonManifoldVertex { count: 1, .. }) => eprintln!("cow: {e}"),
+        other => panic!("cow must fail as a non-manifold vertex, got {other:?}"),
+    }
+}
