@@ -36,6 +36,8 @@ pub mod analytic;
 pub mod codec;
 pub mod coder;
 pub mod container;
+#[cfg(feature = "convert")]
+pub mod convert;
 pub mod entropy;
 pub mod error;
 pub mod fuse;

@@ -1,0 +1,373 @@
+//! Cutting a mesh open into a disk (paper §3.2): the initial cut from peeling triangles in order of geodesic
+//! distance from a seed, trimmed of dangling trees; shortest paths that augment a cut; and opening a cut into a
+//! disk whose boundary loop is split into cut-paths and their mates.
+
+use super::topo::{dist, Topo, NONE};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+#[derive(Clone, Copy, PartialEq)]
+struct Item(f64, u32);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on distance, ties by index, so the order is deterministic.
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+fn centroid(t: &Topo, f: usize) -> [f64; 3] {
+    let [a, b, c] = t.faces[f].map(|v| t.positions[v as usize]);
+    [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+}
+
+/// The initial cut: every edge not crossed by a geodesic spanning tree of the faces grown from `seed`, with dangling
+/// trees trimmed away (original boundary edges always stay). For a closed genus-0 surface nothing is left, and two
+/// adjacent edges at `seed`'s first vertex are used.
+pub fn initial_cut(t: &Topo, seed: usize) -> Vec<bool> {
+    let nf = t.faces.len();
+    let mut best = vec![f64::INFINITY; nf];
+    let mut done = vec![false; nf];
+    let mut crossed = vec![false; t.edges.len()];
+    let mut via = vec![NONE; nf];
+    best[seed] = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Item(0.0, seed as u32));
+    while let Some(Item(d, f)) = heap.pop() {
+        let f = f as usize;
+        if done[f] {
+            continue;
+        }
+        done[f] = true;
+        if via[f] != NONE {
+            crossed[t.edge_of[via[f] as usize] as usize] = true;
+        }
+        let cf = centroid(t, f);
+        for k in 0..3 {
+            let h = 3 * f + k;
+            let g = t.twin[h];
+            if g == NONE {
+                continue;
+            }
+            let gf = (g / 3) as usize;
+            if done[gf] {
+                continue;
+            }
+            let nd = d + dist(cf, centroid(t, gf));
+            if nd < best[gf] {
+                best[gf] = nd;
+                via[gf] = h as u32;
+                heap.push(Item(nd, gf as u32));
+            }
+        }
+    }
+    let mut cut: Vec<bool> = crossed.iter().map(|c| !c).collect();
+    trim(t, &mut cut);
+    if !cut.iter().any(|&c| c) {
+        let v = t.faces[seed][0];
+        let nb = t.neighbours(v);
+        if nb.len() >= 2 {
+            cut[nb[0].1 as usize] = true;
+            cut[nb[1].1 as usize] = true;
+        }
+    }
+    cut
+}
+
+/// Removes dangling cut edges (an endpoint of cut-valence 1) until none is left; original boundary edges stay.
+pub fn trim(t: &Topo, cut: &mut [bool]) {
+    let mut valence = vec![0u32; t.nv()];
+    for (e, &c) in cut.iter().enumerate() {
+        if c {
+            valence[t.edges[e][0] as usize] += 1;
+            valence[t.edges[e][1] as usize] += 1;
+        }
+    }
+    let mut stack: Vec<u32> = (0..t.nv() as u32)
+        .filter(|&v| valence[v as usize] == 1)
+        .collect();
+    while let Some(v) = stack.pop() {
+        if valence[v as usize] != 1 {
+            continue;
+        }
+        let Some(&(w, e)) = t.neighbours(v).iter().find(|&&(_, e)| cut[e as usize]) else {
+            continue;
+        };
+        if t.on_boundary[e as usize] {
+            continue;
+        }
+        cut[e as usize] = false;
+        valence[v as usize] -= 1;
+        valence[w as usize] -= 1;
+        if valence[w as usize] == 1 {
+            stack.push(w);
+        }
+    }
+}
+
+/// Shortest surface path (along edges) from `from` to any vertex touched by the cut; its edges are returned.
+pub fn path_to_cut(t: &Topo, cut: &[bool], from: u32) -> Vec<u32> {
+    let mut on_cut = vec![false; t.nv()];
+    for (e, &c) in cut.iter().enumerate() {
+        if c {
+            on_cut[t.edges[e][0] as usize] = true;
+            on_cut[t.edges[e][1] as usize] = true;
+        }
+    }
+    if on_cut[from as usize] {
+        return Vec::new();
+    }
+    let mut best = vec![f64::INFINITY; t.nv()];
+    let mut via = vec![NONE; t.nv()];
+    best[from as usize] = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Item(0.0, from));
+    while let Some(Item(d, v)) = heap.pop() {
+        if d > best[v as usize] {
+            continue;
+        }
+        if on_cut[v as usize] {
+            let mut path = Vec::new();
+            let mut u = v;
+            while u != from {
+                let e = via[u as usize];
+                path.push(e);
+                let [a, b] = t.edges[e as usize];
+                u = if a == u { b } else { a };
+            }
+            return path;
+        }
+        for &(w, e) in t.neighbours(v) {
+            let nd = d + t.edge_len(e);
+            if nd < best[w as usize] {
+                best[w as usize] = nd;
+                via[w as usize] = e;
+                heap.push(Item(nd, w));
+            }
+        }
+    }
+    Vec::new()
+}
+
+/// One cut-path on the disk's boundary loop: loop positions `start..=start+len` (mod the loop length).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopPath {
+    pub start: usize,
+    pub len: usize,
+    /// Index of the mate path, or `None` for an original boundary.
+    pub mate: Option<usize>,
+    /// Surface length.
+    pub length: f64,
+}
+
+/// The mesh cut open into a disk.
+#[derive(Debug, Clone)]
+pub struct Disk {
+    pub positions: Vec<[f64; 3]>,
+    /// Original vertex of each disk vertex.
+    pub orig: Vec<u32>,
+    pub faces: Vec<[u32; 3]>,
+    /// The boundary loop, disk vertices in order (interior on the left).
+    pub boundary: Vec<u32>,
+    /// Cut-paths along the loop, in loop order, starting at loop position 0 (a cut-node).
+    pub paths: Vec<LoopPath>,
+}
+
+/// Why a cut does not open the mesh into a disk.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NotADisk(pub String);
+
+/// Opens the mesh along `cut`: disk vertices are the wedges of corners around each vertex between cut edges.
+pub fn open(t: &Topo, cut: &[bool]) -> Result<Disk, NotADisk> {
+    let nf = t.faces.len();
+    let mut parent: Vec<u32> = (0..3 * nf as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            let q = p[p[x as usize] as usize];
+            p[x as usize] = q;
+            x = q;
+        }
+        x
+    }
+    for h in 0..3 * nf as u32 {
+        let g = t.twin[h as usize];
+        if g == NONE || g < h || cut[t.edge_of[h as usize] as usize] {
+            continue;
+        }
+        // h: a→b in face f; g: b→a in face f'. Corner of a in f is h; corner of a in f' is next(g).
+        let next = |x: u32| 3 * (x / 3) + (x % 3 + 1) % 3;
+        for (x, y) in [(h, next(g)), (next(h), g)] {
+            let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
+            if rx != ry {
+                parent[rx.max(ry) as usize] = rx.min(ry);
+            }
+        }
+    }
+    let mut id = vec![NONE; 3 * nf];
+    let mut disk = Disk {
+        positions: Vec::new(),
+        orig: Vec::new(),
+        faces: vec![[0; 3]; nf],
+        boundary: Vec::new(),
+        paths: Vec::new(),
+    };
+    for c in 0..3 * nf as u32 {
+        let r = find(&mut parent, c) as usize;
+        if id[r] == NONE {
+            id[r] = disk.positions.len() as u32;
+            let v = t.faces[(c / 3) as usize][(c % 3) as usize];
+            disk.positions.push(t.positions[v as usize]);
+            disk.orig.push(v);
+        }
+        disk.faces[(c / 3) as usize][(c % 3) as usize] = id[r];
+    }
+    // Boundary half-edges: original boundary or cut edges.
+    let mut out_of: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+    let mut nb = 0;
+    for h in 0..3 * nf as u32 {
+        if t.twin[h as usize] == NONE || cut[t.edge_of[h as usize] as usize] {
+            let f = (h / 3) as usize;
+            let (a, b) = (
+                disk.faces[f][(h % 3) as usize],
+                disk.faces[f][((h + 1) % 3) as usize],
+            );
+            if out_of.insert(a, b).is_some() {
+                return Err(NotADisk(format!(
+                    "disk vertex {a} has two outgoing boundary edges"
+                )));
+            }
+            nb += 1;
+        }
+    }
+    if nb == 0 {
+        return Err(NotADisk("the cut is empty: the surface is closed".into()));
+    }
+    let start = *out_of.keys().min().expect("non-empty");
+    let mut v = start;
+    loop {
+        disk.boundary.push(v);
+        v = *out_of
+            .get(&v)
+            .ok_or_else(|| NotADisk("the boundary does not close".into()))?;
+        if v == start {
+            break;
+        }
+        if disk.boundary.len() > nb {
+            return Err(NotADisk("the boundary loop does not close".into()));
+        }
+    }
+    if disk.boundary.len() != nb {
+        return Err(NotADisk(format!(
+            "the boundary has {} loops, not one",
+            1 + (nb > disk.boundary.len()) as usize
+        )));
+    }
+    let nedges = {
+        let mut e: Vec<(u32, u32)> = disk
+            .faces
+            .iter()
+            .flat_map(|f| (0..3).map(move |k| (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]))))
+            .collect();
+        e.sort_unstable();
+        e.dedup();
+        e.len()
+    };
+    let euler = disk.positions.len() as i64 - nedges as i64 + nf as i64;
+    if euler != 1 {
+        return Err(NotADisk(format!(
+            "the opened mesh has Euler characteristic {euler}, not 1"
+        )));
+    }
+    split_paths(t, cut, &mut disk)?;
+    Ok(disk)
+}
+
+/// Splits the boundary loop at cut-nodes (original vertices whose valence in the cut is not 2) into paths, rotates the
+/// loop so it starts at a cut-node, and pairs each cut-path with its mate.
+fn split_paths(t: &Topo, cut: &[bool], disk: &mut Disk) -> Result<(), NotADisk> {
+    let mut valence = vec![0u32; t.nv()];
+    for (e, &c) in cut.iter().enumerate() {
+        if c || t.on_boundary[e] {
+            valence[t.edges[e][0] as usize] += 1;
+            valence[t.edges[e][1] as usize] += 1;
+        }
+    }
+    let m = disk.boundary.len();
+    let node_at = |d: &Disk, k: usize| valence[d.orig[d.boundary[k] as usize] as usize] != 2;
+    if let Some(first) = (0..m).find(|&k| node_at(disk, k)) {
+        disk.boundary.rotate_left(first);
+    }
+    let nodes: Vec<usize> = (0..m).filter(|&k| node_at(disk, k)).collect();
+    let orig_at = |k: usize| disk.orig[disk.boundary[k % m] as usize];
+    let edge_between = |a: u32, b: u32| -> Option<u32> {
+        t.neighbours(a)
+            .iter()
+            .find(|&&(w, _)| w == b)
+            .map(|&(_, e)| e)
+    };
+    let starts: Vec<usize> = if nodes.is_empty() { vec![0] } else { nodes };
+    let mut paths = Vec::new();
+    for (i, &s) in starts.iter().enumerate() {
+        let end = if i + 1 < starts.len() {
+            starts[i + 1]
+        } else {
+            m + starts[0]
+        };
+        let len = end - s;
+        let mut length = 0.0;
+        for k in s..end {
+            length += dist(
+                disk.positions[disk.boundary[k % m] as usize],
+                disk.positions[disk.boundary[(k + 1) % m] as usize],
+            );
+        }
+        paths.push(LoopPath {
+            start: s,
+            len,
+            mate: None,
+            length,
+        });
+    }
+    // Mates: a cut-path's mate runs over the same original edges in reverse; key each path by its first edge.
+    let mut by_edge: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    for i in 0..paths.len() {
+        let p = paths[i].clone();
+        let e = edge_between(orig_at(p.start), orig_at(p.start + 1))
+            .ok_or_else(|| NotADisk("a boundary step is not a mesh edge".into()))?;
+        if t.on_boundary[e as usize] {
+            continue;
+        }
+        let last = edge_between(orig_at(p.start + p.len - 1), orig_at(p.start + p.len))
+            .ok_or_else(|| NotADisk("a boundary step is not a mesh edge".into()))?;
+        if let Some(&j) = by_edge.get(&last) {
+            paths[i].mate = Some(j);
+            paths[j].mate = Some(i);
+        } else {
+            by_edge.insert(e, i);
+        }
+    }
+    if let Some(p) = paths.iter().position(|p| {
+        p.mate.is_none() && {
+            let e = edge_between(orig_at(p.start), orig_at(p.start + 1));
+            e.is_some_and(|e| !t.on_boundary[e as usize])
+        }
+    }) {
+        return Err(NotADisk(format!("cut-path {p} has no mate")));
+    }
+    for (i, p) in paths.iter().enumerate() {
+        if let Some(j) = p.mate {
+            if paths[j].len != p.len {
+                return Err(NotADisk(format!(
+                    "cut-paths {i} and {j} are mates of different lengths"
+                )));
+            }
+        }
+    }
+    disk.paths = paths;
+    Ok(())
+}

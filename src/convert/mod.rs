@@ -1,0 +1,335 @@
+//! Mesh → geometry image (paper §3): cut the mesh open into a disk, augment the cut toward the parametrization's
+//! worst-stretched regions while that helps, map the boundary onto the square with mates identical and cut-nodes on
+//! the coarse grid, parametrize the interior with a stretch-minimizing map, and sample the n×n geometry image and a
+//! normal map.
+
+pub mod cut;
+pub mod param;
+pub mod sample;
+pub mod square;
+pub mod topo;
+
+use crate::error::{param as param_err, Result};
+use crate::image::{GeometryImage, SampleGrid};
+use crate::mesh::Validated;
+use crate::sideband::Sideband;
+use cut::Disk;
+use param::{Solver, Stretch};
+use std::time::Instant;
+use topo::Topo;
+
+/// Interior parametrization method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamMethod {
+    /// Geometric-stretch minimizing (Yoshizawa reweighting of mean-value weights).
+    Stretch,
+    /// The plain Floater mean-value map, the paper's baseline.
+    Floater,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConvertOptions {
+    /// Geometry image size n (2^k + 1).
+    pub size: usize,
+    pub param: ParamMethod,
+    /// Grid whose points the cut-nodes land on, so every mip level down to it stays crack-free.
+    pub coarse: usize,
+    /// Normal-map resolution.
+    pub normal_map: usize,
+    /// Most cut augmentation steps.
+    pub max_augment: usize,
+    /// Most stretch reweighting iterations of the final map.
+    pub stretch_iterations: usize,
+}
+
+impl Default for ConvertOptions {
+    fn default() -> Self {
+        ConvertOptions {
+            size: 257,
+            param: ParamMethod::Stretch,
+            coarse: 65,
+            normal_map: 512,
+            max_augment: 16,
+            stretch_iterations: 12,
+        }
+    }
+}
+
+/// Seconds spent in each stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    pub cut: f64,
+    pub boundary: f64,
+    pub param: f64,
+    pub sample: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Conversion {
+    pub image: GeometryImage,
+    pub sideband: Sideband,
+    pub normal_map: SampleGrid,
+    pub stretch: Stretch,
+    pub cut_paths: usize,
+    pub augment_steps: usize,
+    pub times: StageTimes,
+}
+
+/// Progress callback: stage name and fraction done.
+pub type Progress<'a> = &'a mut dyn FnMut(&str, f64);
+
+fn circle_map(disk: &Disk) -> Vec<[f64; 2]> {
+    let m = disk.boundary.len();
+    let mut cum = vec![0.0; m + 1];
+    for q in 0..m {
+        let (a, b) = (disk.boundary[q], disk.boundary[(q + 1) % m]);
+        cum[q + 1] = cum[q] + topo::dist(disk.positions[a as usize], disk.positions[b as usize]);
+    }
+    let mut uv = vec![[0.5, 0.5]; disk.positions.len()];
+    for q in 0..m {
+        let th = 2.0 * std::f64::consts::PI * cum[q] / cum[m];
+        uv[disk.boundary[q] as usize] = [0.5 + 0.5 * th.cos(), 0.5 + 0.5 * th.sin()];
+    }
+    uv
+}
+
+fn fixed_mask(disk: &Disk) -> Vec<bool> {
+    let mut fixed = vec![false; disk.positions.len()];
+    for &v in &disk.boundary {
+        fixed[v as usize] = true;
+    }
+    fixed
+}
+
+/// Floater map of the disk onto the circle, and (optionally) a few stretch iterations: the augmentation loop's proxy.
+fn circle_param(disk: &Disk, iterations: usize) -> Result<(Vec<[f64; 2]>, Stretch)> {
+    let mut uv = circle_map(disk);
+    let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
+    let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
+    solver.solve(&w, &mut uv).map_err(crate::Error::Parameter)?;
+    let s = if iterations > 0 {
+        param::minimize_stretch(
+            &mut solver,
+            &disk.positions,
+            &disk.faces,
+            &mut w,
+            &mut uv,
+            iterations,
+        )
+        .map_err(crate::Error::Parameter)?
+    } else {
+        param::stretch(&disk.positions, &disk.faces, &uv)
+    };
+    Ok((uv, s))
+}
+
+/// The vertex (original index) of the triangle with the largest L2 stretch under `uv`.
+fn extremum(disk: &Disk, uv: &[[f64; 2]]) -> u32 {
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (f, t) in disk.faces.iter().enumerate() {
+        let (_, _, l2sq, _) = param::triangle_stretch(
+            t.map(|v| disk.positions[v as usize]),
+            t.map(|v| uv[v as usize]),
+        );
+        if l2sq > best.0 {
+            best = (l2sq, f);
+        }
+    }
+    disk.orig[disk.faces[best.1][0] as usize]
+}
+
+/// Splits non-boundary edges at midpoints wherever a triangle has all three vertices on one side of the square, or an
+/// interior edge joins two boundary vertices of one side (the paper's §3.1 degeneracy rule), with no T-junctions.
+fn split_flat(disk: &mut Disk, uv: &mut Vec<[f64; 2]>, normals: &mut Vec<[f64; 3]>) -> usize {
+    let mut total = 0;
+    for _ in 0..8 {
+        let on_boundary = fixed_mask(disk);
+        let sides = |v: u32| -> u8 {
+            if !on_boundary[v as usize] {
+                return 0;
+            }
+            let [s, t] = uv[v as usize];
+            u8::from(s == 0.0)
+                | u8::from(s == 1.0) << 1
+                | u8::from(t == 0.0) << 2
+                | u8::from(t == 1.0) << 3
+        };
+        let mut boundary_edges = std::collections::HashSet::new();
+        let m = disk.boundary.len();
+        for q in 0..m {
+            let (a, b) = (disk.boundary[q], disk.boundary[(q + 1) % m]);
+            boundary_edges.insert((a.min(b), a.max(b)));
+        }
+        let mut split: std::collections::HashMap<(u32, u32), u32> =
+            std::collections::HashMap::new();
+        for f in &disk.faces {
+            let all = sides(f[0]) & sides(f[1]) & sides(f[2]);
+            for k in 0..3 {
+                let (a, b) = (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]));
+                if boundary_edges.contains(&(a, b)) {
+                    continue;
+                }
+                if all != 0 || sides(a) & sides(b) != 0 {
+                    split.entry((a, b)).or_insert(u32::MAX);
+                }
+            }
+        }
+        if split.is_empty() {
+            break;
+        }
+        total += split.len();
+        let mut keys: Vec<(u32, u32)> = split.keys().copied().collect();
+        keys.sort_unstable();
+        for (a, b) in keys {
+            let id = disk.positions.len() as u32;
+            let (pa, pb) = (disk.positions[a as usize], disk.positions[b as usize]);
+            disk.positions
+                .push([0, 1, 2].map(|k| 0.5 * (pa[k] + pb[k])));
+            disk.orig.push(u32::MAX);
+            uv.push([
+                0.5 * (uv[a as usize][0] + uv[b as usize][0]),
+                0.5 * (uv[a as usize][1] + uv[b as usize][1]),
+            ]);
+            let (na, nb) = (normals[a as usize], normals[b as usize]);
+            normals.push([0, 1, 2].map(|k| 0.5 * (na[k] + nb[k])));
+            split.insert((a, b), id);
+        }
+        let mid = |a: u32, b: u32| split.get(&(a.min(b), a.max(b))).copied();
+        let mut faces = Vec::with_capacity(disk.faces.len() + 2 * split.len());
+        for &f in &disk.faces {
+            let ms = [mid(f[0], f[1]), mid(f[1], f[2]), mid(f[2], f[0])];
+            match ms.iter().filter(|x| x.is_some()).count() {
+                0 => faces.push(f),
+                3 => {
+                    let [ab, bc, ca] = ms.map(|x| x.expect("counted"));
+                    faces.extend([[f[0], ab, ca], [ab, f[1], bc], [ca, bc, f[2]], [ab, bc, ca]]);
+                }
+                1 => {
+                    let k = ms.iter().position(|x| x.is_some()).expect("counted");
+                    let (a, b, c, x) =
+                        (f[k], f[(k + 1) % 3], f[(k + 2) % 3], ms[k].expect("found"));
+                    faces.extend([[a, x, c], [x, b, c]]);
+                }
+                _ => {
+                    // Two split edges: rotate so the unsplit one is (c, a).
+                    let k = ms.iter().position(|x| x.is_none()).expect("one unsplit");
+                    let (a, b, c) = (f[(k + 1) % 3], f[(k + 2) % 3], f[k]);
+                    let (ab, bc) = (mid(a, b).expect("split"), mid(b, c).expect("split"));
+                    faces.extend([[ab, b, bc], [a, ab, bc], [a, bc, c]]);
+                }
+            }
+        }
+        disk.faces = faces;
+    }
+    total
+}
+
+/// Converts a validated mesh into a geometry image, its sideband and a normal map.
+pub fn convert(
+    mesh: &Validated,
+    opts: &ConvertOptions,
+    progress: Progress<'_>,
+) -> Result<Conversion> {
+    let n = opts.size;
+    if n < 9 || !(n - 1).is_power_of_two() {
+        return param_err(format!("image size {n} must be 2^k + 1 (for example 257)"));
+    }
+    let mut times = StageTimes::default();
+    let t0 = Instant::now();
+    let topo = Topo::new(mesh.mesh.positions.clone(), mesh.mesh.triangles.clone());
+    let closed_genus0 = mesh.genus == 0 && mesh.boundary_loops == 0;
+    let mut cutset = cut::initial_cut(&topo, 0);
+    let mut disk = cut::open(&topo, &cutset)
+        .map_err(|e| crate::Error::Parameter(format!("initial cut: {}", e.0)))?;
+    progress("cut", 0.0);
+    // Augment the cut toward the worst-stretched region of the Floater map while the proxy stretch improves.
+    let (mut uv_c, _) = circle_param(&disk, 0)?;
+    let (_, mut current) = circle_param(&disk, 2)?;
+    let mut steps = 0;
+    for step in 0..opts.max_augment {
+        let v = extremum(&disk, &uv_c);
+        let mut candidate = cutset.clone();
+        if closed_genus0 && step == 0 {
+            // The first extremum replaces the arbitrary initial cut: two adjacent edges there.
+            candidate.iter_mut().for_each(|c| *c = false);
+            let nb = topo.neighbours(v);
+            if nb.len() < 2 {
+                break;
+            }
+            candidate[nb[0].1 as usize] = true;
+            candidate[nb[1].1 as usize] = true;
+        } else {
+            let path = cut::path_to_cut(&topo, &cutset, v);
+            if path.is_empty() {
+                break;
+            }
+            for e in path {
+                candidate[e as usize] = true;
+            }
+        }
+        let Ok(next) = cut::open(&topo, &candidate) else {
+            break;
+        };
+        let (uv_next, _) = circle_param(&next, 0)?;
+        let (_, s) = circle_param(&next, 2)?;
+        if s.l2 >= current.l2 && !(closed_genus0 && step == 0) {
+            break;
+        }
+        cutset = candidate;
+        disk = next;
+        uv_c = uv_next;
+        current = s;
+        steps += 1;
+        progress("cut", (step + 1) as f64 / opts.max_augment as f64);
+    }
+    times.cut = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let boundary = square::map_to_square(&disk, n, opts.coarse).map_err(crate::Error::Parameter)?;
+    let mut uv = vec![[0.5, 0.5]; disk.positions.len()];
+    for (q, &v) in disk.boundary.iter().enumerate() {
+        uv[v as usize] = boundary.uv[q];
+    }
+    let vn = sample::vertex_normals(&mesh.mesh.positions, &mesh.mesh.triangles);
+    let mut normals: Vec<[f64; 3]> = disk.orig.iter().map(|&o| vn[o as usize]).collect();
+    split_flat(&mut disk, &mut uv, &mut normals);
+    times.boundary = t1.elapsed().as_secs_f64();
+    progress("parametrize", 0.0);
+    let t2 = Instant::now();
+    let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(&disk));
+    let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
+    solver.solve(&w, &mut uv).map_err(crate::Error::Parameter)?;
+    let stretch = match opts.param {
+        ParamMethod::Floater => param::stretch(&disk.positions, &disk.faces, &uv),
+        ParamMethod::Stretch => param::minimize_stretch(
+            &mut solver,
+            &disk.positions,
+            &disk.faces,
+            &mut w,
+            &mut uv,
+            opts.stretch_iterations,
+        )
+        .map_err(crate::Error::Parameter)?,
+    };
+    if stretch.flipped > 0 {
+        return Err(crate::Error::Parameter(format!(
+            "the parametrization has {} flipped triangles",
+            stretch.flipped
+        )));
+    }
+    times.param = t2.elapsed().as_secs_f64();
+    progress("sample", 0.0);
+    let t3 = Instant::now();
+    let positions = sample::sample_geometry(&disk, &uv, &boundary, n);
+    let image = GeometryImage::from_positions(n, &positions, 12)?;
+    let normal_map = sample::sample_normals(&disk, &uv, &normals, opts.normal_map);
+    times.sample = t3.elapsed().as_secs_f64();
+    Ok(Conversion {
+        image,
+        cut_paths: boundary.sideband.paths().len(),
+        sideband: boundary.sideband,
+        normal_map,
+        stretch,
+        augment_steps: steps,
+        times,
+    })
+}
