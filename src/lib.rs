@@ -45,6 +45,7 @@ pub mod image;
 #[cfg(feature = "convert")]
 pub mod mesh;
 pub mod mesh_io;
+pub mod metric;
 pub mod remesh;
 pub mod sideband;
 pub mod wavelet;

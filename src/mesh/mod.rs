@@ -12,12 +12,8 @@ pub use topology::{signed_volume, validate, Validated};
 
 use std::fmt;
 
-/// An indexed triangle mesh in f64.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct TriMesh {
-    pub positions: Vec<[f64; 3]>,
-    pub triangles: Vec<[u32; 3]>,
-}
+/// An indexed triangle mesh in f64 (the same type the remesher produces).
+pub use crate::remesh::Mesh as TriMesh;
 
 /// What is wrong with an input mesh. Each variant names the problem, how many elements have it and the first one,
 /// so the user can find it in a mesh editor.

@@ -51,6 +51,22 @@ enum Command {
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
     },
+    /// Convert a triangle mesh (.obj, .ply, .off, .stl) to a lossless geometry image (.gim with normal map, .exr or
+    /// .png).
+    Convert(ConvertArgs),
+    /// The paper's error metric between an original mesh and a reconstruction (mesh or .gim): PSNR from the
+    /// symmetric rms surface distance over the original's bounding-box diagonal.
+    Psnr {
+        original: PathBuf,
+        reconstruction: PathBuf,
+        /// Area-uniform sample points on each surface.
+        #[arg(long, default_value_t = 1_000_000)]
+        samples: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a triangle mesh (.obj, .ply, .off, .stl), clean it and check that a geometry image can represent it:
     /// one connected, orientable 2-manifold. Prints faces, genus, boundary loops and what cleaning did.
     Check {
@@ -86,10 +102,39 @@ struct RateArgs {
     /// Reversible 5/3 coding: the decoded 12-bit image equals the input.
     #[arg(long, group = "rate")]
     lossless: bool,
+    /// Bits per vertex of the original mesh (mesh input only).
+    #[arg(long, group = "rate")]
+    bpv: Option<f64>,
+}
+
+#[derive(Args, Clone)]
+struct MeshArgs {
+    /// Geometry image size n (2^k + 1, 65 to 2049).
+    #[arg(long, default_value_t = 257)]
+    size: usize,
+    /// Interior parametrization: stretch (geometric-stretch minimizing) or floater (the paper's baseline).
+    #[arg(long, default_value = "stretch")]
+    param: String,
+    /// Keep the largest connected component instead of failing on several.
+    #[arg(long)]
+    largest_component: bool,
+    /// Normal-map resolution.
+    #[arg(long, default_value_t = 512)]
+    normal_map_size: usize,
+}
+
+#[derive(Args)]
+struct ConvertArgs {
+    mesh: PathBuf,
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    mesh_opts: MeshArgs,
 }
 
 #[derive(Args)]
 struct EncodeArgs {
+    /// A geometry image (.gim, .exr) or a mesh (.obj, .ply, .off, .stl), which is converted first.
     input: PathBuf,
     #[arg(short, long)]
     output: PathBuf,
@@ -107,6 +152,8 @@ struct EncodeArgs {
     /// Share of a byte budget given to the normal map, if the input has one.
     #[arg(long, default_value_t = 0.25)]
     normal_share: f64,
+    #[command(flatten)]
+    mesh_opts: MeshArgs,
 }
 
 #[derive(Args)]
@@ -145,6 +192,14 @@ fn main() {
             mesh,
             largest_component,
         } => cmd_check(&mesh, largest_component),
+        Command::Convert(a) => cmd_convert(a),
+        Command::Psnr {
+            original,
+            reconstruction,
+            samples,
+            seed,
+            json,
+        } => cmd_psnr(&original, &reconstruction, samples, seed, json),
     };
     if let Err(e) = result {
         let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
@@ -161,18 +216,28 @@ struct Source {
     metadata: Vec<(String, String)>,
 }
 
-fn read_source(path: &Path) -> Result<Source> {
-    let ext = extension(path, &["gim", "exr"])?;
+/// Whether a path names a mesh file rather than a geometry image.
+fn is_mesh(path: &Path) -> bool {
+    gimcodec::mesh::MeshFormat::from_path(path).is_some()
+}
+
+fn read_source(path: &Path, mesh_opts: &MeshArgs) -> Result<(Source, Option<usize>)> {
+    if is_mesh(path) {
+        let (src, vertices) = convert_mesh(path, mesh_opts)?;
+        return Ok((src, Some(vertices)));
+    }
+    let ext = extension(path, &["gim", "exr", "obj", "ply", "off", "stl"])?;
     let bytes = read_input(path)?;
     if ext == "exr" {
         let (image, sideband) =
             pictures::read_exr(&bytes).with_context(|| format!("reading {}", path.display()))?;
-        return Ok(Source {
+        let src = Source {
             image,
             sideband,
             normal_map: None,
             metadata: Vec::new(),
-        });
+        };
+        return Ok((src, None));
     }
     let d = decode(&bytes, &DecodeOptions::default())
         .with_context(|| format!("decoding {}", path.display()))?;
@@ -182,12 +247,14 @@ fn read_source(path: &Path) -> Result<Source> {
             path.display()
         );
     }
-    Ok(Source {
+    let vertices = d.meta("source.vertices").and_then(|v| v.parse().ok());
+    let src = Source {
         image: d.image,
         sideband: d.sideband,
         normal_map: d.normal_map,
         metadata: d.metadata,
-    })
+    };
+    Ok((src, vertices))
 }
 
 fn cmd_encode(a: EncodeArgs) -> Result<()> {
@@ -196,11 +263,20 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
     if !(0.0..1.0).contains(&a.recon_offset) {
         bail!("--recon-offset {} must be in [0, 1)", a.recon_offset);
     }
-    let src = read_source(&a.input)?;
-    let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless) {
-        (Some(b), _, _) => Rate::Bytes(b),
-        (_, Some(r), _) => Rate::Bpp(r),
-        (_, _, true) => Rate::Lossless,
+    let (src, vertices) = read_source(&a.input, &a.mesh_opts)?;
+    let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless, a.rate.bpv) {
+        (Some(b), ..) => Rate::Bytes(b),
+        (_, Some(r), ..) => Rate::Bpp(r),
+        (_, _, true, _) => Rate::Lossless,
+        (.., Some(bpv)) => {
+            let Some(v) = vertices else {
+                bail!("--bpv needs the original mesh's vertex count: give a mesh, or a .gim whose metadata has source.vertices");
+            };
+            if !(bpv.is_finite() && bpv > 0.0) {
+                bail!("--bpv {bpv} must be positive");
+            }
+            Rate::Bytes((bpv * v as f64 / 8.0).floor() as usize)
+        }
         _ => Rate::Full,
     };
     let coder = CoderOptions {
@@ -445,5 +521,205 @@ fn cmd_check(path: &Path, largest_component: bool) -> Result<()> {
         },
         start.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn param_method(name: &str) -> Result<gimcodec::convert::ParamMethod> {
+    match name {
+        "stretch" => Ok(gimcodec::convert::ParamMethod::Stretch),
+        "floater" => Ok(gimcodec::convert::ParamMethod::Floater),
+        _ => bail!("--param {name:?}: use stretch or floater"),
+    }
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+fn stage_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(100);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:>12} {bar:40} {percent}%")
+            .expect("valid progress template"),
+    );
+    bar
+}
+
+/// Reads, checks and converts a mesh; returns the geometry image with metadata, and the mesh's vertex count.
+fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
+    let start = std::time::Instant::now();
+    let method = param_method(&o.param)?;
+    if !(65..=2049).contains(&o.size) || !(o.size - 1).is_power_of_two() {
+        bail!(
+            "--size {}: use 2^k + 1 between 65 and 2049 (e.g. 257)",
+            o.size
+        );
+    }
+    let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
+    let (mesh, report) = gimcodec::mesh::clean(&raw);
+    let v = gimcodec::mesh::validate(&mesh, o.largest_component)
+        .with_context(|| format!("checking {}", path.display()))?;
+    let opts = gimcodec::convert::ConvertOptions {
+        size: o.size,
+        param: method,
+        normal_map: o.normal_map_size,
+        ..Default::default()
+    };
+    let bar = stage_bar();
+    let c = gimcodec::convert::convert(&v, &opts, &mut |stage, f| {
+        bar.set_message(stage.to_string());
+        bar.set_position((f * 100.0) as u64);
+    })?;
+    bar.finish_and_clear();
+    let n = o.size;
+    let recon = gimcodec::remesh::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
+    let dist = gimcodec::metric::surface_distance(&v.mesh, &recon, 200_000, 1);
+    let mut metadata = Vec::new();
+    let name = path
+        .file_name()
+        .map(|f| f.to_string_lossy().to_string())
+        .unwrap_or_default();
+    for (k, val) in [
+        ("source", name),
+        ("source.faces", v.faces.to_string()),
+        ("source.vertices", v.vertices.to_string()),
+        ("source.genus", v.genus.to_string()),
+        ("source.boundary_loops", v.boundary_loops.to_string()),
+        ("remesh.psnr_db", format!("{:.2}", dist.psnr())),
+        (
+            "remesh.stretch_efficiency",
+            format!("{:.4}", c.stretch.efficiency),
+        ),
+    ] {
+        metadata.push((k.to_string(), val));
+    }
+    eprintln!(
+        "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), stretch efficiency {:.3} (L2 {:.3}), remesh PSNR {:.2} dB, {:.2} s{}",
+        path.display(),
+        v.faces,
+        v.genus,
+        v.boundary_loops,
+        c.cut_paths,
+        c.sideband.label_string(),
+        c.stretch.efficiency,
+        c.stretch.l2,
+        dist.psnr(),
+        start.elapsed().as_secs_f64(),
+        if report.welded + report.degenerate + report.duplicate + report.unreferenced > 0 {
+            format!(
+                " (cleaning: {} welded, {} degenerate, {} duplicate faces, {} unreferenced vertices dropped)",
+                report.welded, report.degenerate, report.duplicate, report.unreferenced
+            )
+        } else {
+            String::new()
+        }
+    );
+    Ok((
+        Source {
+            image: c.image,
+            sideband: Some(c.sideband),
+            normal_map: Some(c.normal_map),
+            metadata,
+        },
+        v.vertices,
+    ))
+}
+
+fn cmd_convert(a: ConvertArgs) -> Result<()> {
+    let ext = extension(&a.output, &["gim", "exr", "png"])?;
+    refuse_overwriting_input(&a.output, &[&a.mesh])?;
+    let (src, _) = convert_mesh(&a.mesh, &a.mesh_opts)?;
+    let n = src.image.n();
+    let bytes = match ext.as_str() {
+        "exr" => pictures::write_exr(
+            n,
+            &src.image.positions(),
+            &src.image.frame,
+            src.sideband.as_ref(),
+        )?,
+        "png" => pictures::grid_png(&src.image.grid)?,
+        _ => {
+            let mut meta = src.metadata.clone();
+            set_meta(
+                &mut meta,
+                "generator",
+                &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
+            );
+            let input = EncodeInput {
+                image: &src.image,
+                sideband: src.sideband.as_ref(),
+                normal_map: src.normal_map.as_ref(),
+                metadata: &meta,
+            };
+            encode(
+                &input,
+                &EncodeOptions {
+                    rate: Rate::Lossless,
+                    ..Default::default()
+                },
+            )?
+        }
+    };
+    write_atomic(&a.output, &bytes)?;
+    if ext == "png" {
+        if let Some(nm) = &src.normal_map {
+            let p = a.output.with_extension("normals.png");
+            write_atomic(&p, &pictures::grid_png(nm)?)?;
+            eprintln!("normal map: {}", p.display());
+        }
+    }
+    eprintln!("{}: {} bytes", a.output.display(), bytes.len());
+    Ok(())
+}
+
+/// A mesh from a mesh file, or the fused reconstruction of a .gim.
+fn load_any_mesh(path: &Path) -> Result<gimcodec::remesh::Mesh> {
+    if is_mesh(path) {
+        let raw =
+            gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
+        return Ok(gimcodec::mesh::clean(&raw).0);
+    }
+    extension(path, &["gim", "obj", "ply", "off", "stl"])?;
+    let d = decode(&read_input(path)?, &DecodeOptions::default())
+        .with_context(|| format!("decoding {}", path.display()))?;
+    Ok(mesh_of(&d, true))
+}
+
+fn cmd_psnr(original: &Path, recon: &Path, samples: usize, seed: u64, json: bool) -> Result<()> {
+    if samples == 0 {
+        bail!("--samples must be positive");
+    }
+    let a = load_any_mesh(original)?;
+    let b = load_any_mesh(recon)?;
+    if a.triangles.is_empty() || b.triangles.is_empty() {
+        bail!("both surfaces need triangles");
+    }
+    let d = gimcodec::metric::surface_distance(&a, &b, samples, seed);
+    if json {
+        outln!(
+            "{{\"psnr_db\": {}, \"rms\": {}, \"rms_original_to_recon\": {}, \"rms_recon_to_original\": {}, \"hausdorff\": {}, \"diagonal\": {}, \"samples\": {}}}",
+            if d.psnr().is_finite() { format!("{}", d.psnr()) } else { "null".into() },
+            d.rms(),
+            d.rms_ab,
+            d.rms_ba,
+            d.hausdorff,
+            d.diagonal,
+            d.samples
+        );
+    } else {
+        outln!(
+            "PSNR {} (symmetric rms {:.6e} over diagonal {:.6})",
+            fmt_db(d.psnr()),
+            d.rms(),
+            d.diagonal
+        );
+        outln!(
+            "  rms original→reconstruction {:.6e}, reconstruction→original {:.6e}",
+            d.rms_ab,
+            d.rms_ba
+        );
+        outln!(
+            "  sampled Hausdorff {:.6e}; {} samples each way, seed {seed}",
+            d.hausdorff,
+            d.samples
+        );
+    }
     Ok(())
 }

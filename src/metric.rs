@@ -1,0 +1,372 @@
+//! The paper's error metric: PSNR = 20·log10(bbox diagonal of the original / d), with d the symmetric rms surface
+//! distance — the larger of the two one-sided rms distances, each measured from dense area-uniform samples of one
+//! surface to the other with exact point-to-triangle distances through a bounding-volume hierarchy.
+
+use crate::remesh::Mesh;
+
+/// Distances between two surfaces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceDistance {
+    /// rms distance from samples of A to B, and of B to A.
+    pub rms_ab: f64,
+    pub rms_ba: f64,
+    /// Largest sampled distance either way (the sampled Hausdorff distance).
+    pub hausdorff: f64,
+    /// Bounding-box diagonal of A.
+    pub diagonal: f64,
+    pub samples: usize,
+}
+
+impl SurfaceDistance {
+    pub fn rms(&self) -> f64 {
+        self.rms_ab.max(self.rms_ba)
+    }
+
+    /// 20·log10(diagonal / symmetric rms); infinite for identical surfaces.
+    pub fn psnr(&self) -> f64 {
+        20.0 * (self.diagonal / self.rms()).log10()
+    }
+}
+
+type V3 = [f64; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn add_scaled(a: V3, b: V3, s: f64) -> V3 {
+    [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s]
+}
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection §5.1.5).
+pub fn point_triangle_dist2(p: V3, a: V3, b: V3, c: V3) -> f64 {
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    let closest = if d1 <= 0.0 && d2 <= 0.0 {
+        a
+    } else {
+        let bp = sub(p, b);
+        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+        if d3 >= 0.0 && d4 <= d3 {
+            b
+        } else {
+            let vc = d1 * d4 - d3 * d2;
+            if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+                add_scaled(a, ab, d1 / (d1 - d3))
+            } else {
+                let cp = sub(p, c);
+                let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+                if d6 >= 0.0 && d5 <= d6 {
+                    c
+                } else {
+                    let vb = d5 * d2 - d1 * d6;
+                    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+                        add_scaled(a, ac, d2 / (d2 - d6))
+                    } else {
+                        let va = d3 * d6 - d5 * d4;
+                        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+                            add_scaled(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)))
+                        } else {
+                            let denom = 1.0 / (va + vb + vc);
+                            let (v, w) = (vb * denom, vc * denom);
+                            add_scaled(add_scaled(a, ab, v), ac, w)
+                        }
+                    }
+                }
+            }
+        }
+    };
+    let d = sub(p, closest);
+    dot(d, d)
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    lo: V3,
+    hi: V3,
+    /// Leaf: first triangle index and count; inner: left child (right = left + 1) with count 0.
+    start: u32,
+    count: u32,
+}
+
+/// A bounding-volume hierarchy over a mesh's triangles for nearest-point queries.
+pub struct Bvh<'a> {
+    mesh: &'a Mesh,
+    order: Vec<u32>,
+    nodes: Vec<Node>,
+}
+
+fn tri_box(m: &Mesh, t: u32) -> (V3, V3) {
+    let tri = m.triangles[t as usize];
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in tri {
+        let p = m.positions[v as usize];
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+impl<'a> Bvh<'a> {
+    pub fn new(mesh: &'a Mesh) -> Self {
+        let mut bvh = Bvh {
+            mesh,
+            order: (0..mesh.triangles.len() as u32).collect(),
+            nodes: Vec::new(),
+        };
+        let centroids: Vec<V3> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+                [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+            })
+            .collect();
+        bvh.nodes.push(Node {
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+            start: 0,
+            count: 0,
+        });
+        let n = bvh.order.len();
+        bvh.build(0, 0, n, &centroids);
+        bvh
+    }
+
+    fn build(&mut self, node: usize, start: usize, end: usize, centroids: &[V3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for &t in &self.order[start..end] {
+            let (a, b) = tri_box(self.mesh, t);
+            for k in 0..3 {
+                lo[k] = lo[k].min(a[k]);
+                hi[k] = hi[k].max(b[k]);
+            }
+        }
+        if end - start <= 4 {
+            self.nodes[node] = Node {
+                lo,
+                hi,
+                start: start as u32,
+                count: (end - start) as u32,
+            };
+            return;
+        }
+        let axis = (0..3)
+            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+            .expect("3 axes");
+        let mid = (start + end) / 2;
+        self.order[start..end].select_nth_unstable_by(mid - start, |&x, &y| {
+            centroids[x as usize][axis].total_cmp(&centroids[y as usize][axis])
+        });
+        let left = self.nodes.len();
+        self.nodes.push(Node {
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+            start: 0,
+            count: 0,
+        });
+        self.nodes.push(Node {
+            lo: [0.0; 3],
+            hi: [0.0; 3],
+            start: 0,
+            count: 0,
+        });
+        self.nodes[node] = Node {
+            lo,
+            hi,
+            start: left as u32,
+            count: 0,
+        };
+        self.build(left, start, mid, centroids);
+        self.build(left + 1, mid, end, centroids);
+    }
+
+    fn box_dist2(n: &Node, p: V3) -> f64 {
+        (0..3)
+            .map(|k| (n.lo[k] - p[k]).max(0.0).max(p[k] - n.hi[k]).powi(2))
+            .sum()
+    }
+
+    /// Squared distance from p to the nearest point of the mesh.
+    pub fn nearest_dist2(&self, p: V3) -> f64 {
+        let mut best = f64::INFINITY;
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let n = &self.nodes[i];
+            if Self::box_dist2(n, p) >= best {
+                continue;
+            }
+            if n.count > 0 {
+                for &t in &self.order[n.start as usize..(n.start + n.count) as usize] {
+                    let [a, b, c] =
+                        self.mesh.triangles[t as usize].map(|v| self.mesh.positions[v as usize]);
+                    best = best.min(point_triangle_dist2(p, a, b, c));
+                }
+            } else {
+                let (l, r) = (n.start as usize, n.start as usize + 1);
+                let (dl, dr) = (
+                    Self::box_dist2(&self.nodes[l], p),
+                    Self::box_dist2(&self.nodes[r], p),
+                );
+                // Visit the nearer child first (pushed last).
+                if dl < dr {
+                    stack.push(r);
+                    stack.push(l);
+                } else {
+                    stack.push(l);
+                    stack.push(r);
+                }
+            }
+        }
+        best
+    }
+}
+
+/// A small deterministic generator (SplitMix64) so every run with the same seed samples the same points.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// `count` area-uniform random points on a mesh.
+pub fn sample_surface(mesh: &Mesh, count: usize, seed: u64) -> Vec<V3> {
+    let mut cum = Vec::with_capacity(mesh.triangles.len());
+    let mut total = 0.0;
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+        let x = cross(sub(b, a), sub(c, a));
+        total += 0.5 * dot(x, x).sqrt();
+        cum.push(total);
+    }
+    let mut rng = Rng(seed);
+    (0..count)
+        .map(|_| {
+            let r = rng.unit() * total;
+            let f = cum
+                .partition_point(|&c| c < r)
+                .min(mesh.triangles.len() - 1);
+            let [a, b, c] = mesh.triangles[f].map(|v| mesh.positions[v as usize]);
+            let (mut u, mut v) = (rng.unit(), rng.unit());
+            if u + v > 1.0 {
+                u = 1.0 - u;
+                v = 1.0 - v;
+            }
+            add_scaled(add_scaled(a, sub(b, a), u), sub(c, a), v)
+        })
+        .collect()
+}
+
+fn one_sided(from: &Mesh, to: &Mesh, count: usize, seed: u64) -> (f64, f64) {
+    let pts = sample_surface(from, count, seed);
+    let bvh = Bvh::new(to);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, 8);
+    let chunk = pts.len().div_ceil(threads).max(1);
+    let parts: Vec<(f64, f64)> = std::thread::scope(|s| {
+        let handles: Vec<_> = pts
+            .chunks(chunk)
+            .map(|c| {
+                let bvh = &bvh;
+                s.spawn(move || {
+                    c.iter().fold((0.0, 0.0f64), |(sum, mx), &p| {
+                        let d2 = bvh.nearest_dist2(p);
+                        (sum + d2, mx.max(d2))
+                    })
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("distance worker"))
+            .collect()
+    });
+    let sum: f64 = parts.iter().map(|p| p.0).sum();
+    let max = parts.iter().map(|p| p.1).fold(0.0, f64::max);
+    ((sum / pts.len() as f64).sqrt(), max.sqrt())
+}
+
+/// Symmetric surface distance between an original mesh `a` and a reconstruction `b`, from `samples` points each way.
+pub fn surface_distance(a: &Mesh, b: &Mesh, samples: usize, seed: u64) -> SurfaceDistance {
+    let (rms_ab, max_ab) = one_sided(a, b, samples, seed);
+    let (rms_ba, max_ba) = one_sided(b, a, samples, seed ^ 0x5DEECE66D);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for t in &a.triangles {
+        for &v in t {
+            let p = a.positions[v as usize];
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    let diagonal = dot(sub(hi, lo), sub(hi, lo)).sqrt();
+    SurfaceDistance {
+        rms_ab,
+        rms_ba,
+        hausdorff: max_ab.max(max_ba),
+        diagonal,
+        samples,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere(r: f64, n: usize) -> Mesh {
+        let (image, sb) = crate::analytic::Surface::Sphere.geometry_image(n).unwrap();
+        let mut pos = image.positions();
+        // Project onto an exact sphere of radius r.
+        for p in pos.iter_mut() {
+            let c = [0.0, 0.0, 0.0];
+            let d = sub(*p, c);
+            let l = dot(d, d).sqrt();
+            *p = d.map(|x| x / l * r);
+        }
+        crate::remesh::remesh(n, &pos, Some(&sb.fuse_map()))
+    }
+
+    #[test]
+    fn point_triangle_distances() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_eq!(point_triangle_dist2([0.2, 0.2, 3.0], a, b, c), 9.0);
+        assert!((point_triangle_dist2([2.0, 0.0, 0.0], a, b, c) - 1.0).abs() < 1e-12);
+        assert!((point_triangle_dist2([1.0, 1.0, 0.0], a, b, c) - 0.5).abs() < 1e-12);
+        assert_eq!(point_triangle_dist2([-1.0, -1.0, 0.0], a, b, c), 2.0);
+    }
+
+    #[test]
+    fn concentric_spheres_are_their_radius_gap_apart() {
+        let (a, b) = (sphere(1.0, 65), sphere(1.01, 65));
+        let d = surface_distance(&a, &b, 20_000, 1);
+        // The gap is 0.01 up to the faceting of the two polyhedra (same connectivity, so it nearly cancels).
+        assert!((d.rms_ab - 0.01).abs() < 0.001, "{d:?}");
+        assert!((d.rms_ba - 0.01).abs() < 0.001, "{d:?}");
+        let same = surface_distance(&a, &a, 5_000, 2);
+        assert!(same.rms() < 1e-12 && same.psnr() > 200.0);
+    }
+}
