@@ -371,3 +371,74 @@ fn split_paths(t: &Topo, cut: &[bool], disk: &mut Disk) -> Result<(), NotADisk> 
     disk.paths = paths;
     Ok(())
 }
+
+impl Disk {
+    /// Splits every edge of cut-paths shorter than `min_len` edges at its midpoint (mates split identically, so they
+    /// stay mates), until each has at least `min_len`: the square's corners then find path vertices to sit on.
+    /// `normals` gets the new vertices' normals (the mean of the edge's ends).
+    pub fn refine_short_paths(&mut self, min_len: usize, normals: &mut Vec<[f64; 3]>) {
+        loop {
+            let short: Vec<bool> = self.paths.iter().map(|p| p.len < min_len).collect();
+            if !short.iter().any(|&s| s) {
+                return;
+            }
+            let m = self.boundary.len();
+            // Which loop edges (q → q+1) to split.
+            let mut split_edge = vec![false; m];
+            for (p, &s) in self.paths.iter().zip(&short) {
+                if s {
+                    for k in 0..p.len {
+                        split_edge[(p.start + k) % m] = true;
+                    }
+                }
+            }
+            // The one disk triangle on each split boundary edge gets the midpoint.
+            let mut mid_of = std::collections::HashMap::new();
+            let mut new_loop = Vec::with_capacity(2 * m);
+            let mut new_index = vec![0usize; m + 1];
+            for q in 0..m {
+                new_index[q] = new_loop.len();
+                let (a, b) = (self.boundary[q], self.boundary[(q + 1) % m]);
+                new_loop.push(a);
+                if split_edge[q] {
+                    let id = self.positions.len() as u32;
+                    let (pa, pb) = (self.positions[a as usize], self.positions[b as usize]);
+                    self.positions
+                        .push([0, 1, 2].map(|k| 0.5 * (pa[k] + pb[k])));
+                    self.orig.push(NONE);
+                    let (na, nb) = (normals[a as usize], normals[b as usize]);
+                    normals.push([0, 1, 2].map(|k| 0.5 * (na[k] + nb[k])));
+                    mid_of.insert((a, b), id);
+                    new_loop.push(id);
+                }
+            }
+            new_index[m] = new_loop.len();
+            let mut faces = Vec::with_capacity(self.faces.len() + mid_of.len());
+            for &f in &self.faces {
+                let hit = (0..3).find_map(|k| mid_of.get(&(f[k], f[(k + 1) % 3])).map(|&x| (k, x)));
+                match hit {
+                    Some((k, x)) => {
+                        let (a, b, c) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
+                        faces.push([a, x, c]);
+                        faces.push([x, b, c]);
+                    }
+                    None => faces.push(f),
+                }
+            }
+            self.faces = faces;
+            for p in self.paths.iter_mut() {
+                let end = p.start + p.len;
+                let new_start = new_index[p.start];
+                // The end index may wrap past the loop's end.
+                let new_end = if end <= m {
+                    new_index[end]
+                } else {
+                    new_index[m] + new_index[end - m]
+                };
+                p.start = new_start;
+                p.len = new_end - new_start;
+            }
+            self.boundary = new_loop;
+        }
+    }
+}

@@ -40,6 +40,8 @@ pub struct ConvertOptions {
     pub max_augment: usize,
     /// Most stretch reweighting iterations of the final map.
     pub stretch_iterations: usize,
+    /// Seeds tried for the initial cut of surfaces that are not closed genus-0 ones.
+    pub seeds: usize,
 }
 
 impl Default for ConvertOptions {
@@ -50,7 +52,8 @@ impl Default for ConvertOptions {
             coarse: 65,
             normal_map: 512,
             max_augment: 16,
-            stretch_iterations: 12,
+            stretch_iterations: 40,
+            seeds: 4,
         }
     }
 }
@@ -58,8 +61,9 @@ impl Default for ConvertOptions {
 /// Seconds spent in each stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
+    /// Initial cut and the augmentation loop (with its trial parametrizations).
     pub cut: f64,
-    pub boundary: f64,
+    /// The final boundary map and parametrization.
     pub param: f64,
     pub sample: f64,
 }
@@ -224,6 +228,136 @@ fn split_flat(disk: &mut Disk, uv: &mut Vec<[f64; 2]>, normals: &mut Vec<[f64; 3
     total
 }
 
+/// A disk mapped onto the square: the (possibly split) disk, its parameters, normals and boundary map.
+struct SquareMap {
+    disk: Disk,
+    uv: Vec<[f64; 2]>,
+    normals: Vec<[f64; 3]>,
+    boundary: square::SquareBoundary,
+    stretch: Stretch,
+}
+
+fn square_map(
+    disk: &Disk,
+    vertex_normals: &[[f64; 3]],
+    opts: &ConvertOptions,
+    method: ParamMethod,
+    iterations: usize,
+) -> Result<SquareMap> {
+    let boundary =
+        square::map_to_square(disk, opts.size, opts.coarse).map_err(crate::Error::Parameter)?;
+    let mut disk = disk.clone();
+    let mut uv = vec![[0.5, 0.5]; disk.positions.len()];
+    for (q, &v) in disk.boundary.iter().enumerate() {
+        uv[v as usize] = boundary.uv[q];
+    }
+    let mut normals: Vec<[f64; 3]> = disk
+        .orig
+        .iter()
+        .map(|&o| vertex_normals[o as usize])
+        .collect();
+    split_flat(&mut disk, &mut uv, &mut normals);
+    let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(&disk));
+    let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
+    solver.solve(&w, &mut uv).map_err(crate::Error::Parameter)?;
+    let stretch = match method {
+        ParamMethod::Floater => param::stretch(&disk.positions, &disk.faces, &uv),
+        ParamMethod::Stretch => param::minimize_stretch(
+            &mut solver,
+            &disk.positions,
+            &disk.faces,
+            &mut w,
+            &mut uv,
+            iterations,
+        )
+        .map_err(crate::Error::Parameter)?,
+    };
+    Ok(SquareMap {
+        disk,
+        uv,
+        normals,
+        boundary,
+        stretch,
+    })
+}
+
+/// The initial cut from `seed`, augmented while a trial stretch parametrization improves; returns that stretch, the
+/// opened disk and the number of paths added.
+fn augmented_cut(
+    topo: &Topo,
+    vn: &[[f64; 3]],
+    opts: &ConvertOptions,
+    closed_genus0: bool,
+    seed: usize,
+    progress: Progress<'_>,
+) -> Result<(f64, Disk, usize)> {
+    let mut cutset = cut::initial_cut(topo, seed);
+    let mut disk = cut::open(topo, &cutset)
+        .map_err(|e| crate::Error::Parameter(format!("initial cut: {}", e.0)))?;
+    progress("cut", 0.0);
+    // Augment the cut toward the worst-stretched region of the Floater map on the circle (where protrusions show),
+    // judging each addition by a short geometric-stretch parametrization on the square. One more path can make the
+    // stretch worse before the next ones make it better (a leg opened alone), so the loop looks a few steps past the
+    // best cut so far before it stops, and keeps that best cut.
+    const TRIAL_ITERATIONS: usize = 8;
+    const PATIENCE: usize = 3;
+    let (mut uv_c, _) = circle_param(&disk, 0)?;
+    let mut current = square_map(&disk, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS)
+        .map(|m| m.stretch.l2)
+        .unwrap_or(f64::INFINITY);
+    let mut steps = 0usize;
+    let mut best = (current, disk.clone(), 0usize);
+    let mut since_best = 0;
+    for step in 0..opts.max_augment {
+        let v = extremum(&disk, &uv_c);
+        let mut candidate = cutset.clone();
+        let replace = closed_genus0 && step == 0;
+        if replace {
+            // The first extremum replaces the arbitrary initial cut: two adjacent edges there.
+            candidate.iter_mut().for_each(|c| *c = false);
+            let nb = topo.neighbours(v);
+            if nb.len() < 2 {
+                break;
+            }
+            candidate[nb[0].1 as usize] = true;
+            candidate[nb[1].1 as usize] = true;
+        } else {
+            let path = cut::path_to_cut(topo, &cutset, v);
+            if path.is_empty() {
+                break;
+            }
+            for e in path {
+                candidate[e as usize] = true;
+            }
+        }
+        let Ok(next) = cut::open(topo, &candidate) else {
+            break;
+        };
+        let trial = square_map(&next, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS)
+            .map(|m| m.stretch.l2)
+            .unwrap_or(f64::INFINITY);
+        // An infinite trial (a map that collapsed numerically, as long protrusions do behind a short cut) is just the
+        // worst score: the next path usually opens the protrusion up.
+        let (uv_next, _) = circle_param(&next, 0)?;
+        cutset = candidate;
+        disk = next;
+        uv_c = uv_next;
+        current = trial;
+        steps += 1;
+        progress("cut", (step + 1) as f64 / opts.max_augment as f64);
+        if current < best.0 || replace {
+            best = (current, disk.clone(), steps);
+            since_best = 0;
+        } else {
+            since_best += 1;
+            if since_best >= PATIENCE {
+                break;
+            }
+        }
+    }
+    Ok(best)
+}
+
 /// Converts a validated mesh into a geometry image, its sideband and a normal map.
 pub fn convert(
     mesh: &Validated,
@@ -237,98 +371,77 @@ pub fn convert(
     let mut times = StageTimes::default();
     let t0 = Instant::now();
     let topo = Topo::new(mesh.mesh.positions.clone(), mesh.mesh.triangles.clone());
-    let closed_genus0 = mesh.genus == 0 && mesh.boundary_loops == 0;
-    let mut cutset = cut::initial_cut(&topo, 0);
-    let mut disk = cut::open(&topo, &cutset)
-        .map_err(|e| crate::Error::Parameter(format!("initial cut: {}", e.0)))?;
-    progress("cut", 0.0);
-    // Augment the cut toward the worst-stretched region of the Floater map while the proxy stretch improves.
-    let (mut uv_c, _) = circle_param(&disk, 0)?;
-    let (_, mut current) = circle_param(&disk, 2)?;
-    let mut steps = 0;
-    for step in 0..opts.max_augment {
-        let v = extremum(&disk, &uv_c);
-        let mut candidate = cutset.clone();
-        if closed_genus0 && step == 0 {
-            // The first extremum replaces the arbitrary initial cut: two adjacent edges there.
-            candidate.iter_mut().for_each(|c| *c = false);
-            let nb = topo.neighbours(v);
-            if nb.len() < 2 {
-                break;
-            }
-            candidate[nb[0].1 as usize] = true;
-            candidate[nb[1].1 as usize] = true;
-        } else {
-            let path = cut::path_to_cut(&topo, &cutset, v);
-            if path.is_empty() {
-                break;
-            }
-            for e in path {
-                candidate[e as usize] = true;
-            }
-        }
-        let Ok(next) = cut::open(&topo, &candidate) else {
-            break;
-        };
-        let (uv_next, _) = circle_param(&next, 0)?;
-        let (_, s) = circle_param(&next, 2)?;
-        if s.l2 >= current.l2 && !(closed_genus0 && step == 0) {
-            break;
-        }
-        cutset = candidate;
-        disk = next;
-        uv_c = uv_next;
-        current = s;
-        steps += 1;
-        progress("cut", (step + 1) as f64 / opts.max_augment as f64);
-    }
-    times.cut = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
-    let boundary = square::map_to_square(&disk, n, opts.coarse).map_err(crate::Error::Parameter)?;
-    let mut uv = vec![[0.5, 0.5]; disk.positions.len()];
-    for (q, &v) in disk.boundary.iter().enumerate() {
-        uv[v as usize] = boundary.uv[q];
-    }
     let vn = sample::vertex_normals(&mesh.mesh.positions, &mesh.mesh.triangles);
-    let mut normals: Vec<[f64; 3]> = disk.orig.iter().map(|&o| vn[o as usize]).collect();
-    split_flat(&mut disk, &mut uv, &mut normals);
-    times.boundary = t1.elapsed().as_secs_f64();
+    let closed_genus0 = mesh.genus == 0 && mesh.boundary_loops == 0;
+    // The initial cut depends on its seed, and so does everything after it: try a few seeds spread over the mesh and
+    // keep the cut whose trial parametrization stretches least. (A closed genus-0 cut is replaced at the first
+    // extremum, so one seed is enough there.)
+    let seeds = if closed_genus0 { 1 } else { opts.seeds.max(1) };
+    let nf = mesh.mesh.triangles.len();
+    // Seeds run on their own threads; each result is deterministic, and the best is picked in seed order.
+    let results: Vec<Result<(f64, Disk, usize)>> = if seeds == 1 {
+        vec![augmented_cut(
+            &topo,
+            &vn,
+            opts,
+            closed_genus0,
+            0,
+            &mut *progress,
+        )]
+    } else {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (0..seeds)
+                .map(|k| {
+                    let (topo, vn) = (&topo, &vn);
+                    s.spawn(move || {
+                        augmented_cut(
+                            topo,
+                            vn,
+                            opts,
+                            closed_genus0,
+                            k * nf / seeds,
+                            &mut |_, _| {},
+                        )
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("cut worker"))
+                .collect()
+        })
+    };
+    let mut best: Option<(f64, Disk, usize)> = None;
+    for r in results {
+        let r = r?;
+        if best.as_ref().is_none_or(|b| r.0 < b.0) {
+            best = Some(r);
+        }
+    }
+    let (_, disk, steps) = best.expect("at least one seed");
+    times.cut = t0.elapsed().as_secs_f64();
     progress("parametrize", 0.0);
     let t2 = Instant::now();
-    let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(&disk));
-    let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
-    solver.solve(&w, &mut uv).map_err(crate::Error::Parameter)?;
-    let stretch = match opts.param {
-        ParamMethod::Floater => param::stretch(&disk.positions, &disk.faces, &uv),
-        ParamMethod::Stretch => param::minimize_stretch(
-            &mut solver,
-            &disk.positions,
-            &disk.faces,
-            &mut w,
-            &mut uv,
-            opts.stretch_iterations,
-        )
-        .map_err(crate::Error::Parameter)?,
-    };
-    if stretch.flipped > 0 {
+    let map = square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?;
+    if map.stretch.flipped > 0 {
         return Err(crate::Error::Parameter(format!(
             "the parametrization has {} flipped triangles",
-            stretch.flipped
+            map.stretch.flipped
         )));
     }
     times.param = t2.elapsed().as_secs_f64();
     progress("sample", 0.0);
     let t3 = Instant::now();
-    let positions = sample::sample_geometry(&disk, &uv, &boundary, n);
+    let positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
     let image = GeometryImage::from_positions(n, &positions, 12)?;
-    let normal_map = sample::sample_normals(&disk, &uv, &normals, opts.normal_map);
+    let normal_map = sample::sample_normals(&map.disk, &map.uv, &map.normals, opts.normal_map);
     times.sample = t3.elapsed().as_secs_f64();
     Ok(Conversion {
         image,
-        cut_paths: boundary.sideband.paths().len(),
-        sideband: boundary.sideband,
+        cut_paths: map.boundary.sideband.paths().len(),
+        sideband: map.boundary.sideband,
         normal_map,
-        stretch,
+        stretch: map.stretch,
         augment_steps: steps,
         times,
     })

@@ -190,11 +190,15 @@ pub fn map_to_square(disk: &Disk, n: usize, coarse: usize) -> Result<SquareBound
             let q = (1..nat.len() - 1)
                 .min_by(|&a, &b| (nat[a] - tau).abs().total_cmp(&(nat[b] - tau).abs()))
                 .expect("len ≥ 2");
-            if pins[own].iter().any(|&(pq, _)| pq == q) {
-                ok = false;
-                break;
+            match pins[own].iter().find(|&&(pq, _)| pq == q) {
+                // The same vertex pinned twice at the same parameter (two corners on mates) is consistent.
+                Some(&(_, t)) if (t - tau).abs() < 1e-12 => continue,
+                Some(_) => {
+                    ok = false;
+                    break;
+                }
+                None => pins[own].push((q, tau)),
             }
-            pins[own].push((q, tau));
             cost += (nat[q] - tau).abs();
         }
         if !ok {
