@@ -30,6 +30,27 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
     for k in 0..n * n {
         vertex_of[k] = vertex_of[target(k)];
     }
+    // Fold points: border samples whose two border neighbours fuse into one vertex (valence-1 cut-nodes). The quads
+    // beside a fold are split along the diagonal through it, or their two triangles at the fold coincide.
+    let mut fold = vec![false; n * n];
+    // The square's corners too: two corners glued together (a corner inside a cut-path, its mate another corner)
+    // would otherwise give two copies of the triangle that cuts the corner off.
+    for k in [0, n - 1, (n - 1) * n, n * n - 1] {
+        fold[k] = true;
+    }
+    if let Some(m) = fuse_map {
+        let per = 4 * (n as u64 - 1);
+        let at = |t: u64| {
+            let (i, j) = crate::sideband::border_point(n, t);
+            j * n + i
+        };
+        for t in 0..per {
+            let (prev, here, next) = (at((t + per - 1) % per), at(t), at((t + 1) % per));
+            if m[prev] == m[next] && m[here] != m[prev] {
+                fold[here] = true;
+            }
+        }
+    }
     let mut seen = HashSet::new();
     for j in 0..n - 1 {
         for i in 0..n - 1 {
@@ -39,12 +60,18 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
                 (j + 1) * n + i,
                 (j + 1) * n + i + 1,
             );
-            let tris =
-                if dist2(positions[k00], positions[k11]) <= dist2(positions[k10], positions[k01]) {
-                    [[k00, k10, k11], [k00, k11, k01]]
-                } else {
-                    [[k00, k10, k01], [k10, k11, k01]]
-                };
+            let main_diagonal = if fold[k00] || fold[k11] {
+                true
+            } else if fold[k10] || fold[k01] {
+                false
+            } else {
+                dist2(positions[k00], positions[k11]) <= dist2(positions[k10], positions[k01])
+            };
+            let tris = if main_diagonal {
+                [[k00, k10, k11], [k00, k11, k01]]
+            } else {
+                [[k00, k10, k01], [k10, k11, k01]]
+            };
             for t in tris {
                 let v = t.map(|k| vertex_of[k]);
                 if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {

@@ -6,6 +6,7 @@
 pub mod cut;
 pub mod param;
 pub mod sample;
+pub mod shapes;
 pub mod square;
 pub mod topo;
 
@@ -244,18 +245,26 @@ fn square_map(
     method: ParamMethod,
     iterations: usize,
 ) -> Result<SquareMap> {
-    let boundary =
-        square::map_to_square(disk, opts.size, opts.coarse).map_err(crate::Error::Parameter)?;
     let mut disk = disk.clone();
-    let mut uv = vec![[0.5, 0.5]; disk.positions.len()];
-    for (q, &v) in disk.boundary.iter().enumerate() {
-        uv[v as usize] = boundary.uv[q];
-    }
     let mut normals: Vec<[f64; 3]> = disk
         .orig
         .iter()
         .map(|&o| vertex_normals[o as usize])
         .collect();
+    // Paths too short to give the corners vertices to sit on are refined, more if no rotation works yet.
+    let mut min_len = 8;
+    let boundary = loop {
+        disk.refine_short_paths(min_len, &mut normals);
+        match square::map_to_square(&disk, opts.size, opts.coarse) {
+            Ok(b) => break b,
+            Err(e) if min_len >= 64 => return Err(crate::Error::Parameter(e)),
+            Err(_) => min_len *= 2,
+        }
+    };
+    let mut uv = vec![[0.5, 0.5]; disk.positions.len()];
+    for (q, &v) in disk.boundary.iter().enumerate() {
+        uv[v as usize] = boundary.uv[q];
+    }
     split_flat(&mut disk, &mut uv, &mut normals);
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(&disk));
     let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);

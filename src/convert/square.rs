@@ -175,7 +175,9 @@ pub fn map_to_square(disk: &Disk, n: usize, coarse: usize) -> Result<SquareBound
             if o == 0 {
                 let v = disk.orig[disk.boundary[paths[k].start % loop_len] as usize];
                 if occurrences[&v] == 1 {
-                    cost += 1e3; // a valence-1 cut-node on a corner: allowed only if nothing else works
+                    // A valence-1 cut-node on a corner folds the corner quad onto itself (paper §3.1: rotate).
+                    ok = false;
+                    break;
                 }
                 continue;
             }
