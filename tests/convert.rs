@@ -170,3 +170,61 @@ fn stretch_beats_floater_on_the_double_torus() {
     eprintln!("double torus: stretch L2 {s_l2:.3} PSNR {s_psnr:.2} dB; Floater L2 {f_l2:.3} PSNR {f_psnr:.2} dB");
     assert!(s_l2 < f_l2 && s_psnr > f_psnr);
 }
+
+fn corpus() -> Option<std::path::PathBuf> {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("notice: ../shared/corpus is absent; skipping the real-mesh conversions");
+        None
+    }
+}
+
+/// The quality bar on the real corpus (igea, the largest, is left to `cargo bench --bench convert`):
+/// lossless 257² PSNR ≥ 70 dB on spot, bunny and horse, ≥ 65 dB on rocker-arm, and stretch beats Floater everywhere.
+#[test]
+fn corpus_meshes_convert_above_the_quality_bar() {
+    let Some(dir) = corpus() else { return };
+    for (name, floor) in [
+        ("spot.obj", 70.0),
+        ("fertility.obj", 60.0),
+        ("rocker-arm.obj", 65.0),
+        ("stanford-bunny.obj", 70.0),
+        ("horse.ply", 70.0),
+    ] {
+        let (mesh, _) = gimcodec::mesh::clean(&gimcodec::mesh::load(&dir.join(name)).unwrap());
+        let v = validate(&mesh, false).unwrap();
+        let run = |param| {
+            let opts = ConvertOptions {
+                param,
+                normal_map: 64,
+                ..Default::default()
+            };
+            let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(c.stretch.flipped, 0);
+            let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+            let t = m.topology();
+            assert!(
+                t.bad_edges == 0
+                    && t.boundary_loops == v.boundary_loops
+                    && t.genus() == Some(v.genus),
+                "{name}: {t:?}"
+            );
+            (
+                c.stretch.efficiency,
+                gimcodec::metric::surface_distance(&v.mesh, &m, 200_000, 1).psnr(),
+            )
+        };
+        let (se, sp) = run(ParamMethod::Stretch);
+        let (fe, fp) = run(ParamMethod::Floater);
+        eprintln!(
+            "{name}: stretch efficiency {se:.3} vs Floater {fe:.3}; PSNR {sp:.2} dB vs {fp:.2} dB"
+        );
+        assert!(sp >= floor, "{name}: {sp:.2} dB is below {floor} dB");
+        assert!(
+            sp > fp,
+            "{name}: stretch {sp:.2} dB does not beat Floater {fp:.2} dB"
+        );
+    }
+}

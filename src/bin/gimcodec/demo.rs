@@ -134,5 +134,92 @@ pub fn run(out: &Path) -> Result<()> {
         "\nimage-domain PSNR = 20·log10(4095 / rms sample error); files in {}",
         out.display()
     );
+    mesh_demo(out)?;
+    Ok(())
+}
+
+/// The whole pipeline on a built-in mesh: a procedural genus-2 solid, converted, coded at several rates and measured
+/// with the paper's surface metric.
+fn mesh_demo(out: &Path) -> Result<()> {
+    let mesh = gimcodec::convert::shapes::holed_slab(2, 8, 12);
+    let v = gimcodec::mesh::validate(&mesh, false)?;
+    let n = 257;
+    let start = std::time::Instant::now();
+    let c = gimcodec::convert::convert(
+        &v,
+        &gimcodec::convert::ConvertOptions {
+            size: n,
+            ..Default::default()
+        },
+        &mut |_, _| {},
+    )?;
+    let secs = start.elapsed().as_secs_f64();
+    outln!(
+        "\nbuilt-in mesh: genus-2 slab, {} faces → {n}×{n} geometry image, {} cut-paths ({}), stretch efficiency {:.3}, converted in {:.2} s",
+        v.faces,
+        c.cut_paths,
+        c.sideband.label_string(),
+        c.stretch.efficiency,
+        secs
+    );
+    let vertices = v.vertices;
+    let meta = vec![
+        ("source".to_string(), "built-in genus-2 slab".to_string()),
+        ("source.vertices".to_string(), vertices.to_string()),
+    ];
+    let input = EncodeInput {
+        sideband: Some(&c.sideband),
+        metadata: &meta,
+        ..EncodeInput::new(&c.image)
+    };
+    outln!(
+        "{:>10} {:>8} {:>10} {:>12}",
+        "rate",
+        "bytes",
+        "bits/vert",
+        "mesh PSNR"
+    );
+    for (label, rate) in [
+        ("1 KB", Rate::Bytes(1000)),
+        ("4 KB", Rate::Bytes(4000)),
+        ("16 KB", Rate::Bytes(16000)),
+        ("lossless", Rate::Lossless),
+    ] {
+        let bytes = match encode(
+            &input,
+            &EncodeOptions {
+                rate,
+                ..Default::default()
+            },
+        ) {
+            Ok(b) => b,
+            Err(gimcodec::Error::Parameter(_)) => continue,
+            Err(e) => return Err(e.into()),
+        };
+        let d = decode(&bytes, &DecodeOptions::default())?;
+        let m = mesh_of(&d, true);
+        let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 200_000, 1).psnr();
+        outln!(
+            "{:>10} {:>8} {:>10.2} {:>12}",
+            label,
+            bytes.len(),
+            bytes.len() as f64 * 8.0 / vertices as f64,
+            fmt_db(psnr)
+        );
+        let stem = format!("slab-genus2-{}", label.replace(' ', ""));
+        write_atomic(&out.join(format!("{stem}.gim")), &bytes)?;
+        if label == "4 KB" || label == "lossless" {
+            write_atomic(&out.join(format!("{stem}.ply")), &mesh_bytes(&m, "ply")?)?;
+        }
+    }
+    write_atomic(
+        &out.join("slab-genus2-original.ply"),
+        &mesh_bytes(&v.mesh, "ply")?,
+    )?;
+    write_atomic(
+        &out.join("slab-genus2-257.png"),
+        &pictures::grid_png(&c.image.grid)?,
+    )?;
+    outln!("mesh PSNR = 20·log10(bbox diagonal / symmetric rms surface distance), 2·10^5 samples each way");
     Ok(())
 }

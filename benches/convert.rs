@@ -1,0 +1,88 @@
+//! Conversion of the real corpus, end to end, once per mesh and method: prints seconds per stage, peak memory,
+//! cut-paths, stretch efficiency and the lossless 257² PSNR (10^6 samples each way), stretch vs Floater.
+//! `cargo bench --bench convert [-- MESH...]`; skips with a notice when ../shared/corpus is absent.
+
+use gimcodec::convert::{convert, ConvertOptions, ParamMethod};
+use gimcodec::mesh::{clean, load, validate};
+use std::time::Instant;
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM"))
+                .map(|l| l.to_string())
+        })
+        .and_then(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .and_then(|v| v.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn main() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus");
+    if !dir.is_dir() {
+        eprintln!("notice: ../shared/corpus is absent; nothing to benchmark");
+        return;
+    }
+    let wanted: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let all = [
+        "spot.obj",
+        "fertility.obj",
+        "rocker-arm.obj",
+        "stanford-bunny.obj",
+        "horse.ply",
+        "igea.obj",
+    ];
+    println!(
+        "| mesh | faces | genus | method | cut-paths | stretch eff. | PSNR dB | load s | cut s | param s | sample s | total s | peak MB |"
+    );
+    println!("|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for name in all
+        .iter()
+        .filter(|n| wanted.is_empty() || wanted.iter().any(|w| n.contains(w.as_str())))
+    {
+        for (label, param) in [
+            ("stretch", ParamMethod::Stretch),
+            ("floater", ParamMethod::Floater),
+        ] {
+            let t0 = Instant::now();
+            let (mesh, _) = clean(&load(&dir.join(name)).expect("corpus mesh loads"));
+            let v = validate(&mesh, false).expect("corpus mesh is valid");
+            let load_s = t0.elapsed().as_secs_f64();
+            let c = convert(
+                &v,
+                &ConvertOptions {
+                    param,
+                    ..Default::default()
+                },
+                &mut |_, _| {},
+            )
+            .expect("converts");
+            let total = t0.elapsed().as_secs_f64();
+            let m =
+                gimcodec::remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+            let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 1_000_000, 1).psnr();
+            println!(
+                "| {name} | {} | {} | {label} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
+                v.faces,
+                v.genus,
+                c.cut_paths,
+                c.stretch.efficiency,
+                psnr,
+                load_s,
+                c.times.cut,
+                c.times.param,
+                c.times.sample,
+                total,
+                peak_rss_mb()
+            );
+        }
+    }
+}
