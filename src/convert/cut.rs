@@ -68,6 +68,7 @@ pub fn initial_cut(t: &Topo, seed: usize) -> Vec<bool> {
     }
     let mut cut: Vec<bool> = crossed.iter().map(|c| !c).collect();
     trim(t, &mut cut);
+    straighten(t, &mut cut, 2);
     if !cut.iter().any(|&c| c) {
         let v = t.faces[seed][0];
         let nb = t.neighbours(v);
@@ -441,4 +442,168 @@ impl Disk {
             self.boundary = new_loop;
         }
     }
+}
+
+/// Straightens every cut-path (a chain of cut edges between cut-nodes) by a shortest path between its ends that stays
+/// within `rings` edge-rings of the original chain and touches the rest of the cut only at its ends (paper §3.2).
+/// A replacement that would not open the mesh into a disk is not taken.
+pub fn straighten(t: &Topo, cut: &mut [bool], rings: usize) {
+    let chains = cut_chains(t, cut);
+    for chain in chains {
+        if chain.len() < 3 || chain.iter().any(|&e| t.on_boundary[e as usize]) {
+            continue;
+        }
+        // The chain's vertices, in order, and its end nodes.
+        let verts = chain_vertices(t, &chain);
+        let (from, to) = (verts[0], *verts.last().expect("non-empty"));
+        // Chains that join mesh boundaries are left as grown: straightening them measured worse (the bunny's base).
+        let touches_boundary = |v: u32| {
+            t.neighbours(v)
+                .iter()
+                .any(|&(_, e)| t.on_boundary[e as usize])
+        };
+        if from == to || touches_boundary(from) || touches_boundary(to) {
+            continue;
+        }
+        // Band: vertices within `rings` rings of the chain.
+        let mut band: std::collections::HashMap<u32, usize> =
+            verts.iter().map(|&v| (v, 0)).collect();
+        let mut frontier: Vec<u32> = verts.clone();
+        for r in 1..=rings {
+            let mut next = Vec::new();
+            for &v in &frontier {
+                for &(w, _) in t.neighbours(v) {
+                    if let std::collections::hash_map::Entry::Vacant(e) = band.entry(w) {
+                        e.insert(r);
+                        next.push(w);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        // Vertices the rest of the cut uses are off limits (except the chain's own ends).
+        let mut others = std::collections::HashSet::new();
+        for (e, &c) in cut.iter().enumerate() {
+            if c && !chain.contains(&(e as u32)) {
+                others.insert(t.edges[e][0]);
+                others.insert(t.edges[e][1]);
+            }
+        }
+        let allowed =
+            |v: u32| band.contains_key(&v) && (v == from || v == to || !others.contains(&v));
+        let Some(path) = shortest_path(t, from, to, &allowed) else {
+            continue;
+        };
+        let old_len: f64 = chain.iter().map(|&e| t.edge_len(e)).sum();
+        let new_len: f64 = path.iter().map(|&e| t.edge_len(e)).sum();
+        if new_len >= old_len - 1e-12 {
+            continue;
+        }
+        let mut trial = cut.to_vec();
+        for &e in &chain {
+            trial[e as usize] = false;
+        }
+        for &e in &path {
+            trial[e as usize] = true;
+        }
+        if open(t, &trial).is_ok() {
+            cut.copy_from_slice(&trial);
+        }
+    }
+}
+
+/// The cut's chains of edges between cut-nodes (vertices of cut-valence ≠ 2); closed loops without nodes are left out.
+fn cut_chains(t: &Topo, cut: &[bool]) -> Vec<Vec<u32>> {
+    let mut valence = vec![0u32; t.nv()];
+    for (e, &c) in cut.iter().enumerate() {
+        if c {
+            valence[t.edges[e][0] as usize] += 1;
+            valence[t.edges[e][1] as usize] += 1;
+        }
+    }
+    let mut used = vec![false; cut.len()];
+    let mut chains = Vec::new();
+    for v in 0..t.nv() as u32 {
+        if valence[v as usize] == 0 || valence[v as usize] == 2 {
+            continue;
+        }
+        for &(w0, e0) in t.neighbours(v) {
+            if !cut[e0 as usize] || used[e0 as usize] {
+                continue;
+            }
+            let mut chain = vec![e0];
+            used[e0 as usize] = true;
+            let mut at = w0;
+            while valence[at as usize] == 2 {
+                let Some(&(w, e)) = t
+                    .neighbours(at)
+                    .iter()
+                    .find(|&&(_, e)| cut[e as usize] && !used[e as usize])
+                else {
+                    break;
+                };
+                used[e as usize] = true;
+                chain.push(e);
+                at = w;
+            }
+            chains.push(chain);
+        }
+    }
+    chains
+}
+
+fn chain_vertices(t: &Topo, chain: &[u32]) -> Vec<u32> {
+    let [a, b] = t.edges[chain[0] as usize];
+    let start = if chain.len() > 1 {
+        let [c, d] = t.edges[chain[1] as usize];
+        if a == c || a == d {
+            b
+        } else {
+            a
+        }
+    } else {
+        a
+    };
+    let mut verts = vec![start];
+    let mut at = start;
+    for &e in chain {
+        let [x, y] = t.edges[e as usize];
+        at = if x == at { y } else { x };
+        verts.push(at);
+    }
+    verts
+}
+
+fn shortest_path(t: &Topo, from: u32, to: u32, allowed: &dyn Fn(u32) -> bool) -> Option<Vec<u32>> {
+    let mut best: std::collections::HashMap<u32, (f64, u32)> = std::collections::HashMap::new();
+    best.insert(from, (0.0, NONE));
+    let mut heap = BinaryHeap::new();
+    heap.push(Item(0.0, from));
+    while let Some(Item(d, v)) = heap.pop() {
+        if d > best[&v].0 {
+            continue;
+        }
+        if v == to {
+            let mut path = Vec::new();
+            let mut u = to;
+            while u != from {
+                let e = best[&u].1;
+                path.push(e);
+                let [a, b] = t.edges[e as usize];
+                u = if a == u { b } else { a };
+            }
+            return Some(path);
+        }
+        for &(w, e) in t.neighbours(v) {
+            if !allowed(w) || (w != to && t.on_boundary[e as usize]) {
+                continue;
+            }
+            let nd = d + t.edge_len(e);
+            if best.get(&w).is_none_or(|&(bd, _)| nd < bd) {
+                best.insert(w, (nd, e));
+                heap.push(Item(nd, w));
+            }
+        }
+    }
+    None
 }

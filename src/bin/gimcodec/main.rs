@@ -582,6 +582,7 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
         ("source.vertices", v.vertices.to_string()),
         ("source.genus", v.genus.to_string()),
         ("source.boundary_loops", v.boundary_loops.to_string()),
+        ("source.euler", v.euler.to_string()),
         ("remesh.psnr_db", format!("{:.2}", dist.psnr())),
         (
             "remesh.stretch_efficiency",
@@ -658,12 +659,12 @@ fn cmd_convert(a: ConvertArgs) -> Result<()> {
         }
     };
     write_atomic(&a.output, &bytes)?;
-    if ext == "png" {
-        if let Some(nm) = &src.normal_map {
-            let p = a.output.with_extension("normals.png");
-            write_atomic(&p, &pictures::grid_png(nm)?)?;
-            eprintln!("normal map: {}", p.display());
-        }
+    // The normal map also goes out as a picture beside the output (it is inside the .gim as well).
+    if let Some(nm) = &src.normal_map {
+        let p = a.output.with_extension("normals.png");
+        refuse_overwriting_input(&p, &[&a.mesh])?;
+        write_atomic(&p, &pictures::grid_png(nm)?)?;
+        eprintln!("normal map: {} ({}×{})", p.display(), nm.n, nm.n);
     }
     eprintln!("{}: {} bytes", a.output.display(), bytes.len());
     Ok(())
