@@ -214,3 +214,61 @@ fn check_reports_topology_and_refuses_non_manifold_meshes() {
     .unwrap();
     fails_cleanly(&gim(&["check", s(&broken)]));
 }
+
+#[test]
+fn mesh_session_convert_encode_psnr() {
+    let g = tmp("t33.gim");
+    ok(&gim(&["generate", "torus", "--size", "33", "-o", s(&g)]));
+    let obj = tmp("t33.obj");
+    ok(&gim(&["decode", s(&g), "-o", s(&obj)]));
+    let conv = tmp("t33-65.gim");
+    let o = gim(&[
+        "convert",
+        s(&obj),
+        "-o",
+        s(&conv),
+        "--size",
+        "65",
+        "--normal-map-size",
+        "64",
+    ]);
+    ok(&o);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        log.contains("genus 1") && log.contains("cut-paths") && log.contains("stretch efficiency"),
+        "{log}"
+    );
+    assert!(tmp("t33-65.normals.png").exists());
+    let p = gim(&["psnr", s(&obj), s(&conv), "--samples", "20000", "--json"]);
+    ok(&p);
+    let j = String::from_utf8_lossy(&p.stdout);
+    let db: f64 = j
+        .split("\"psnr_db\": ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    assert!(db > 60.0, "lossless remesh PSNR {db}");
+    let small = tmp("t33-bpv.gim");
+    ok(&gim(&[
+        "encode",
+        s(&obj),
+        "-o",
+        s(&small),
+        "--size",
+        "65",
+        "--bpv",
+        "8",
+    ]));
+    // 32×32 = 1024 vertices at 8 bits each: at most 1024 bytes.
+    assert!(std::fs::metadata(&small).unwrap().len() <= 1024);
+    let e = fails_cleanly(&gim(&[
+        "convert",
+        s(&obj),
+        "-o",
+        s(&tmp("bad.gim")),
+        "--size",
+        "100",
+    ]));
+    assert!(e.contains("--size"), "{e}");
+}
