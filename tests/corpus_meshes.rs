@@ -45,7 +45,7 @@ fn corpus_meshes_validate_with_their_stated_topology() {
             "{name}"
         );
         assert!(
-            gimcodec::mesh::signed_volume(&v.mesh) > 0.0 || loops > 0,
+            v.mesh.signed_volume() > 0.0 || loops > 0,
             "{name} is not oriented outward"
         );
     }

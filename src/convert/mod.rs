@@ -109,23 +109,38 @@ fn fixed_mask(disk: &Disk) -> Vec<bool> {
 /// Floater map of the disk onto the circle, and (optionally) a few stretch iterations: the augmentation loop's proxy.
 fn circle_param(disk: &Disk, iterations: usize) -> Result<(Vec<[f64; 2]>, Stretch)> {
     let mut uv = circle_map(disk);
+    let method = if iterations > 0 {
+        ParamMethod::Stretch
+    } else {
+        ParamMethod::Floater
+    };
+    let s = parametrize(disk, &mut uv, method, iterations)?;
+    Ok((uv, s))
+}
+
+/// Solves the interior of `uv` (boundary already placed) with mean-value weights, then, for `Stretch`, reweights
+/// toward minimal stretch for up to `iterations` solves.
+fn parametrize(
+    disk: &Disk,
+    uv: &mut Vec<[f64; 2]>,
+    method: ParamMethod,
+    iterations: usize,
+) -> Result<Stretch> {
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
     let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
-    solver.solve(&w, &mut uv).map_err(crate::Error::Parameter)?;
-    let s = if iterations > 0 {
-        param::minimize_stretch(
+    solver.solve(&w, uv).map_err(crate::Error::Parameter)?;
+    match method {
+        ParamMethod::Floater => Ok(param::stretch(&disk.positions, &disk.faces, uv)),
+        ParamMethod::Stretch => param::minimize_stretch(
             &mut solver,
             &disk.positions,
             &disk.faces,
             &mut w,
-            &mut uv,
+            uv,
             iterations,
         )
-        .map_err(crate::Error::Parameter)?
-    } else {
-        param::stretch(&disk.positions, &disk.faces, &uv)
-    };
-    Ok((uv, s))
+        .map_err(crate::Error::Parameter),
+    }
 }
 
 /// The vertex (original index) of the triangle with the largest L2 stretch under `uv`.
@@ -266,21 +281,7 @@ fn square_map(
         uv[v as usize] = boundary.uv[q];
     }
     split_flat(&mut disk, &mut uv, &mut normals);
-    let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(&disk));
-    let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
-    solver.solve(&w, &mut uv).map_err(crate::Error::Parameter)?;
-    let stretch = match method {
-        ParamMethod::Floater => param::stretch(&disk.positions, &disk.faces, &uv),
-        ParamMethod::Stretch => param::minimize_stretch(
-            &mut solver,
-            &disk.positions,
-            &disk.faces,
-            &mut w,
-            &mut uv,
-            iterations,
-        )
-        .map_err(crate::Error::Parameter)?,
-    };
+    let stretch = parametrize(&disk, &mut uv, method, iterations)?;
     Ok(SquareMap {
         disk,
         uv,

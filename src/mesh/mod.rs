@@ -8,7 +8,7 @@ mod topology;
 
 pub use clean::{clean, CleanReport};
 pub use import::{load, read_mesh, MeshFormat};
-pub use topology::{signed_volume, validate, Validated};
+pub use topology::{validate, Validated};
 
 use std::fmt;
 

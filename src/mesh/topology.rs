@@ -244,7 +244,7 @@ pub fn validate(mesh: &TriMesh, largest_component: bool) -> Result<Validated, Me
     }
     let euler = used as i64 - nedges as i64 + nf as i64;
     let genus2 = 2 - euler - loops as i64;
-    if boundary_edges == 0 && signed_volume(&out) < 0.0 {
+    if boundary_edges == 0 && out.signed_volume() < 0.0 {
         for t in out.triangles.iter_mut() {
             t.swap(1, 2);
         }
@@ -261,18 +261,6 @@ pub fn validate(mesh: &TriMesh, largest_component: bool) -> Result<Validated, Me
         flipped_faces: flipped,
         dropped_faces: 0,
     })
-}
-
-pub fn signed_volume(mesh: &TriMesh) -> f64 {
-    mesh.triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-            (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                + a[2] * (b[0] * c[1] - b[1] * c[0]))
-                / 6.0
-        })
-        .sum()
 }
 
 #[cfg(test)]
@@ -298,7 +286,7 @@ mod tests {
             (v.vertices, v.edges, v.faces, v.boundary_loops, v.genus),
             (4, 6, 4, 0, 0)
         );
-        assert!(signed_volume(&v.mesh) > 0.0);
+        assert!(v.mesh.signed_volume() > 0.0);
     }
 
     #[test]
@@ -306,11 +294,11 @@ mod tests {
         let mut m = tetra();
         m.triangles[1].swap(1, 2);
         let v = validate(&m, false).unwrap();
-        assert!(signed_volume(&v.mesh) > 0.0);
+        assert!(v.mesh.signed_volume() > 0.0);
         assert_eq!(validate(&v.mesh, false).unwrap().flipped_faces, 0);
         let mut inward = tetra();
         inward.triangles.iter_mut().for_each(|t| t.swap(1, 2));
-        assert!(signed_volume(&validate(&inward, false).unwrap().mesh) > 0.0);
+        assert!(validate(&inward, false).unwrap().mesh.signed_volume() > 0.0);
     }
 
     #[test]

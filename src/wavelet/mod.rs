@@ -38,49 +38,39 @@ pub fn default_levels(n: usize) -> usize {
     l
 }
 
-/// Applies `f` to every row, then every column, of the top-left w×w region of an n-wide plane.
+/// Applies `f` to every row and every column of the top-left w×w region of an n-wide plane: rows first for the
+/// forward transform, columns first for the inverse (which undoes them in reverse order).
 fn separable<T: Copy + Default>(
     plane: &mut [T],
     n: usize,
     w: usize,
     scratch: &mut Vec<T>,
+    columns_first: bool,
     f: &mut impl FnMut(&mut [T]),
 ) {
     scratch.resize(w, T::default());
-    for j in 0..w {
-        f(&mut plane[j * n..j * n + w]);
-    }
-    for i in 0..w {
+    let rows = |plane: &mut [T], f: &mut dyn FnMut(&mut [T])| {
         for j in 0..w {
-            scratch[j] = plane[j * n + i];
+            f(&mut plane[j * n..j * n + w]);
         }
-        f(&mut scratch[..w]);
-        for j in 0..w {
-            plane[j * n + i] = scratch[j];
+    };
+    let columns = |plane: &mut [T], scratch: &mut Vec<T>, f: &mut dyn FnMut(&mut [T])| {
+        for i in 0..w {
+            for j in 0..w {
+                scratch[j] = plane[j * n + i];
+            }
+            f(&mut scratch[..w]);
+            for j in 0..w {
+                plane[j * n + i] = scratch[j];
+            }
         }
-    }
-}
-
-/// Same as `separable` but columns first, for the inverse.
-fn separable_inv<T: Copy + Default>(
-    plane: &mut [T],
-    n: usize,
-    w: usize,
-    scratch: &mut Vec<T>,
-    f: &mut impl FnMut(&mut [T]),
-) {
-    scratch.resize(w, T::default());
-    for i in 0..w {
-        for j in 0..w {
-            scratch[j] = plane[j * n + i];
-        }
-        f(&mut scratch[..w]);
-        for j in 0..w {
-            plane[j * n + i] = scratch[j];
-        }
-    }
-    for j in 0..w {
-        f(&mut plane[j * n..j * n + w]);
+    };
+    if columns_first {
+        columns(plane, scratch, f);
+        rows(plane, f);
+    } else {
+        rows(plane, f);
+        columns(plane, scratch, f);
     }
 }
 
@@ -89,7 +79,7 @@ pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in 0..levels {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, &mut |x| {
+        separable(plane, n, w, &mut scratch, false, &mut |x| {
             forward_97_1d(x, &mut work)
         });
     }
@@ -100,7 +90,7 @@ pub fn inverse_97(plane: &mut [f64], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in (0..levels).rev() {
         let w = low_size(n, l);
-        separable_inv(plane, n, w, &mut scratch, &mut |x| {
+        separable(plane, n, w, &mut scratch, true, &mut |x| {
             inverse_97_1d(x, &mut work)
         });
     }
@@ -111,7 +101,7 @@ pub fn forward_53(plane: &mut [i32], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in 0..levels {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, &mut |x| {
+        separable(plane, n, w, &mut scratch, false, &mut |x| {
             forward_53_1d(x, &mut work)
         });
     }
@@ -122,7 +112,7 @@ pub fn inverse_53(plane: &mut [i32], n: usize, levels: usize) {
     let mut work = Vec::new();
     for l in (0..levels).rev() {
         let w = low_size(n, l);
-        separable_inv(plane, n, w, &mut scratch, &mut |x| {
+        separable(plane, n, w, &mut scratch, true, &mut |x| {
             inverse_53_1d(x, &mut work)
         });
     }

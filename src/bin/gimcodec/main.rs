@@ -221,6 +221,25 @@ fn is_mesh(path: &Path) -> bool {
     gimcodec::mesh::MeshFormat::from_path(path).is_some()
 }
 
+impl Source {
+    /// Encodes with the generator recorded in the metadata.
+    fn encode(&self, opts: &EncodeOptions) -> Result<Vec<u8>> {
+        let mut metadata = self.metadata.clone();
+        set_meta(
+            &mut metadata,
+            "generator",
+            &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
+        );
+        let input = EncodeInput {
+            image: &self.image,
+            sideband: self.sideband.as_ref(),
+            normal_map: self.normal_map.as_ref(),
+            metadata: &metadata,
+        };
+        Ok(encode(&input, opts)?)
+    }
+}
+
 fn read_source(path: &Path, mesh_opts: &MeshArgs) -> Result<(Source, Option<usize>)> {
     if is_mesh(path) {
         let (src, vertices) = convert_mesh(path, mesh_opts)?;
@@ -285,27 +304,12 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
         recon_offset: (a.recon_offset * 256.0).round() as u8,
         ..CoderOptions::default()
     };
-    let mut metadata = src.metadata.clone();
-    set_meta(
-        &mut metadata,
-        "generator",
-        &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
-    );
-    let input = EncodeInput {
-        image: &src.image,
-        sideband: src.sideband.as_ref(),
-        normal_map: src.normal_map.as_ref(),
-        metadata: &metadata,
-    };
     let start = std::time::Instant::now();
-    let bytes = encode(
-        &input,
-        &EncodeOptions {
-            rate,
-            coder,
-            normal_share: a.normal_share,
-        },
-    )?;
+    let bytes = src.encode(&EncodeOptions {
+        rate,
+        coder,
+        normal_share: a.normal_share,
+    })?;
     let secs = start.elapsed().as_secs_f64();
     write_atomic(&a.output, &bytes)?;
     let n = src.image.n();
@@ -636,27 +640,10 @@ fn cmd_convert(a: ConvertArgs) -> Result<()> {
             src.sideband.as_ref(),
         )?,
         "png" => pictures::grid_png(&src.image.grid)?,
-        _ => {
-            let mut meta = src.metadata.clone();
-            set_meta(
-                &mut meta,
-                "generator",
-                &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
-            );
-            let input = EncodeInput {
-                image: &src.image,
-                sideband: src.sideband.as_ref(),
-                normal_map: src.normal_map.as_ref(),
-                metadata: &meta,
-            };
-            encode(
-                &input,
-                &EncodeOptions {
-                    rate: Rate::Lossless,
-                    ..Default::default()
-                },
-            )?
-        }
+        _ => src.encode(&EncodeOptions {
+            rate: Rate::Lossless,
+            ..Default::default()
+        })?,
     };
     write_atomic(&a.output, &bytes)?;
     // The normal map also goes out as a picture beside the output (it is inside the .gim as well).
