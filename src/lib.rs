@@ -47,6 +47,7 @@ pub mod mesh;
 pub mod mesh_io;
 pub mod metric;
 pub mod remesh;
+pub mod render;
 pub mod sideband;
 pub mod wavelet;
 

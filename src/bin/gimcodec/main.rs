@@ -10,6 +10,7 @@ mod demo;
 mod info;
 mod output;
 mod pictures;
+mod rd;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -67,6 +68,21 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render a mesh or a decoded .gim to a PNG thumbnail (software z-buffer, fixed three-quarter view).
+    Render {
+        input: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Picture size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "512x512")]
+        size: String,
+        /// Flat shading (default: Gouraud).
+        #[arg(long)]
+        flat: bool,
+    },
+    /// Rate-distortion sweep over meshes: bytes, bits per vertex and mesh PSNR per configuration and rate, as CSV,
+    /// JSON, SVG and PNG plots, thumbnails and a report.md.
+    Rd(rd::RdArgs),
     /// Read a triangle mesh (.obj, .ply, .off, .stl), clean it and check that a geometry image can represent it:
     /// one connected, orientable 2-manifold. Prints faces, genus, boundary loops and what cleaning did.
     Check {
@@ -193,6 +209,13 @@ fn main() {
             largest_component,
         } => cmd_check(&mesh, largest_component),
         Command::Convert(a) => cmd_convert(a),
+        Command::Render {
+            input,
+            output,
+            size,
+            flat,
+        } => cmd_render(&input, &output, &size, flat),
+        Command::Rd(a) => rd::run(a),
         Command::Psnr {
             original,
             reconstruction,
@@ -528,7 +551,7 @@ fn cmd_check(path: &Path, largest_component: bool) -> Result<()> {
     Ok(())
 }
 
-fn param_method(name: &str) -> Result<gimcodec::convert::ParamMethod> {
+pub fn param_method(name: &str) -> Result<gimcodec::convert::ParamMethod> {
     match name {
         "stretch" => Ok(gimcodec::convert::ParamMethod::Stretch),
         "floater" => Ok(gimcodec::convert::ParamMethod::Floater),
@@ -537,7 +560,7 @@ fn param_method(name: &str) -> Result<gimcodec::convert::ParamMethod> {
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
-fn stage_bar() -> indicatif::ProgressBar {
+pub fn stage_bar() -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(100);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg:>12} {bar:40} {percent}%")
@@ -658,7 +681,7 @@ fn cmd_convert(a: ConvertArgs) -> Result<()> {
 }
 
 /// A mesh from a mesh file, or the fused reconstruction of a .gim.
-fn load_any_mesh(path: &Path) -> Result<gimcodec::remesh::Mesh> {
+pub fn load_any_mesh(path: &Path) -> Result<gimcodec::remesh::Mesh> {
     if is_mesh(path) {
         let raw =
             gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
@@ -709,5 +732,36 @@ fn cmd_psnr(original: &Path, recon: &Path, samples: usize, seed: u64, json: bool
             d.samples
         );
     }
+    Ok(())
+}
+
+pub fn parse_size(s: &str) -> Result<(usize, usize)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size {s:?}: use WIDTHxHEIGHT, e.g. 512x512"))?;
+    let (w, h): (usize, usize) = (w.trim().parse()?, h.trim().parse()?);
+    if !(8..=8192).contains(&w) || !(8..=8192).contains(&h) {
+        bail!("--size {s}: width and height must be 8 to 8192");
+    }
+    Ok((w, h))
+}
+
+fn cmd_render(input: &Path, output: &Path, size: &str, flat: bool) -> Result<()> {
+    extension(output, &["png"])?;
+    refuse_overwriting_input(output, &[input])?;
+    let (w, h) = parse_size(size)?;
+    let mesh = load_any_mesh(input)?;
+    let shading = if flat {
+        gimcodec::render::Shading::Flat
+    } else {
+        gimcodec::render::Shading::Gouraud
+    };
+    let pic = gimcodec::render::render(&mesh, w, h, shading);
+    write_atomic(output, &pictures::picture_png(&pic)?)?;
+    eprintln!(
+        "{}: {} triangles rendered at {w}×{h}",
+        output.display(),
+        mesh.triangles.len()
+    );
     Ok(())
 }

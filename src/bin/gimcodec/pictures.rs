@@ -157,3 +157,16 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
     };
     Ok((image, sideband))
 }
+
+/// An RGB8 picture as a PNG.
+pub fn picture_png(p: &gimcodec::render::Picture) -> Result<Vec<u8>> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out).write_image(
+        &p.rgb,
+        p.width as u32,
+        p.height as u32,
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(out)
+}
