@@ -102,37 +102,38 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             Some((r * (n * n) as f64 / 8.0).floor() as usize)
         }
     };
-    let fixed = container::fixed_size(input.sideband, input.metadata, input.normal_map.is_some());
-    let (geo_budget, normal_budget) = match budget {
-        None => (None, None),
-        Some(b) => {
-            // The smallest useful stream: one segment with a few bytes of payload.
-            let min = fixed + coder::SEGMENT_OVERHEAD + 4;
-            if b < min {
-                return param(format!("a budget of {b} bytes is below the {min} bytes that headers, sideband and one segment need"));
-            }
-            let data = b - fixed;
-            match input.normal_map {
-                Some(_) => {
-                    let share = opts.normal_share.clamp(0.0, 0.9);
-                    let nb = (data as f64 * share) as usize;
-                    (Some(data - nb), Some(nb))
-                }
-                None => (Some(data), None),
-            }
+    // Under a byte budget the normal map gets its share, or is left out when that share cannot hold a segment.
+    let mut normal_map = input.normal_map;
+    let split = |normal_map: Option<&SampleGrid>| -> Result<(Option<usize>, Option<usize>)> {
+        let fixed = container::fixed_size(input.sideband, input.metadata, normal_map.is_some());
+        let Some(b) = budget else {
+            return Ok((None, None));
+        };
+        // The smallest useful stream: one segment with a few bytes of payload.
+        let min = fixed + coder::SEGMENT_OVERHEAD + 4;
+        if b < min {
+            return param(format!("a budget of {b} bytes is below the {min} bytes that headers, sideband and one segment need"));
         }
+        let data = b - fixed;
+        Ok(match normal_map {
+            Some(_) => {
+                let nb = (data as f64 * opts.normal_share.clamp(0.0, 0.9)) as usize;
+                (Some(data - nb), Some(nb))
+            }
+            None => (Some(data), None),
+        })
     };
+    let (mut geo_budget, mut normal_budget) = split(normal_map)?;
+    if normal_budget.is_some_and(|nb| nb < coder::SEGMENT_OVERHEAD + 8) {
+        normal_map = None;
+        (geo_budget, normal_budget) = split(None)?;
+    }
     let (stream, segments) = coder::encode_grid(&input.image.grid, &copts, geo_budget)?;
-    let normal = match input.normal_map {
+    let normal = match normal_map {
         Some(nm) => {
             let mut nopts = copts;
             nopts.levels = None;
-            let (p, segs) = coder::encode_grid(
-                nm,
-                &nopts,
-                normal_budget.filter(|&b| b > coder::SEGMENT_OVERHEAD),
-            )?;
-            Some((p, segs))
+            Some(coder::encode_grid(nm, &nopts, normal_budget)?)
         }
         None => None,
     };

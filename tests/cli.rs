@@ -272,3 +272,89 @@ fn mesh_session_convert_encode_psnr() {
     ]));
     assert!(e.contains("--size"), "{e}");
 }
+
+#[test]
+fn rd_render_and_target_quality() {
+    let g = tmp("rd-t33.gim");
+    ok(&gim(&["generate", "torus", "--size", "33", "-o", s(&g)]));
+    let obj = tmp("rd-t33.obj");
+    ok(&gim(&["decode", s(&g), "-o", s(&obj)]));
+    let out = tmp("rd-out");
+    let o = gim(&[
+        "rd",
+        s(&obj),
+        "--out",
+        s(&out),
+        "--sizes",
+        "65",
+        "--params",
+        "stretch,floater",
+        "--coder",
+        "context,plain",
+        "--bytes",
+        "400,800,1600",
+        "--samples",
+        "5000",
+        "--jobs",
+        "2",
+    ]);
+    ok(&o);
+    let csv = std::fs::read_to_string(out.join("rd.csv")).unwrap();
+    // 2 params × 2 coders × (3 dedicated + 3 prefix + 1 lossless) rows + header.
+    assert_eq!(csv.lines().count(), 1 + 2 * 2 * 7, "{csv}");
+    let json = std::fs::read_to_string(out.join("rd.json")).unwrap();
+    assert!(
+        json.contains("\"schema_version\": 1") && json.matches("\"mesh_psnr_db\"").count() == 28
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("| 400 |")
+            && report.contains("65 stretch context")
+            && report.contains("Prefix of one long encode")
+    );
+    for f in [
+        "rd.svg",
+        "rd.png",
+        "thumbs/rd-t33-original.png",
+        "thumbs/rd-t33-400B.png",
+        "thumbs/rd-t33-lossless.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    // A whole .gim and the mesh render; --psnr finds a file that reaches its target.
+    let png = tmp("rd-render.png");
+    ok(&gim(&["render", s(&g), "-o", s(&png), "--size", "96x64"]));
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    fails_cleanly(&gim(&["render", s(&g), "-o", s(&png), "--size", "huge"]));
+    let target = tmp("rd-target.gim");
+    let o = gim(&[
+        "encode",
+        s(&obj),
+        "-o",
+        s(&target),
+        "--size",
+        "65",
+        "--psnr",
+        "55",
+        "--normal-share",
+        "0",
+    ]);
+    ok(&o);
+    let log = String::from_utf8_lossy(&o.stderr);
+    let reached: f64 = log
+        .rsplit("mesh PSNR ")
+        .next()
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap();
+    assert!(reached >= 55.0, "{log}");
+    let e = fails_cleanly(&gim(&[
+        "encode",
+        s(&g),
+        "-o",
+        s(&tmp("x.gim")),
+        "--psnr",
+        "60",
+    ]));
+    assert!(e.contains("mesh"), "{e}");
+}

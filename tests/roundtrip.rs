@@ -243,6 +243,27 @@ fn normal_maps_travel_with_the_geometry() {
     let d = decode(&lossy, &DecodeOptions::default()).unwrap();
     let npsnr = image_psnr(&nm, d.normal_map.as_ref().unwrap());
     assert!(npsnr > 30.0, "normal map PSNR {npsnr}");
+    // No share, or a share too small for a segment: the normal map is left out and the budget still holds.
+    for (bytes, share) in [(4000, 0.0), (300, 0.02)] {
+        let f = encode(
+            &input,
+            &EncodeOptions {
+                rate: Rate::Bytes(bytes),
+                normal_share: share,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            f.len() <= bytes && f.len() >= bytes * 99 / 100,
+            "{} bytes for {bytes}",
+            f.len()
+        );
+        assert!(decode(&f, &DecodeOptions::default())
+            .unwrap()
+            .normal_map
+            .is_none());
+    }
     // A cut inside the normal map leaves the geometry whole.
     let geo_only = decode(&lossy[..lossy.len() - 200], &DecodeOptions::default()).unwrap();
     assert_eq!(geo_only.image.grid, d.image.grid);

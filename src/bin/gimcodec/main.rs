@@ -121,13 +121,17 @@ struct RateArgs {
     /// Bits per vertex of the original mesh (mesh input only).
     #[arg(long, group = "rate")]
     bpv: Option<f64>,
+    /// The smallest file whose mesh PSNR (the paper's metric against the input mesh) is at least this (mesh input).
+    #[arg(long, group = "rate")]
+    psnr: Option<f64>,
 }
 
 #[derive(Args, Clone)]
 struct MeshArgs {
-    /// Geometry image size n (2^k + 1, 65 to 2049).
-    #[arg(long, default_value_t = 257)]
-    size: usize,
+    /// Geometry image size n (2^k + 1, 65 to 2049), or `auto` with --psnr: the size that reaches the target in
+    /// the fewest bytes (129, 257, 513 or 1025).
+    #[arg(long, default_value = "257")]
+    size: String,
     /// Interior parametrization: stretch (geometric-stretch minimizing) or floater (the paper's baseline).
     #[arg(long, default_value = "stretch")]
     param: String,
@@ -304,6 +308,9 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
     refuse_overwriting_input(&a.output, &[&a.input])?;
     if !(0.0..1.0).contains(&a.recon_offset) {
         bail!("--recon-offset {} must be in [0, 1)", a.recon_offset);
+    }
+    if let Some(db) = a.rate.psnr {
+        return encode_to_psnr(&a, db);
     }
     let (src, vertices) = read_source(&a.input, &a.mesh_opts)?;
     let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless, a.rate.bpv) {
@@ -573,10 +580,22 @@ pub fn stage_bar() -> indicatif::ProgressBar {
 fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
     let start = std::time::Instant::now();
     let method = param_method(&o.param)?;
-    if !(65..=2049).contains(&o.size) || !(o.size - 1).is_power_of_two() {
+    let size: usize = match o.size.parse() {
+        Ok(v) => v,
+        Err(_) => bail!(
+            "--size {:?}: use 2^k + 1 between 65 and 2049 (e.g. 257){}",
+            o.size,
+            if o.size == "auto" {
+                "; auto needs --psnr"
+            } else {
+                ""
+            }
+        ),
+    };
+    if !(65..=2049).contains(&size) || !(size - 1).is_power_of_two() {
         bail!(
             "--size {}: use 2^k + 1 between 65 and 2049 (e.g. 257)",
-            o.size
+            size
         );
     }
     let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
@@ -584,7 +603,7 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
     let v = gimcodec::mesh::validate(&mesh, o.largest_component)
         .with_context(|| format!("checking {}", path.display()))?;
     let opts = gimcodec::convert::ConvertOptions {
-        size: o.size,
+        size,
         param: method,
         normal_map: o.normal_map_size,
         ..Default::default()
@@ -595,7 +614,7 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
         bar.set_position((f * 100.0) as u64);
     })?;
     bar.finish_and_clear();
-    let n = o.size;
+    let n = size;
     let recon = gimcodec::remesh::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
     let dist = gimcodec::metric::surface_distance(&v.mesh, &recon, 200_000, 1);
     let mut metadata = Vec::new();
@@ -762,6 +781,114 @@ fn cmd_render(input: &Path, output: &Path, size: &str, flat: bool) -> Result<()>
         "{}: {} triangles rendered at {w}×{h}",
         output.display(),
         mesh.triangles.len()
+    );
+    Ok(())
+}
+
+/// `encode MESH --psnr DB [--size auto]`: searches the truncation points of the embedded stream for the smallest file
+/// that reaches DB by the paper's metric, at one size or at each of 129, 257, 513 and 1025.
+fn encode_to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
+    if !is_mesh(&a.input) {
+        bail!("--psnr needs the original mesh as input, to measure against it");
+    }
+    if !db.is_finite() {
+        bail!("--psnr {db} must be a number of dB");
+    }
+    let sizes: Vec<usize> = if a.mesh_opts.size == "auto" {
+        vec![129, 257, 513, 1025]
+    } else {
+        vec![a
+            .mesh_opts
+            .size
+            .parse()
+            .with_context(|| format!("--size {:?}", a.mesh_opts.size))?]
+    };
+    let raw =
+        gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+    let original = gimcodec::mesh::clean(&raw).0;
+    let coder = CoderOptions {
+        contexts: !a.no_contexts,
+        levels: a.levels,
+        ..CoderOptions::default()
+    };
+    let mut best: Option<(usize, f64, Vec<u8>)> = None;
+    for &n in &sizes {
+        let mut opts = a.mesh_opts.clone();
+        opts.size = n.to_string();
+        let (src, _) = convert_mesh(&a.input, &opts)?;
+        let measure = |bytes: &[u8]| -> Result<f64> {
+            let d = decode(bytes, &DecodeOptions::default())?;
+            Ok(
+                gimcodec::metric::surface_distance(&original, &mesh_of(&d, true), 100_000, 1)
+                    .psnr(),
+            )
+        };
+        let at = |budget: usize| -> Result<Option<Vec<u8>>> {
+            match src.encode(&EncodeOptions {
+                rate: Rate::Bytes(budget),
+                coder,
+                normal_share: a.normal_share,
+            }) {
+                Ok(b) => Ok(Some(b)),
+                Err(e)
+                    if matches!(
+                        e.downcast_ref::<gimcodec::Error>(),
+                        Some(gimcodec::Error::Parameter(_))
+                    ) =>
+                {
+                    Ok(None)
+                }
+                Err(e) => Err(e),
+            }
+        };
+        // The ceiling: the lossless file of this size.
+        let lossless = src.encode(&EncodeOptions {
+            rate: Rate::Lossless,
+            coder,
+            normal_share: a.normal_share,
+        })?;
+        let ceiling = measure(&lossless)?;
+        if ceiling < db {
+            eprintln!("size {n}: the lossless {n}×{n} image reaches only {ceiling:.2} dB");
+            continue;
+        }
+        // Binary search on the byte budget; quality rises with bytes along the embedded stream.
+        let (mut lo, mut hi) = (64usize, lossless.len());
+        let mut found = lossless.clone();
+        let mut found_db = ceiling;
+        while hi > lo + hi / 100 {
+            let mid = (lo + hi) / 2;
+            match at(mid)? {
+                Some(f) => {
+                    let q = measure(&f)?;
+                    if q >= db {
+                        hi = mid;
+                        if f.len() < found.len() {
+                            found = f;
+                            found_db = q;
+                        }
+                    } else {
+                        lo = mid + 1;
+                    }
+                }
+                None => lo = mid + 1,
+            }
+        }
+        eprintln!("size {n}: {} bytes reach {:.2} dB", found.len(), found_db);
+        if best.as_ref().is_none_or(|b| found.len() < b.2.len()) {
+            best = Some((n, found_db, found));
+        }
+    }
+    let Some((n, reached, bytes)) = best else {
+        bail!("no size reaches {db} dB even losslessly; try --size auto or a lower target");
+    };
+    extension(&a.output, &["gim"])?;
+    refuse_overwriting_input(&a.output, &[&a.input])?;
+    write_atomic(&a.output, &bytes)?;
+    eprintln!(
+        "{}: {} bytes at {n}×{n}, mesh PSNR {reached:.2} dB (target {db} dB)",
+        a.output.display(),
+        bytes.len()
     );
     Ok(())
 }

@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Regenerates reports/corpus/ from ../shared/corpus: every number and picture in it comes from this run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+C=../shared/corpus
+cargo run --release -- rd "$C/spot.obj" "$C/fertility.obj" "$C/rocker-arm.obj" "$C/stanford-bunny.obj" "$C/horse.ply" "$C/igea.obj" \
+  --out reports/corpus --sizes 257,513 --params stretch,floater --coder context,plain --jobs 2 --samples 100000 > /dev/null
