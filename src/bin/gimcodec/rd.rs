@@ -733,6 +733,48 @@ fn report_md(a: &RdArgs, rows: &[Row], meshes: &[String]) -> String {
             "\nPrefix of one long encode minus a dedicated encode of the same size (positive: the prefix is better; it has no GEND chunk, so 12 more bytes of data): {}.\n",
             gaps.join("; ")
         );
+        // Penalties at equal bytes: what the Floater map and the plain (Davis-style) models cost against stretch with
+        // contexts, per size: mean and worst over the rates both have.
+        let mut penalties = Vec::new();
+        let sizes: Vec<usize> = {
+            let mut v: Vec<usize> = rows
+                .iter()
+                .filter(|r| &r.mesh == mesh)
+                .map(|r| r.size)
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        for size in sizes {
+            let base = config_name(size, "stretch", "context");
+            for (what, other) in [
+                ("Floater", config_name(size, "floater", "context")),
+                ("contexts off", config_name(size, "stretch", "plain")),
+            ] {
+                let d: Vec<f64> = targets
+                    .iter()
+                    .filter_map(|&t| {
+                        Some(find(&base, "dedicated", t)?.psnr - find(&other, "dedicated", t)?.psnr)
+                    })
+                    .filter(|x| x.is_finite())
+                    .collect();
+                if !d.is_empty() {
+                    let mean = d.iter().sum::<f64>() / d.len() as f64;
+                    let worst = d.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    penalties.push(format!(
+                        "{size}² {what}: {mean:.2} dB on average, {worst:.2} dB at most"
+                    ));
+                }
+            }
+        }
+        if !penalties.is_empty() {
+            let _ = writeln!(
+                o,
+                "Penalty at equal bytes against stretch with contexts: {}.\n",
+                penalties.join("; ")
+            );
+        }
         let thumbs: Vec<String> = targets
             .iter()
             .map(|t| format!("![{t} B](thumbs/{mesh}-{t}B.png)"))
