@@ -144,9 +144,18 @@ pub fn run(a: RdArgs) -> Result<()> {
                 };
                 let first = size == a.sizes[0] && pname == &params[0].0;
                 if first {
+                    // 8 bits are plenty for a picture in a report (the .gim keeps 12).
+                    let samples = conv
+                        .image
+                        .grid
+                        .samples
+                        .iter()
+                        .map(|v| v.map(|c| c >> 4))
+                        .collect();
+                    let pic = gimcodec::SampleGrid::new(conv.image.n(), 8, samples)?;
                     write_atomic(
                         &a.out.join(format!("thumbs/{name}-gim.png")),
-                        &pictures::grid_png(&conv.image.grid)?,
+                        &pictures::grid_png(&pic)?,
                     )?;
                     write_atomic(
                         &a.out.join(format!("thumbs/{name}-normals.png")),
