@@ -627,15 +627,20 @@ fn plot_png(rows: &[Row], meshes: &[String]) -> gimcodec::render::Picture {
     pic
 }
 
-/// Bytes at which a curve reaches `db`, interpolated in log(bytes) between measured points.
-fn bytes_at(pts: &[(f64, f64)], db: f64) -> Option<f64> {
-    pts.windows(2)
-        .find(|w| w[0].1 < db && w[1].1 >= db)
-        .map(|w| {
-            let t = (db - w[0].1) / (w[1].1 - w[0].1);
+/// Bytes at which a curve reaches `db`, interpolated in log(bytes) between measured points; `≤ N` when even the
+/// first measured point is above it, `—` when no point reaches it.
+fn bytes_at(pts: &[(f64, f64)], db: f64) -> String {
+    if let Some(w) = pts.windows(2).find(|w| w[0].1 < db && w[1].1 >= db) {
+        let t = (db - w[0].1) / (w[1].1 - w[0].1);
+        return format!(
+            "{:.0}",
             1000.0 * 10f64.powf(w[0].0.log10() + t * (w[1].0.log10() - w[0].0.log10()))
-        })
-        .or_else(|| pts.first().filter(|p| p.1 >= db).map(|p| p.0 * 1000.0))
+        );
+    }
+    match pts.first() {
+        Some(p) if p.1 >= db => format!("≤ {:.0}", p.0 * 1000.0),
+        _ => "—".into(),
+    }
 }
 
 fn report_md(a: &RdArgs, rows: &[Row], meshes: &[String]) -> String {
@@ -713,7 +718,7 @@ fn report_md(a: &RdArgs, rows: &[Row], meshes: &[String]) -> String {
                         .find(|x| &x.0 == c)
                         .map(|x| x.2)
                         .unwrap_or_default();
-                    bytes_at(&pts, db).map_or("—".into(), |b| format!("{b:.0}"))
+                    bytes_at(&pts, db)
                 })
                 .collect();
             let _ = writeln!(o, "| {db} dB | {} |", cells.join(" | "));
