@@ -61,7 +61,8 @@ impl fmt::Display for MeshError {
             ),
             MeshError::NonManifoldVertex { count, first_vertex } => write!(
                 f,
-                "not vertex-manifold: {count} vertices are pinch points where separate fans of triangles meet (first: vertex {first_vertex})"
+                "not vertex-manifold: {count} {} where separate fans of triangles meet (first: vertex {first_vertex})",
+                if *count == 1 { "vertex is a pinch point" } else { "vertices are pinch points" }
             ),
             MeshError::NonOrientable { first_face } => {
                 write!(f, "not orientable: no consistent winding exists (the conflict shows at triangle {first_face})")
