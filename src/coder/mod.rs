@@ -173,88 +173,162 @@ trait Decisions {
     fn code(&mut self, model: &mut BitModel, truth: impl FnOnce() -> bool) -> Option<bool>;
 }
 
-/// The scan of `spec/gim.md` §6.7. Returns `Some(())` when every plane was coded.
+/// Where the scan of §6.7 stands between two decisions, so that a decoder can stop when a segment runs out and go
+/// on when the next one arrives. The encoder starts from `ScanState::new` and never resumes.
+#[derive(Debug, Clone)]
+struct ScanState {
+    /// Planes not yet finished; the current plane is `planes_left − 1`. Zero: the scan is complete.
+    planes_left: usize,
+    band: usize,
+    /// Next channel whose band activation flag is to be coded (3: activation of this band is done).
+    activation: usize,
+    y: usize,
+    x: usize,
+    c: usize,
+    /// The significance decision at (y, x, c) came out 1 and its sign is still to be coded.
+    sign_pending: bool,
+    /// Band activation flags, kept across planes.
+    active: Vec<[bool; 3]>,
+}
+
+impl ScanState {
+    fn new(planes: u8, bands: usize) -> Self {
+        ScanState {
+            planes_left: usize::from(planes),
+            band: 0,
+            activation: 0,
+            y: 0,
+            x: 0,
+            c: 0,
+            sign_pending: false,
+            active: vec![[false; 3]; bands],
+        }
+    }
+
+    fn done(&self) -> bool {
+        self.planes_left == 0
+    }
+}
+
+/// The scan of `spec/gim.md` §6.7, from where `state` stands. Returns `Some(())` when every plane was coded;
+/// `None` leaves `state` at the decision that could not be coded.
 #[allow(clippy::too_many_arguments)]
 fn scan<D: Decisions>(
     n: usize,
-    planes: u8,
     bands: &[Band],
     layout: &ContextLayout,
     models: &mut [BitModel],
     coefs: &mut [Coefs; 3],
     truth: Option<&Truth>,
     io: &mut D,
+    state: &mut ScanState,
 ) -> Option<()> {
-    let mut active = vec![[false; 3]; bands.len()];
-    for plane in (0..planes as usize).rev() {
+    while state.planes_left > 0 {
+        let plane = state.planes_left - 1;
         let bit_of = |v: u32| (v >> plane) & 1 == 1;
-        for (bi, band) in bands.iter().enumerate() {
+        while state.band < bands.len() {
+            let bi = state.band;
+            let band = &bands[bi];
             if band.is_empty() {
+                state.band += 1;
                 continue;
             }
-            for c in 0..3 {
-                if !active[bi][c] {
-                    let coarser = band.coarser.is_some_and(|cb| active[cb][c]);
+            while state.activation < 3 {
+                let c = state.activation;
+                if !state.active[bi][c] {
+                    let coarser = band.coarser.is_some_and(|cb| state.active[cb][c]);
                     let ctx = layout.activation(bi, c, coarser);
-                    active[bi][c] = io.code(&mut models[ctx], || {
+                    state.active[bi][c] = io.code(&mut models[ctx], || {
                         truth.unwrap().band_max[bi][c] >> plane != 0
                     })?;
                 }
+                state.activation += 1;
             }
-            let act = active[bi];
-            if !act.iter().any(|&a| a) {
-                continue;
-            }
-            let parent_band = if band.has_parent {
-                band.coarser.map(|b| bands[b])
-            } else {
-                None
-            };
-            let base_nb = Neighbourhood::for_band(band.level, band.orient);
-            for y in 0..band.h {
-                for x in 0..band.w {
-                    let idx = (band.y0 + y) * n + band.x0 + x;
-                    let pidx = parent_band.map(|pb| {
-                        (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
-                    });
-                    for c in 0..3 {
-                        if !act[c] {
-                            continue;
-                        }
-                        let nb = if layout.contexts {
-                            neighbourhood(base_nb, coefs, c, idx, pidx, n, x, y, band, plane)
-                        } else {
-                            base_nb
-                        };
-                        let f = coefs[c].flags[idx];
-                        if f & SIG == 0 {
-                            let ctx = layout.significance(&nb, bi, c, plane);
-                            let s =
-                                io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
-                            if s {
-                                let ctx = layout.sign(&nb, bi, c, plane);
-                                let neg =
-                                    io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])?;
+            let act = state.active[bi];
+            if act.iter().any(|&a| a) {
+                let parent_band = if band.has_parent {
+                    band.coarser.map(|b| bands[b])
+                } else {
+                    None
+                };
+                let base_nb = Neighbourhood::for_band(band.level, band.orient);
+                let (mut y, mut x, mut c0, mut sign_pending) =
+                    (state.y, state.x, state.c, state.sign_pending);
+                macro_rules! pause {
+                    ($c:expr, $sign:expr) => {{
+                        (state.y, state.x, state.c, state.sign_pending) = (y, x, $c, $sign);
+                        return None;
+                    }};
+                }
+                while y < band.h {
+                    while x < band.w {
+                        let idx = (band.y0 + y) * n + band.x0 + x;
+                        let pidx = parent_band.map(|pb| {
+                            (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
+                        });
+                        for c in c0..3 {
+                            if !act[c] {
+                                continue;
+                            }
+                            let nb = if layout.contexts {
+                                neighbourhood(base_nb, coefs, c, idx, pidx, n, x, y, band, plane)
+                            } else {
+                                base_nb
+                            };
+                            let f = coefs[c].flags[idx];
+                            if f & SIG == 0 {
+                                let s = if sign_pending {
+                                    sign_pending = false;
+                                    true
+                                } else {
+                                    let ctx = layout.significance(&nb, bi, c, plane);
+                                    match io
+                                        .code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
+                                    {
+                                        Some(s) => s,
+                                        None => pause!(c, false),
+                                    }
+                                };
+                                if s {
+                                    let ctx = layout.sign(&nb, bi, c, plane);
+                                    let Some(neg) =
+                                        io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])
+                                    else {
+                                        pause!(c, true)
+                                    };
+                                    let st = &mut coefs[c];
+                                    st.flags[idx] = SIG | if neg { NEG } else { 0 };
+                                    st.mag[idx] = 1 << plane;
+                                    st.lsb[idx] = plane as u8;
+                                }
+                            } else {
+                                let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
+                                let Some(r) =
+                                    io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
+                                else {
+                                    pause!(c, false)
+                                };
                                 let st = &mut coefs[c];
-                                st.flags[idx] = SIG | if neg { NEG } else { 0 };
-                                st.mag[idx] = 1 << plane;
+                                if r {
+                                    st.mag[idx] |= 1 << plane;
+                                }
+                                st.flags[idx] |= REFINED;
                                 st.lsb[idx] = plane as u8;
                             }
-                        } else {
-                            let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
-                            let r =
-                                io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))?;
-                            let st = &mut coefs[c];
-                            if r {
-                                st.mag[idx] |= 1 << plane;
-                            }
-                            st.flags[idx] |= REFINED;
-                            st.lsb[idx] = plane as u8;
                         }
+                        c0 = 0;
+                        x += 1;
                     }
+                    x = 0;
+                    y += 1;
                 }
             }
+            (state.y, state.x, state.c, state.sign_pending) = (0, 0, 0, false);
+            state.activation = 0;
+            state.band += 1;
         }
+        state.band = 0;
+        state.planes_left -= 1;
     }
     Some(())
 }
@@ -384,42 +458,29 @@ impl Decisions for EncoderSink {
     }
 }
 
-struct DecoderSource<'a> {
-    segments: std::slice::Iter<'a, SegmentRef<'a>>,
-    current: Option<(RangeDecoder<'a>, bool)>,
+/// The decisions of one segment.
+struct SegmentSource<'a> {
+    dec: RangeDecoder<'a>,
+    complete: bool,
     remaining: u32,
     decoded: u64,
-    /// Index of the current segment.
-    index: usize,
-    /// A complete segment that needed bytes past its end: corrupt (the encoder's flush makes this impossible).
-    overrun: Option<usize>,
+    /// The segment is complete but its decoder needed bytes past its end: corrupt (the encoder's flush makes this
+    /// impossible).
+    overrun: bool,
 }
 
-impl DecoderSource<'_> {
-    fn leftover(&mut self) -> bool {
-        self.remaining > 0 || self.segments.next().is_some()
-    }
-}
-
-impl Decisions for DecoderSource<'_> {
+impl Decisions for SegmentSource<'_> {
     #[inline]
     fn code(&mut self, model: &mut BitModel, _truth: impl FnOnce() -> bool) -> Option<bool> {
-        while self.remaining == 0 {
-            let s = self.segments.next()?;
-            self.current = Some((RangeDecoder::new(s.payload), s.complete));
-            self.remaining = s.decisions;
-            self.index += usize::from(self.decoded > 0);
-        }
-        let (dec, complete) = self.current.as_mut()?;
-        if !dec.all_bytes_real() {
-            if *complete {
-                self.overrun = Some(self.index);
-            }
-            self.remaining = 0;
-            self.segments = [].iter();
+        if self.remaining == 0 {
             return None;
         }
-        let bit = dec.decode(model.p1());
+        if !self.dec.all_bytes_real() {
+            self.overrun = self.complete;
+            self.remaining = 0;
+            return None;
+        }
+        let bit = self.dec.decode(model.p1());
         model.update(bit);
         self.remaining -= 1;
         self.decoded += 1;
@@ -524,15 +585,16 @@ pub fn encode_grid(
         budget,
         segment_bytes: opts.segment_bytes.max(64),
     };
+    let mut state = ScanState::new(planes, bands.len());
     scan(
         n,
-        planes,
         &bands,
         &layout,
         &mut models,
         &mut coefs,
         Some(&truth),
         &mut sink,
+        &mut state,
     );
     sink.close_segment();
     Ok((params, sink.segments))
@@ -551,55 +613,130 @@ pub fn decode_grid(
     params: &StreamParams,
     segments: &[SegmentRef<'_>],
 ) -> Result<(SampleGrid, StreamStats)> {
-    params.validate().map_err(FormatError::Header)?;
-    if segments.iter().any(|s| s.decisions == 0) {
-        return Err(FormatError::Stream("a segment holds zero decisions".into()).into());
+    let mut d = StreamDecoder::new(params)?;
+    for s in segments {
+        d.push(s)?;
     }
-    let n = params.n;
-    let len = n * n;
-    let bands = band_layout(n, params.levels);
-    let layout = ContextLayout::new(params.contexts, params.levels, params.planes as usize);
-    let mut models = vec![BitModel::default(); layout.total];
-    let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
-    let mut source = DecoderSource {
-        segments: segments.iter(),
-        current: None,
-        remaining: 0,
-        decoded: 0,
-        index: 0,
-        overrun: None,
-    };
-    let complete = scan(
-        n,
-        params.planes,
-        &bands,
-        &layout,
-        &mut models,
-        &mut coefs,
-        None,
-        &mut source,
-    )
-    .is_some();
-    if let Some(k) = source.overrun {
-        return Err(FormatError::Stream(format!(
-            "segment {k} claims more decisions than its bytes hold"
-        ))
-        .into());
+    Ok((d.grid()?, d.stats()))
+}
+
+/// An incremental decoder of one stream: segments go in one at a time, as they arrive, and the grid they give so
+/// far can be reconstructed at any point. Pushing all segments of a stream one by one and pushing them in one call
+/// give the same state, because the scan pauses exactly where a segment's decisions end.
+#[derive(Debug, Clone)]
+pub struct StreamDecoder {
+    params: StreamParams,
+    bands: Vec<Band>,
+    layout: ContextLayout,
+    models: Vec<BitModel>,
+    coefs: [Coefs; 3],
+    state: ScanState,
+    decisions: u64,
+    segments: usize,
+    /// A cut segment was pushed: nothing may follow it.
+    ended: bool,
+}
+
+impl StreamDecoder {
+    /// Allocates the coefficient state of a stream; check `Limits` on `params.n` first.
+    pub fn new(params: &StreamParams) -> Result<Self> {
+        params.validate().map_err(FormatError::Header)?;
+        let len = params.n * params.n;
+        let bands = band_layout(params.n, params.levels);
+        let layout = ContextLayout::new(params.contexts, params.levels, params.planes as usize);
+        Ok(StreamDecoder {
+            params: *params,
+            models: vec![BitModel::default(); layout.total],
+            state: ScanState::new(params.planes, bands.len()),
+            bands,
+            layout,
+            coefs: [Coefs::new(len), Coefs::new(len), Coefs::new(len)],
+            decisions: 0,
+            segments: 0,
+            ended: false,
+        })
     }
-    if complete && source.leftover() {
-        return Err(FormatError::Stream(
-            "the segments hold more decisions than the scan has".into(),
+
+    pub fn params(&self) -> &StreamParams {
+        &self.params
+    }
+
+    /// Decodes one segment: a complete one must hold exactly its decisions; a cut one (the end of a truncated file)
+    /// gives the decisions its bytes determine and ends the stream.
+    pub fn push(&mut self, segment: &SegmentRef<'_>) -> Result<()> {
+        let k = self.segments;
+        if self.ended {
+            return Err(FormatError::Stream(format!("segment {k} follows a cut segment")).into());
+        }
+        if segment.decisions == 0 {
+            return Err(FormatError::Stream("a segment holds zero decisions".into()).into());
+        }
+        if self.state.done() {
+            return Err(FormatError::Stream(
+                "the segments hold more decisions than the scan has".into(),
+            )
+            .into());
+        }
+        let mut source = SegmentSource {
+            dec: RangeDecoder::new(segment.payload),
+            complete: segment.complete,
+            remaining: segment.decisions,
+            decoded: 0,
+            overrun: false,
+        };
+        let finished = scan(
+            self.params.n,
+            &self.bands,
+            &self.layout,
+            &mut self.models,
+            &mut self.coefs,
+            None,
+            &mut source,
+            &mut self.state,
         )
-        .into());
+        .is_some();
+        self.decisions += source.decoded;
+        self.segments += 1;
+        self.ended = !segment.complete;
+        if source.overrun {
+            return Err(FormatError::Stream(format!(
+                "segment {k} claims more decisions than its bytes hold"
+            ))
+            .into());
+        }
+        if finished && source.remaining > 0 {
+            return Err(FormatError::Stream(
+                "the segments hold more decisions than the scan has".into(),
+            )
+            .into());
+        }
+        Ok(())
     }
-    let grid = reconstruct(params, &coefs)?;
-    Ok((
-        grid,
+
+    /// Every plane has been decoded.
+    pub fn is_complete(&self) -> bool {
+        self.state.done()
+    }
+
+    pub fn stats(&self) -> StreamStats {
         StreamStats {
-            decisions: source.decoded,
-            complete,
-        },
-    ))
+            decisions: self.decisions,
+            complete: self.is_complete(),
+        }
+    }
+
+    /// The samples the decoded coefficients give.
+    pub fn grid(&self) -> Result<SampleGrid> {
+        reconstruct(&self.params, &self.coefs)
+    }
+
+    /// The samples after also decoding a cut segment, without changing `self` (the rest of that segment may still
+    /// arrive).
+    pub fn grid_with(&self, partial: &SegmentRef<'_>) -> Result<(SampleGrid, StreamStats)> {
+        let mut d = self.clone();
+        d.push(partial)?;
+        Ok((d.grid()?, d.stats()))
+    }
 }
 
 fn reconstruct(params: &StreamParams, coefs: &[Coefs; 3]) -> Result<SampleGrid> {
