@@ -76,51 +76,59 @@ pub fn split_chunks(bytes: &[u8]) -> Result<Vec<RawChunk<'_>>, FormatError> {
     }
     let mut chunks = Vec::new();
     let mut pos = 8;
-    while pos < bytes.len() {
-        if bytes.len() - pos < 8 {
+    while let Some(c) = chunk_at(bytes, pos)? {
+        chunks.push(c);
+        if !c.complete {
             break;
         }
-        let length = u32::from_le_bytes(bytes[pos..pos + 4].try_into().expect("4 bytes"));
-        let ty: [u8; 4] = bytes[pos + 4..pos + 8].try_into().expect("4 bytes");
-        if !ty.iter().all(|b| b.is_ascii_alphabetic()) {
-            return Err(FormatError::ChunkOrder(format!(
-                "bytes at offset {} are not a chunk type ({:02X?})",
-                pos + 4,
-                ty
-            )));
-        }
-        if u64::from(length) > MAX_CHUNK_LEN {
-            return Err(FormatError::ChunkLength {
-                chunk: type_name(ty),
-                length: u64::from(length),
-            });
-        }
-        let start = pos + 8;
-        let end = start as u64 + u64::from(length);
-        if end + 4 > bytes.len() as u64 {
-            let data = &bytes[start..(end.min(bytes.len() as u64) as usize)];
-            chunks.push(RawChunk {
-                offset: pos,
-                ty,
-                length,
-                data,
-                complete: false,
-                crc_ok: false,
-            });
-            break;
-        }
-        let end = end as usize;
-        let data = &bytes[start..end];
-        let stored = u32::from_le_bytes(bytes[end..end + 4].try_into().expect("4 bytes"));
-        chunks.push(RawChunk {
+        pos = c.offset + CHUNK_OVERHEAD + c.data.len();
+    }
+    Ok(chunks)
+}
+
+/// The chunk that starts at `pos` (complete, or cut by the end of `bytes`); `None` when fewer than the 8 bytes
+/// of its length and type are there.
+pub fn chunk_at(bytes: &[u8], pos: usize) -> Result<Option<RawChunk<'_>>, FormatError> {
+    if bytes.len().saturating_sub(pos) < 8 {
+        return Ok(None);
+    }
+    let length = u32::from_le_bytes(bytes[pos..pos + 4].try_into().expect("4 bytes"));
+    let ty: [u8; 4] = bytes[pos + 4..pos + 8].try_into().expect("4 bytes");
+    if !ty.iter().all(|b| b.is_ascii_alphabetic()) {
+        return Err(FormatError::ChunkOrder(format!(
+            "bytes at offset {} are not a chunk type ({:02X?})",
+            pos + 4,
+            ty
+        )));
+    }
+    if u64::from(length) > MAX_CHUNK_LEN {
+        return Err(FormatError::ChunkLength {
+            chunk: type_name(ty),
+            length: u64::from(length),
+        });
+    }
+    let start = pos + 8;
+    let end = start as u64 + u64::from(length);
+    if end + 4 > bytes.len() as u64 {
+        let data = &bytes[start..(end.min(bytes.len() as u64) as usize)];
+        return Ok(Some(RawChunk {
             offset: pos,
             ty,
             length,
             data,
-            complete: true,
-            crc_ok: stored == crc(ty, data),
-        });
-        pos = end + 4;
+            complete: false,
+            crc_ok: false,
+        }));
     }
-    Ok(chunks)
+    let end = end as usize;
+    let data = &bytes[start..end];
+    let stored = u32::from_le_bytes(bytes[end..end + 4].try_into().expect("4 bytes"));
+    Ok(Some(RawChunk {
+        offset: pos,
+        ty,
+        length,
+        data,
+        complete: true,
+        crc_ok: stored == crc(ty, data),
+    }))
 }

@@ -78,7 +78,7 @@ pub struct GimFile<'a> {
     pub warnings: Vec<String>,
 }
 
-#[derive(PartialEq, Eq, PartialOrd, Ord, Clone, Copy)]
+#[derive(Debug, PartialEq, Eq, PartialOrd, Ord, Clone, Copy)]
 enum Stage {
     Start,
     Header,
@@ -105,18 +105,235 @@ fn order(msg: impl Into<String>) -> Error {
     Error::Format(FormatError::ChunkOrder(msg.into()))
 }
 
+/// What a chunk turned out to be, once the rules of §4 accepted it.
+#[derive(Debug, Clone, Copy)]
+pub enum Part<'a> {
+    Header,
+    Sideband,
+    Metadata,
+    Geometry(SegmentRef<'a>),
+    NormalHeader,
+    Normal(SegmentRef<'a>),
+    End,
+    /// An ancillary chunk that was skipped (the reason is in `warnings`).
+    Skipped,
+}
+
+/// The chunk-order rules of §4, applied one chunk at a time, so that a whole-file parse and an incremental decoder
+/// fed a byte at a time accept and refuse exactly the same files.
+#[derive(Debug, Clone)]
+pub struct ChunkRules {
+    strict: bool,
+    limits: Limits,
+    stage: Stage,
+    pub header: Option<GeometryHeader>,
+    pub sideband: Option<Sideband>,
+    pub metadata: Vec<(String, String)>,
+    pub normal: Option<StreamParams>,
+    /// Ancillary chunks that were skipped, and why.
+    pub warnings: Vec<String>,
+}
+
+impl ChunkRules {
+    pub fn new(strict: bool, limits: Limits) -> Self {
+        ChunkRules {
+            strict,
+            limits,
+            stage: Stage::Start,
+            header: None,
+            sideband: None,
+            metadata: Vec::new(),
+            normal: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// `GEND` has been accepted: nothing may follow.
+    pub fn ended(&self) -> bool {
+        self.stage == Stage::End
+    }
+
+    /// Everything before the geometry data has been read, judging by the type of the chunk that comes next.
+    pub fn header_done_before(&self, next: [u8; 4]) -> bool {
+        self.stage > Stage::Header || self.stage == Stage::Header && !matches!(next, SIDE | META)
+    }
+
+    /// Applies the rules to one complete chunk.
+    pub fn accept<'a>(&mut self, c: &RawChunk<'a>) -> Result<Part<'a>> {
+        debug_assert!(c.complete);
+        let name = type_name(c.ty);
+        if self.stage == Stage::End {
+            return Err(FormatError::TrailingData.into());
+        }
+        let critical = is_critical(c.ty);
+        if !c.crc_ok {
+            if critical {
+                return Err(FormatError::Crc { chunk: name }.into());
+            }
+            self.warnings.push(format!(
+                "skipped ancillary chunk {name} at offset {}: CRC mismatch",
+                c.offset
+            ));
+            return Ok(Part::Skipped);
+        }
+        if self.stage == Stage::Start && c.ty != GHDR {
+            return Err(order(format!("the first chunk is {name}, not GHDR")));
+        }
+        // A data run ends at the first chunk of another type.
+        if self.stage == Stage::Geometry && c.ty != GDAT {
+            self.stage = Stage::AfterGeometry;
+        }
+        if self.stage == Stage::Normal && c.ty != NDAT {
+            self.stage = Stage::AfterNormal;
+        }
+        Ok(match c.ty {
+            GHDR => {
+                if self.stage != Stage::Start {
+                    return Err(order("a second GHDR chunk"));
+                }
+                let h = GeometryHeader::parse(c.data)?;
+                self.limits.check(h.stream.n, "geometry image")?;
+                self.header = Some(h);
+                self.stage = Stage::Header;
+                Part::Header
+            }
+            SIDE => {
+                if self.stage != Stage::Header {
+                    return Err(order("SIDE after the geometry data"));
+                }
+                if self.sideband.is_some() {
+                    return Err(order("a second SIDE chunk"));
+                }
+                let n = self
+                    .header
+                    .as_ref()
+                    .expect("stage Header has a header")
+                    .stream
+                    .n;
+                self.sideband = Some(Sideband::unpack(c.data, n)?);
+                Part::Sideband
+            }
+            META => match parse_meta(c.data) {
+                Some(kv) if self.stage == Stage::Header => {
+                    self.metadata.push(kv);
+                    Part::Metadata
+                }
+                Some(_) => self.skip(format!(
+                    "skipped mETA at offset {}: after the geometry data",
+                    c.offset
+                )),
+                None => self.skip(format!("skipped malformed mETA at offset {}", c.offset)),
+            },
+            GDAT => {
+                if !matches!(self.stage, Stage::Header | Stage::Geometry) {
+                    return Err(order("GDAT chunks are not consecutive"));
+                }
+                let s = segment(c.data, true).ok_or_else(|| {
+                    FormatError::Stream("a GDAT chunk is shorter than 4 bytes".into())
+                })?;
+                self.stage = Stage::Geometry;
+                Part::Geometry(s)
+            }
+            NHDR => {
+                if self.normal.is_some()
+                    || self.stage < Stage::AfterGeometry && self.stage != Stage::Header
+                {
+                    return Ok(
+                        self.skip(format!("skipped nHDR at offset {}: out of place", c.offset))
+                    );
+                }
+                match header::parse_normal_header(c.data) {
+                    Ok(p) => {
+                        self.limits.check(p.n, "normal map")?;
+                        self.normal = Some(p);
+                        self.stage = Stage::Normal;
+                        Part::NormalHeader
+                    }
+                    Err(e) => self.skip(format!("skipped nHDR at offset {}: {e}", c.offset)),
+                }
+            }
+            NDAT => match segment(c.data, true) {
+                Some(s) if self.stage == Stage::Normal && s.decisions > 0 => Part::Normal(s),
+                _ => self.skip(format!(
+                    "skipped nDAT at offset {}: out of place or malformed",
+                    c.offset
+                )),
+            },
+            GEND => {
+                if c.length != 0 {
+                    return Err(order("GEND chunk is not empty"));
+                }
+                self.stage = Stage::End;
+                Part::End
+            }
+            _ if critical => return Err(FormatError::UnknownCritical { chunk: name }.into()),
+            _ => self.skip(format!(
+                "skipped unknown ancillary chunk {name} at offset {}",
+                c.offset
+            )),
+        })
+    }
+
+    fn skip<'a>(&mut self, warning: String) -> Part<'a> {
+        self.warnings.push(warning);
+        Part::Skipped
+    }
+
+    /// The file ended here, inside chunk `cut` if it is given (the partial chunk at the end of a cut file). Returns
+    /// the prefix segment that chunk holds, if any, or the error a cut at this point is.
+    pub fn finish<'a>(&self, cut: Option<&RawChunk<'a>>) -> Result<Option<Part<'a>>> {
+        let mut part = None;
+        if let Some(c) = cut {
+            if self.stage == Stage::End {
+                return Err(FormatError::TrailingData.into());
+            }
+            if self.strict {
+                return Err(FormatError::Truncated {
+                    what: "a chunk (strict mode refuses cut files)",
+                }
+                .into());
+            }
+            part = match c.ty {
+                GHDR => {
+                    return Err(FormatError::Truncated {
+                        what: "the GHDR header",
+                    }
+                    .into())
+                }
+                GDAT if matches!(self.stage, Stage::Header | Stage::Geometry) => {
+                    segment(c.data, false).map(Part::Geometry)
+                }
+                NDAT if self.stage == Stage::Normal => segment(c.data, false).map(Part::Normal),
+                _ => None,
+            };
+        }
+        if self.header.is_none() {
+            return Err(if self.stage == Stage::Start && cut.is_none() {
+                FormatError::Truncated {
+                    what: "the GHDR header",
+                }
+                .into()
+            } else {
+                order("no GHDR chunk")
+            });
+        }
+        if self.stage != Stage::End && self.strict {
+            return Err(FormatError::Truncated {
+                what: "the chunk list (no GEND)",
+            }
+            .into());
+        }
+        Ok(part)
+    }
+}
+
 /// Parses a file. `strict` refuses cut files; otherwise a cut file parses with `truncated = true` and its last,
 /// partial data segment (if any) as a prefix segment.
 pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFile<'a>> {
     let raw = split_chunks(bytes)?;
-    let mut stage = Stage::Start;
-    let mut header: Option<GeometryHeader> = None;
-    let mut sideband = None;
-    let mut metadata = Vec::new();
+    let mut rules = ChunkRules::new(strict, *limits);
     let mut geometry = Vec::new();
-    let mut normal: Option<(StreamParams, Vec<SegmentRef<'a>>)> = None;
-    let mut warnings = Vec::new();
-    let mut truncated = false;
+    let mut normal_segments = Vec::new();
     let chunks: Vec<ChunkInfo> = raw
         .iter()
         .map(|c| ChunkInfo {
@@ -128,170 +345,42 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         })
         .collect();
     let mut end = 8;
+    let mut cut = None;
     for c in &raw {
-        let name = type_name(c.ty);
-        if stage == Stage::End {
-            return Err(FormatError::TrailingData.into());
-        }
         if !c.complete {
-            truncated = true;
-            if strict {
-                return Err(FormatError::Truncated {
-                    what: "a chunk (strict mode refuses cut files)",
-                }
-                .into());
-            }
-            match c.ty {
-                GHDR => {
-                    return Err(FormatError::Truncated {
-                        what: "the GHDR header",
-                    }
-                    .into())
-                }
-                GDAT if matches!(stage, Stage::Header | Stage::Geometry) => {
-                    geometry.extend(segment(c.data, false));
-                }
-                NDAT if stage == Stage::Normal => {
-                    if let (Some((_, segs)), Some(s)) = (normal.as_mut(), segment(c.data, false)) {
-                        segs.push(s);
-                    }
-                }
-                _ => {}
-            }
-            end = bytes.len();
+            cut = Some(c);
             break;
         }
+        match rules.accept(c)? {
+            Part::Geometry(s) => geometry.push(s),
+            Part::Normal(s) => normal_segments.push(s),
+            _ => {}
+        }
         end = c.offset + CHUNK_OVERHEAD + c.data.len();
-        let critical = is_critical(c.ty);
-        if !c.crc_ok {
-            if critical {
-                return Err(FormatError::Crc { chunk: name }.into());
-            }
-            warnings.push(format!(
-                "skipped ancillary chunk {name} at offset {}: CRC mismatch",
-                c.offset
-            ));
-            continue;
-        }
-        if stage == Stage::Start && c.ty != GHDR {
-            return Err(order(format!("the first chunk is {name}, not GHDR")));
-        }
-        // A data run ends at the first chunk of another type.
-        if stage == Stage::Geometry && c.ty != GDAT {
-            stage = Stage::AfterGeometry;
-        }
-        if stage == Stage::Normal && c.ty != NDAT {
-            stage = Stage::AfterNormal;
-        }
-        match c.ty {
-            GHDR => {
-                if stage != Stage::Start {
-                    return Err(order("a second GHDR chunk"));
-                }
-                let h = GeometryHeader::parse(c.data)?;
-                limits.check(h.stream.n, "geometry image")?;
-                header = Some(h);
-                stage = Stage::Header;
-            }
-            SIDE => {
-                if stage != Stage::Header {
-                    return Err(order("SIDE after the geometry data"));
-                }
-                if sideband.is_some() {
-                    return Err(order("a second SIDE chunk"));
-                }
-                let n = header.as_ref().expect("stage Header has a header").stream.n;
-                sideband = Some(Sideband::unpack(c.data, n)?);
-            }
-            META => match parse_meta(c.data) {
-                Some(kv) if stage == Stage::Header => metadata.push(kv),
-                Some(_) => warnings.push(format!(
-                    "skipped mETA at offset {}: after the geometry data",
-                    c.offset
-                )),
-                None => warnings.push(format!("skipped malformed mETA at offset {}", c.offset)),
-            },
-            GDAT => {
-                if !matches!(stage, Stage::Header | Stage::Geometry) {
-                    return Err(order("GDAT chunks are not consecutive"));
-                }
-                let s = segment(c.data, true).ok_or_else(|| {
-                    FormatError::Stream("a GDAT chunk is shorter than 4 bytes".into())
-                })?;
-                geometry.push(s);
-                stage = Stage::Geometry;
-            }
-            NHDR => {
-                if normal.is_some() || stage < Stage::AfterGeometry && stage != Stage::Header {
-                    warnings.push(format!("skipped nHDR at offset {}: out of place", c.offset));
-                    continue;
-                }
-                match header::parse_normal_header(c.data) {
-                    Ok(p) => {
-                        limits.check(p.n, "normal map")?;
-                        normal = Some((p, Vec::new()));
-                        stage = Stage::Normal;
-                    }
-                    Err(e) => warnings.push(format!("skipped nHDR at offset {}: {e}", c.offset)),
-                }
-            }
-            NDAT => {
-                let in_run = stage == Stage::Normal;
-                match (normal.as_mut(), segment(c.data, true)) {
-                    (Some((_, segs)), Some(s)) if in_run && s.decisions > 0 => segs.push(s),
-                    _ => warnings.push(format!(
-                        "skipped nDAT at offset {}: out of place or malformed",
-                        c.offset
-                    )),
-                }
-            }
-            GEND => {
-                if c.length != 0 {
-                    return Err(order("GEND chunk is not empty"));
-                }
-                stage = Stage::End;
-            }
-            _ if critical => return Err(FormatError::UnknownCritical { chunk: name }.into()),
-            _ => warnings.push(format!(
-                "skipped unknown ancillary chunk {name} at offset {}",
-                c.offset
-            )),
-        }
     }
-    let header = match header {
-        Some(h) => h,
-        None if raw.is_empty() => {
-            return Err(FormatError::Truncated {
-                what: "the GHDR header",
-            }
-            .into())
-        }
-        None => return Err(order("no GHDR chunk")),
-    };
-    if stage == Stage::End && end != bytes.len() {
+    if cut.is_none() && end != bytes.len() && rules.ended() {
         return Err(FormatError::TrailingData.into());
     }
-    if stage != Stage::End {
-        truncated = true;
-        if strict {
-            return Err(FormatError::Truncated {
-                what: "the chunk list (no GEND)",
-            }
-            .into());
-        }
+    match rules.finish(cut)? {
+        Some(Part::Geometry(s)) => geometry.push(s),
+        Some(Part::Normal(s)) => normal_segments.push(s),
+        _ => {}
     }
-    if let Some((p, segs)) = &normal {
-        if segs.iter().any(|s| s.decisions == 0) {
-            warnings.push("ignored the normal map: a segment holds zero decisions".into());
-        }
-        let _ = p;
-    }
-    Ok(GimFile {
+    let truncated = !rules.ended();
+    let ChunkRules {
         header,
         sideband,
         metadata,
-        geometry,
         normal,
+        warnings,
+        ..
+    } = rules;
+    Ok(GimFile {
+        header: header.expect("finish checked the header"),
+        sideband,
+        metadata,
+        geometry,
+        normal: normal.map(|p| (p, normal_segments)),
         chunks,
         truncated,
         warnings,
