@@ -94,15 +94,16 @@ impl Surface {
         Ok((GeometryImage::from_positions(n, &pos, 12)?, sideband))
     }
 
-    /// An m×m normal map with texel (a, b) at parameter ((a + 0.5)/m, (b + 0.5)/m), as in the paper's §4.
+    /// An m×m normal map with texel (a, b) at parameter (a/(m − 1), b/(m − 1)), so that texel centres line up with
+    /// the geometry grid's corners under the paper's texture coordinates (§4; `spec/gim.md` §8).
     pub fn normal_map(self, m: usize, bit_depth: u8) -> Result<SampleGrid> {
         let max = f64::from(max_sample(bit_depth));
         let samples = (0..m * m)
             .map(|k| {
                 let nrm = self
                     .eval(
-                        ((k % m) as f64 + 0.5) / m as f64,
-                        ((k / m) as f64 + 0.5) / m as f64,
+                        (k % m) as f64 / (m - 1) as f64,
+                        (k / m) as f64 / (m - 1) as f64,
                     )
                     .1;
                 nrm.map(|v| ((v + 1.0) / 2.0 * max).round().clamp(0.0, max) as u16)

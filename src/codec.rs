@@ -202,34 +202,9 @@ impl Decoded {
     }
 }
 
-/// Decodes a whole or cut file.
+/// Decodes a whole or cut file (all at once; [`crate::decode::Decoder`] takes it as it arrives).
 pub fn decode(bytes: &[u8], opts: &DecodeOptions) -> Result<Decoded> {
-    let file = container::parse(bytes, opts.strict, &opts.limits)?;
-    let (grid, stats) = coder::decode_grid(&file.header.stream, &file.geometry)?;
-    let mut warnings = file.warnings.clone();
-    let normal_map = match (&file.normal, opts.normal_map) {
-        (Some((p, segs)), true) => match coder::decode_grid(p, segs) {
-            Ok((g, _)) => Some(g),
-            Err(e) => {
-                warnings.push(format!("ignored the normal map: {e}"));
-                None
-            }
-        },
-        _ => None,
-    };
-    Ok(Decoded {
-        header: file.header,
-        image: GeometryImage {
-            grid,
-            frame: file.header.frame,
-        },
-        sideband: file.sideband,
-        metadata: file.metadata,
-        normal_map,
-        stats,
-        truncated: file.truncated,
-        warnings,
-    })
+    crate::decode::Decoder::from_bytes(bytes, *opts)?.decode()
 }
 
 /// Stream parameters of a file's geometry, for callers that only want the header.

@@ -80,6 +80,20 @@ pub enum Error {
     Mesh(crate::mesh::MeshError),
 }
 
+/// A copy, for callers that keep an error (a sticky decoder): an I/O error is copied as its kind and message.
+impl Clone for Error {
+    fn clone(&self) -> Self {
+        match self {
+            Error::Io(e) => Error::Io(std::io::Error::new(e.kind(), e.to_string())),
+            Error::Format(e) => Error::Format(e.clone()),
+            Error::Parameter(s) => Error::Parameter(s.clone()),
+            Error::LimitsExceeded(s) => Error::LimitsExceeded(s.clone()),
+            #[cfg(feature = "convert")]
+            Error::Mesh(e) => Error::Mesh(e.clone()),
+        }
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

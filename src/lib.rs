@@ -38,6 +38,7 @@ pub mod coder;
 pub mod container;
 #[cfg(feature = "convert")]
 pub mod convert;
+pub mod decode;
 pub mod entropy;
 pub mod error;
 pub mod fuse;

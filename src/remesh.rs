@@ -30,6 +30,23 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
     for k in 0..n * n {
         vertex_of[k] = vertex_of[target(k)];
     }
+    mesh.triangles = grid_triangles(n, positions, fuse_map)
+        .into_iter()
+        .map(|t| t.map(|k| vertex_of[k as usize]))
+        .collect();
+    mesh
+}
+
+/// The triangles of `remesh`, as indices of grid samples (j·n + i) rather than of fused vertices: what a renderer
+/// that keeps one vertex per sample (for per-sample texture coordinates) draws. Winding is the same for every
+/// triangle: counter-clockwise in the (i, j) plane.
+pub fn grid_triangles(
+    n: usize,
+    positions: &[[f64; 3]],
+    fuse_map: Option<&[usize]>,
+) -> Vec<[u32; 3]> {
+    assert_eq!(positions.len(), n * n, "remesh needs n×n positions");
+    let target = |k: usize| fuse_map.map_or(k, |m| m[k]);
     // Fold points: border samples whose two border neighbours fuse into one vertex (valence-1 cut-nodes). The quads
     // beside a fold are split along the diagonal through it, or their two triangles at the fold coincide.
     let mut fold = vec![false; n * n];
@@ -52,6 +69,7 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
         }
     }
     let mut seen = HashSet::new();
+    let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
     for j in 0..n - 1 {
         for i in 0..n - 1 {
             let (k00, k10, k01, k11) = (
@@ -73,19 +91,28 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
                 [[k00, k10, k01], [k10, k11, k01]]
             };
             for t in tris {
-                let v = t.map(|k| vertex_of[k]);
+                let v = t.map(target);
                 if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
                     continue;
                 }
-                let mut key = v;
-                key.sort_unstable();
-                if seen.insert(key) {
-                    mesh.triangles.push(v);
+                // Only triangles with a fused corner can repeat one already made.
+                if fuse_map.is_some() && t.iter().any(|&k| target(k) != k || is_border(n, k)) {
+                    let mut key = v;
+                    key.sort_unstable();
+                    if !seen.insert(key) {
+                        continue;
+                    }
                 }
+                out.push(t.map(|k| k as u32));
             }
         }
     }
-    mesh
+    out
+}
+
+fn is_border(n: usize, k: usize) -> bool {
+    let (i, j) = (k % n, k / n);
+    i == 0 || j == 0 || i == n - 1 || j == n - 1
 }
 
 /// Counts that tell whether a mesh is a closed or bounded 2-manifold of the expected genus.

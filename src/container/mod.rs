@@ -153,9 +153,25 @@ impl ChunkRules {
         self.stage == Stage::End
     }
 
+    /// Everything before the geometry data (header, sideband, metadata) has been read.
+    pub fn past_header(&self) -> bool {
+        self.stage > Stage::Header
+    }
+
     /// Everything before the geometry data has been read, judging by the type of the chunk that comes next.
     pub fn header_done_before(&self, next: [u8; 4]) -> bool {
-        self.stage > Stage::Header || self.stage == Stage::Header && !matches!(next, SIDE | META)
+        self.past_header() || self.stage == Stage::Header && !matches!(next, SIDE | META)
+    }
+
+    /// The prefix segment a cut chunk holds, when it is a data chunk in its place.
+    pub fn cut_segment<'a>(&self, c: &RawChunk<'a>) -> Option<Part<'a>> {
+        match c.ty {
+            GDAT if matches!(self.stage, Stage::Header | Stage::Geometry) => {
+                segment(c.data, false).map(Part::Geometry)
+            }
+            NDAT if self.stage == Stage::Normal => segment(c.data, false).map(Part::Normal),
+            _ => None,
+        }
     }
 
     /// Applies the rules to one complete chunk.
@@ -293,19 +309,13 @@ impl ChunkRules {
                 }
                 .into());
             }
-            part = match c.ty {
-                GHDR => {
-                    return Err(FormatError::Truncated {
-                        what: "the GHDR header",
-                    }
-                    .into())
+            if c.ty == GHDR {
+                return Err(FormatError::Truncated {
+                    what: "the GHDR header",
                 }
-                GDAT if matches!(self.stage, Stage::Header | Stage::Geometry) => {
-                    segment(c.data, false).map(Part::Geometry)
-                }
-                NDAT if self.stage == Stage::Normal => segment(c.data, false).map(Part::Normal),
-                _ => None,
-            };
+                .into());
+            }
+            part = self.cut_segment(c);
         }
         if self.header.is_none() {
             return Err(if self.stage == Stage::Start && cut.is_none() {

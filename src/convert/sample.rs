@@ -12,7 +12,7 @@ pub fn sample_geometry(
     boundary: &SquareBoundary,
     n: usize,
 ) -> Vec<[f64; 3]> {
-    let mut out = rasterize(disk, uv, n, n, 0.0, &disk.positions);
+    let mut out = rasterize(disk, uv, n, n, &disk.positions);
     let m = n - 1;
     for (t, &(a, b, l)) in boundary.border.iter().enumerate() {
         let (pa, pb) = (
@@ -30,27 +30,22 @@ pub fn sample_geometry(
     pos
 }
 
-/// Interpolates per-vertex `values` at the points ((a + off)/(res − 1 + 2·off)...) — for the geometry grid the points
-/// are a/(res−1); for a normal map (off = 0.5) they are (a + 0.5)/res.
+/// Interpolates per-vertex `values` at the grid points (a/(w − 1), b/(h − 1)): geometry samples and normal-map texels
+/// alike.
 fn rasterize(
     disk: &Disk,
     uv: &[[f64; 2]],
     w: usize,
     h: usize,
-    off: f64,
     values: &[[f64; 3]],
 ) -> Vec<Option<[f64; 3]>> {
     let mut out = vec![None; w * h];
-    let (sx, sy) = if off == 0.0 {
-        ((w - 1) as f64, (h - 1) as f64)
-    } else {
-        (w as f64, h as f64)
-    };
+    let (sx, sy) = ((w - 1) as f64, (h - 1) as f64);
     let eps = 1e-9;
     for f in &disk.faces {
         let p = f.map(|v| uv[v as usize]);
-        let x = p.map(|q| q[0] * sx - off);
-        let y = p.map(|q| q[1] * sy - off);
+        let x = p.map(|q| q[0] * sx);
+        let y = p.map(|q| q[1] * sy);
         let (x0, x1) = (
             x.iter().copied().fold(f64::INFINITY, f64::min),
             x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
@@ -149,14 +144,14 @@ pub fn vertex_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[f64; 3
         .collect()
 }
 
-/// An m×m normal map, texel (a, b) at parameter ((a + 0.5)/m, (b + 0.5)/m), 8-bit per channel.
+/// An m×m normal map, texel (a, b) at parameter (a/(m − 1), b/(m − 1)) (`spec/gim.md` §8), 8-bit per channel.
 pub fn sample_normals(
     disk: &Disk,
     uv: &[[f64; 2]],
     normals: &[[f64; 3]],
     res: usize,
 ) -> crate::image::SampleGrid {
-    let raw = fill_missing(rasterize(disk, uv, res, res, 0.5, normals), res);
+    let raw = fill_missing(rasterize(disk, uv, res, res, normals), res);
     let samples = raw
         .iter()
         .map(|n| {

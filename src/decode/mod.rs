@@ -1,0 +1,487 @@
+//! Decoding for applications: a [`Decoder`] that takes a file as bytes arrive (or all at once, from a slice or any
+//! [`Read`]), shows its header before any coefficient is decoded, and gives the best surface so far at any point;
+//! [`Surface`] and [`Level`] turn that into mip levels and engine-ready buffers.
+//!
+//! ```
+//! use gimcodec::analytic::Surface as Analytic;
+//! use gimcodec::codec::{encode, EncodeInput, EncodeOptions, Rate};
+//! use gimcodec::decode::{Decoder, Status};
+//!
+//! let (image, sideband) = Analytic::Torus.geometry_image(65)?;
+//! let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
+//! let mut opts = EncodeOptions { rate: Rate::Bytes(3000), ..Default::default() };
+//! opts.coder.segment_bytes = 256; // a better image every 256 bytes
+//! let file = encode(&input, &opts)?;
+//!
+//! let mut decoder = Decoder::new(Default::default());
+//! let mut refinements = 0;
+//! for piece in file.chunks(100) {
+//!     match decoder.feed(piece)? {
+//!         Status::HeaderReady => assert_eq!(decoder.header().unwrap().stream.n, 65),
+//!         Status::BetterImage => refinements += 1,
+//!         Status::NeedMoreData | Status::Complete => {}
+//!     }
+//! }
+//! assert!(decoder.is_complete() && refinements > 5);
+//! let surface = decoder.current()?.expect("the header arrived");
+//! let mesh = surface.level(0)?.mesh();
+//! assert!(mesh.topology().is_watertight());
+//! # Ok::<(), gimcodec::Error>(())
+//! ```
+
+#[cfg(feature = "gltf")]
+pub mod gltf;
+pub mod surface;
+
+pub use surface::{Level, MeshBuffers, Surface};
+
+use crate::codec::{DecodeOptions, Decoded};
+use crate::coder::{SegmentRef, StreamDecoder, StreamParams, StreamStats};
+use crate::container::chunk::{chunk_at, type_name, RawChunk, CHUNK_OVERHEAD, SIGNATURE};
+use crate::container::{ChunkInfo, ChunkRules, GeometryHeader, Part};
+use crate::error::{Error, FormatError, Result};
+use crate::image::GeometryImage;
+use crate::sideband::Sideband;
+use std::collections::VecDeque;
+use std::io::Read;
+
+/// What a call to [`Decoder::feed`] achieved, the most advanced first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// The whole file, up to `GEND`, has been read and decoded.
+    Complete,
+    /// A new segment was decoded: [`Decoder::current`] is better than before.
+    BetterImage,
+    /// Everything before the coefficients (header, sideband, metadata) has just become readable.
+    HeaderReady,
+    /// Nothing new to show yet.
+    NeedMoreData,
+}
+
+/// A segment waiting to be decoded, its bytes copied out of the input.
+#[derive(Debug, Clone)]
+struct Queued {
+    normal: bool,
+    decisions: u32,
+    payload: Vec<u8>,
+    complete: bool,
+}
+
+impl Queued {
+    fn new(normal: bool, s: &SegmentRef<'_>) -> Self {
+        Queued {
+            normal,
+            decisions: s.decisions,
+            payload: s.payload.to_vec(),
+            complete: s.complete,
+        }
+    }
+
+    fn segment(&self) -> SegmentRef<'_> {
+        SegmentRef {
+            decisions: self.decisions,
+            payload: &self.payload,
+            complete: self.complete,
+        }
+    }
+}
+
+/// A push-style decoder of one `.gim` file.
+///
+/// Bytes go in with [`feed`](Decoder::feed) as they arrive, in pieces of any size: the decoder checks each chunk as
+/// soon as it is complete and decodes each data segment then, so the work is spread over the download.
+/// [`current`](Decoder::current) gives the best surface the bytes so far allow, including the part of a segment
+/// that has arrived. Feeding a file in one piece, in many, or a byte at a time gives exactly the same results.
+///
+/// [`Limits`](crate::container::Limits) (in [`DecodeOptions`]) are checked before anything is allocated for a
+/// header's sizes. Errors are sticky: after a fatal error every later call returns that error again.
+#[derive(Debug, Clone)]
+pub struct Decoder {
+    opts: DecodeOptions,
+    /// Input not yet consumed; it starts at a chunk boundary (or inside the signature).
+    buf: Vec<u8>,
+    /// File offset of `buf[0]`.
+    base: usize,
+    rules: ChunkRules,
+    chunks: Vec<ChunkInfo>,
+    geometry: Option<StreamDecoder>,
+    normal: Option<StreamDecoder>,
+    /// Segments accepted but not yet decoded (`from_bytes` and `from_reader` read the whole file first).
+    queue: VecDeque<Queued>,
+    warnings: Vec<String>,
+    error: Option<Error>,
+    header_reported: bool,
+    /// The caller said no more bytes will come.
+    finished: bool,
+}
+
+impl Decoder {
+    pub fn new(opts: DecodeOptions) -> Self {
+        Decoder {
+            opts,
+            buf: Vec::new(),
+            base: 0,
+            rules: ChunkRules::new(opts.strict, opts.limits),
+            chunks: Vec::new(),
+            geometry: None,
+            normal: None,
+            queue: VecDeque::new(),
+            warnings: Vec::new(),
+            error: None,
+            header_reported: false,
+            finished: false,
+        }
+    }
+
+    /// Reads a whole file and checks its structure (chunk order, CRCs, header, sideband) without decoding any
+    /// coefficient: header, sideband, metadata, chunk list and level count are then readable, and
+    /// [`decode`](Decoder::decode) or [`current`](Decoder::current) does the rest.
+    pub fn from_bytes(bytes: &[u8], opts: DecodeOptions) -> Result<Self> {
+        let mut d = Decoder::new(opts);
+        d.guard(|d| {
+            d.push(bytes, true)?;
+            d.end_input(true)
+        })?;
+        Ok(d)
+    }
+
+    /// [`from_bytes`](Decoder::from_bytes) for a file read from `reader` to its end; a file larger than
+    /// `opts.limits.max_alloc` is refused as it is read.
+    pub fn from_reader<R: Read>(mut reader: R, opts: DecodeOptions) -> Result<Self> {
+        let mut d = Decoder::new(opts);
+        let mut block = vec![0u8; 1 << 16];
+        let mut total = 0u64;
+        loop {
+            let k = match reader.read(&mut block) {
+                Ok(0) => break,
+                Ok(k) => k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e.into()),
+            };
+            total += k as u64;
+            if total > opts.limits.max_alloc {
+                return Err(Error::LimitsExceeded(format!(
+                    "the file is larger than the {} bytes allowed",
+                    opts.limits.max_alloc
+                )));
+            }
+            d.guard(|d| d.push(&block[..k], true).map(|_| ()))?;
+        }
+        d.guard(|d| d.end_input(true))?;
+        Ok(d)
+    }
+
+    /// Takes the next bytes of the file. Returns what became available; the error of a malformed file as soon as
+    /// the bytes show it.
+    pub fn feed(&mut self, bytes: &[u8]) -> Result<Status> {
+        if self.finished {
+            return Err(Error::Parameter(
+                "feed after finish: the decoder was told the file had ended".into(),
+            ));
+        }
+        self.guard(|d| {
+            let decoded = d.push(bytes, false)?;
+            Ok(d.status(decoded))
+        })
+    }
+
+    /// Says that no more bytes will come. A cut file then decodes as far as its bytes go (unless `strict`), and
+    /// one that ends before its header is an error.
+    pub fn finish(&mut self) -> Result<()> {
+        self.guard(|d| {
+            d.end_input(false)?;
+            d.drain()
+        })
+    }
+
+    /// Finishes and returns everything decoded: what [`crate::codec::decode`] returns for the same bytes.
+    pub fn decode(mut self) -> Result<Decoded> {
+        self.finish()?;
+        Ok(self.snapshot()?.expect("finish checked the header"))
+    }
+
+    /// The best reconstruction so far, fused: `None` until the header has arrived.
+    pub fn current(&mut self) -> Result<Option<Surface>> {
+        Ok(self.snapshot()?.map(|d| Surface::new(&d)))
+    }
+
+    /// The decoded samples so far, unfused, with the file's other parts: `None` until the header has arrived.
+    pub fn snapshot(&mut self) -> Result<Option<Decoded>> {
+        self.guard(|d| {
+            d.drain()?;
+            let (Some(header), Some(geometry)) = (d.rules.header, d.geometry.as_ref()) else {
+                return Ok(None);
+            };
+            let mut warnings = d.rules.warnings.clone();
+            warnings.extend(d.warnings.iter().cloned());
+            let cut = if d.finished || d.opts.strict {
+                None
+            } else {
+                chunk_at(&d.buf, 0).ok().flatten().filter(|c| !c.complete)
+            };
+            let cut_part = cut.and_then(|c| d.rules.cut_segment(&c));
+            let (grid, stats) = match cut_part {
+                Some(Part::Geometry(s)) => match geometry.grid_with(&s) {
+                    Ok(r) => r,
+                    // The rest of the segment may still arrive; its error, if any, surfaces then.
+                    Err(_) => (geometry.grid()?, geometry.stats()),
+                },
+                _ => (geometry.grid()?, geometry.stats()),
+            };
+            let normal_map = match (&d.normal, d.opts.normal_map) {
+                (Some(nd), true) => {
+                    let r = match cut_part {
+                        Some(Part::Normal(s)) => nd.grid_with(&s).map(|r| r.0),
+                        _ => nd.grid(),
+                    };
+                    match r {
+                        Ok(g) => Some(g),
+                        Err(e) => {
+                            warnings.push(format!("ignored the normal map: {e}"));
+                            None
+                        }
+                    }
+                }
+                _ => None,
+            };
+            Ok(Some(Decoded {
+                header,
+                image: GeometryImage {
+                    grid,
+                    frame: header.frame,
+                },
+                sideband: d.rules.sideband.clone(),
+                metadata: d.rules.metadata.clone(),
+                normal_map,
+                stats,
+                truncated: !d.rules.ended(),
+                warnings,
+            }))
+        })
+    }
+
+    /// The geometry header, once it has arrived.
+    pub fn header(&self) -> Option<&GeometryHeader> {
+        self.rules.header.as_ref()
+    }
+
+    pub fn sideband(&self) -> Option<&Sideband> {
+        self.rules.sideband.as_ref()
+    }
+
+    pub fn metadata(&self) -> &[(String, String)] {
+        &self.rules.metadata
+    }
+
+    /// The normal map's stream parameters, once its header has arrived.
+    pub fn normal_header(&self) -> Option<&StreamParams> {
+        self.rules.normal.as_ref()
+    }
+
+    /// The complete chunks read so far, in file order.
+    pub fn chunks(&self) -> &[ChunkInfo] {
+        &self.chunks
+    }
+
+    /// How many mip levels the surface has (see [`Surface::level_count`]), once header and sideband are known.
+    pub fn level_count(&self) -> Option<usize> {
+        let header = self.rules.header?;
+        (self.header_ready() || self.finished)
+            .then(|| surface::level_count(header.stream.n, self.rules.sideband.as_ref()))
+    }
+
+    /// Decisions decoded so far and whether the geometry stream is complete.
+    pub fn stats(&self) -> Option<StreamStats> {
+        self.geometry.as_ref().map(StreamDecoder::stats)
+    }
+
+    /// `GEND` has been read: the file is complete.
+    pub fn is_complete(&self) -> bool {
+        self.rules.ended()
+    }
+
+    fn guard<T>(&mut self, f: impl FnOnce(&mut Self) -> Result<T>) -> Result<T> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        let r = f(self);
+        if let Err(e) = &r {
+            self.error = Some(e.clone());
+        }
+        r
+    }
+
+    fn status(&mut self, decoded: bool) -> Status {
+        if self.rules.ended() {
+            self.header_reported = true;
+            Status::Complete
+        } else if decoded {
+            self.header_reported = true;
+            Status::BetterImage
+        } else if !self.header_reported && self.header_ready() {
+            self.header_reported = true;
+            Status::HeaderReady
+        } else {
+            Status::NeedMoreData
+        }
+    }
+
+    fn header_ready(&self) -> bool {
+        if self.rules.header.is_none() {
+            return false;
+        }
+        self.rules.past_header()
+            || self.buf.len() >= 8
+                && self
+                    .rules
+                    .header_done_before(self.buf[4..8].try_into().expect("4 bytes"))
+    }
+
+    /// Takes bytes: checks every chunk they complete, then decodes the segments (unless `defer`). Returns whether a
+    /// segment was decoded.
+    fn push(&mut self, bytes: &[u8], defer: bool) -> Result<bool> {
+        self.buf.extend_from_slice(bytes);
+        if self.base == 0 {
+            let k = self.buf.len().min(SIGNATURE.len());
+            if self.buf[..k] != SIGNATURE[..k] {
+                return Err(FormatError::Signature.into());
+            }
+            if k < SIGNATURE.len() {
+                return Ok(false);
+            }
+            self.buf.drain(..SIGNATURE.len());
+            self.base = SIGNATURE.len();
+        }
+        let mut pos = 0;
+        let mut result = Ok(());
+        while let Some(mut c) = chunk_at(&self.buf, pos)? {
+            if self.rules.ended() {
+                result = Err(FormatError::TrailingData.into());
+                break;
+            }
+            if !c.complete {
+                break;
+            }
+            c.offset += self.base;
+            self.chunks.push(ChunkInfo {
+                ty: type_name(c.ty),
+                offset: c.offset,
+                length: c.length,
+                complete: true,
+                crc_ok: c.crc_ok,
+            });
+            pos += CHUNK_OVERHEAD + c.data.len();
+            if let Err(e) = accept(
+                self.opts.normal_map,
+                &mut self.rules,
+                &mut self.geometry,
+                &mut self.normal,
+                &mut self.queue,
+                &mut self.warnings,
+                &c,
+            ) {
+                result = Err(e);
+                break;
+            }
+        }
+        self.buf.drain(..pos);
+        self.base += pos;
+        result?;
+        if self.rules.ended() && !self.buf.is_empty() {
+            return Err(FormatError::TrailingData.into());
+        }
+        let decoded = !self.queue.is_empty();
+        if !defer {
+            self.drain()?;
+        }
+        Ok(decoded)
+    }
+
+    /// The input has ended: applies the rules for a cut file and queues its last, partial segment.
+    fn end_input(&mut self, defer: bool) -> Result<()> {
+        if self.finished {
+            return Ok(());
+        }
+        self.finished = true;
+        if self.base == 0 {
+            return Err(FormatError::Truncated {
+                what: "the signature",
+            }
+            .into());
+        }
+        let cut = chunk_at(&self.buf, 0)?;
+        let mut cut: Option<RawChunk<'_>> = cut.filter(|c| !c.complete);
+        if let Some(c) = cut.as_mut() {
+            c.offset += self.base;
+        }
+        match self.rules.finish(cut.as_ref())? {
+            Some(Part::Geometry(s)) => self.queue.push_back(Queued::new(false, &s)),
+            Some(Part::Normal(s)) if self.normal.is_some() => {
+                self.queue.push_back(Queued::new(true, &s))
+            }
+            _ => {}
+        }
+        if let Some(c) = cut {
+            self.chunks.push(ChunkInfo {
+                ty: type_name(c.ty),
+                offset: c.offset,
+                length: c.length,
+                complete: false,
+                crc_ok: false,
+            });
+        }
+        if !defer {
+            self.drain()?;
+        }
+        Ok(())
+    }
+
+    /// Decodes the queued segments. A geometry error is fatal; a normal-map error drops the normal map.
+    fn drain(&mut self) -> Result<()> {
+        while let Some(q) = self.queue.pop_front() {
+            if q.normal {
+                if let Some(nd) = self.normal.as_mut() {
+                    if let Err(e) = nd.push(&q.segment()) {
+                        self.warnings.push(format!("ignored the normal map: {e}"));
+                        self.normal = None;
+                    }
+                }
+            } else {
+                self.geometry
+                    .as_mut()
+                    .expect("segments come after the header")
+                    .push(&q.segment())?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One complete chunk through the rules; its segment, if any, to the queue.
+fn accept(
+    want_normal: bool,
+    rules: &mut ChunkRules,
+    geometry: &mut Option<StreamDecoder>,
+    normal: &mut Option<StreamDecoder>,
+    queue: &mut VecDeque<Queued>,
+    warnings: &mut Vec<String>,
+    c: &RawChunk<'_>,
+) -> Result<()> {
+    match rules.accept(c)? {
+        Part::Header => {
+            let h = rules.header.expect("Part::Header sets the header");
+            *geometry = Some(StreamDecoder::new(&h.stream)?);
+        }
+        Part::NormalHeader if want_normal => {
+            let p = rules.normal.expect("Part::NormalHeader sets it");
+            match StreamDecoder::new(&p) {
+                Ok(d) => *normal = Some(d),
+                Err(e) => warnings.push(format!("ignored the normal map: {e}")),
+            }
+        }
+        Part::Geometry(s) => queue.push_back(Queued::new(false, &s)),
+        Part::Normal(s) if normal.is_some() => queue.push_back(Queued::new(true, &s)),
+        _ => {}
+    }
+    Ok(())
+}
