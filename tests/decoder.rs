@@ -139,7 +139,7 @@ fn status_reports_header_then_better_images_then_completion() {
                 "no surface before the header (byte {k})"
             );
         }
-        if s == Status::BetterImage && d.stats().unwrap().complete == false {
+        if s == Status::BetterImage && !d.stats().unwrap().complete {
             let now = d.snapshot().unwrap().unwrap();
             let p = gimcodec::image::image_psnr(&now.image.grid, &whole.image.grid);
             if p > psnr_before {

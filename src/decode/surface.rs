@@ -96,10 +96,10 @@ impl Surface {
             }
         }
         let grid = SampleGrid::new(nk, self.image.grid.bit_depth, samples)?;
-        let sideband = match &self.sideband {
-            Some(sb) => Some(coarser_sideband(sb, k).expect("level_count checked divisibility")),
-            None => None,
-        };
+        let sideband = self
+            .sideband
+            .as_ref()
+            .map(|sb| coarser_sideband(sb, k).expect("level_count checked divisibility"));
         let fuse_map = sideband
             .as_ref()
             .filter(|_| self.fused)
@@ -122,7 +122,7 @@ impl Surface {
 
 pub(crate) fn level_count(n: usize, sideband: Option<&Sideband>) -> usize {
     let mut count = 1;
-    while (n - 1) % (1 << count) == 0
+    while (n - 1).is_multiple_of(1 << count)
         && (n - 1) >> count >= 4
         && sideband.is_none_or(|sb| coarser_sideband(sb, count).is_some())
     {
@@ -134,7 +134,7 @@ pub(crate) fn level_count(n: usize, sideband: Option<&Sideband>) -> usize {
 /// The sideband of the grid subsampled by 2^k, if every path starts and ends on it.
 fn coarser_sideband(sb: &Sideband, k: usize) -> Option<Sideband> {
     let step = 1u32 << k;
-    if sb.start() % step != 0 || sb.paths().iter().any(|p| p.len % step != 0) {
+    if !sb.start().is_multiple_of(step) || sb.paths().iter().any(|p| !p.len.is_multiple_of(step)) {
         return None;
     }
     let paths = sb

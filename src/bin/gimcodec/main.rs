@@ -17,8 +17,10 @@ use clap::{Args, Parser, Subcommand};
 use gimcodec::analytic::Surface;
 use gimcodec::codec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Rate};
 use gimcodec::coder::CoderOptions;
+use gimcodec::decode::gltf::Gltf;
+use gimcodec::decode::Surface as DecodedSurface;
 use gimcodec::image::GeometryImage;
-use gimcodec::{fuse, mesh_io, remesh, SampleGrid, Sideband};
+use gimcodec::{mesh_io, remesh, SampleGrid, Sideband};
 use output::{extension, read_input, refuse_overwriting_input, write_atomic};
 use std::path::{Path, PathBuf};
 
@@ -37,7 +39,8 @@ struct Cli {
 enum Command {
     /// Encode a geometry image (.gim or .exr) to a .gim file at a chosen size.
     Encode(EncodeArgs),
-    /// Decode a .gim file to a mesh (.obj, .ply), a float image (.exr) or a picture (.png).
+    /// Decode a .gim file to a mesh (.obj, .ply), a glTF 2.0 asset with the normal map as its texture (.glb,
+    /// .gltf), a float image (.exr) or a picture (.png).
     Decode(DecodeArgs),
     /// Show a .gim file's header, chunks, sideband and sizes.
     Info {
@@ -193,6 +196,9 @@ struct DecodeArgs {
     /// Also write the normal map (if the file has one) as a PNG.
     #[arg(long)]
     normal_map: Option<PathBuf>,
+    /// Mip level to write: 0 is the full n×n grid, level k the ((n−1)/2^k+1)² subsampled one (`info` lists them).
+    #[arg(long, default_value_t = 0)]
+    level: usize,
 }
 
 fn main() {
@@ -375,25 +381,12 @@ fn set_meta(meta: &mut Vec<(String, String)>, key: &str, value: &str) {
     meta.push((key.to_string(), value.to_string()));
 }
 
-/// Fused (unless asked not to) world positions of a decoded file.
-pub fn reconstruct(d: &Decoded, fuse_cut: bool) -> Vec<[f64; 3]> {
-    let n = d.image.n();
-    let pos = d.image.positions();
-    match (&d.sideband, fuse_cut) {
-        (Some(sb), true) => fuse::fuse(n, &pos, sb, true),
-        _ => pos,
-    }
-}
-
+/// The full-resolution mesh of a decoded file, fused unless asked not to.
 pub fn mesh_of(d: &Decoded, fuse_cut: bool) -> remesh::Mesh {
-    let n = d.image.n();
-    let pos = reconstruct(d, fuse_cut);
-    let map = d
-        .sideband
-        .as_ref()
-        .filter(|_| fuse_cut)
-        .map(|s| s.fuse_map());
-    remesh::remesh(n, &pos, map.as_deref())
+    DecodedSurface::with_options(d, fuse_cut)
+        .level(0)
+        .expect("level 0 always exists")
+        .mesh()
 }
 
 pub fn mesh_bytes(mesh: &remesh::Mesh, ext: &str) -> Result<Vec<u8>> {
@@ -406,7 +399,7 @@ pub fn mesh_bytes(mesh: &remesh::Mesh, ext: &str) -> Result<Vec<u8>> {
 }
 
 fn cmd_decode(a: DecodeArgs) -> Result<()> {
-    let ext = extension(&a.output, &["obj", "ply", "exr", "png"])?;
+    let ext = extension(&a.output, &["obj", "ply", "glb", "gltf", "exr", "png"])?;
     refuse_overwriting_input(&a.output, &[&a.input])?;
     if let Some(p) = &a.normal_map {
         extension(p, &["png"])?;
@@ -430,10 +423,31 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
     if d.sideband.is_none() && !a.no_fuse {
         eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
     }
-    let n = d.image.n();
+    let surface = DecodedSurface::with_options(&d, !a.no_fuse);
+    let level = surface.level(a.level)?;
+    if a.level > 0 {
+        eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
+    }
     let out = match ext.as_str() {
+        "glb" | "gltf" => {
+            let asset = Gltf::new(&level, d.normal_map.as_ref())?;
+            eprintln!(
+                "glTF: {} vertices, {} triangles{}",
+                level.vertex_count(),
+                level.index_count() / 3,
+                match &d.normal_map {
+                    Some(m) => format!(", {0}×{0} tangent-space normal texture", m.n),
+                    None => ", no normal map in the file so no texture".into(),
+                }
+            );
+            if ext == "glb" {
+                asset.to_glb()
+            } else {
+                asset.to_gltf_json().into_bytes()
+            }
+        }
         "obj" | "ply" => {
-            let mesh = mesh_of(&d, !a.no_fuse);
+            let mesh = level.mesh();
             let t = mesh.topology();
             eprintln!(
                 "mesh: {} vertices, {} triangles, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
@@ -447,12 +461,12 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
             mesh_bytes(&mesh, &ext)?
         }
         "exr" => pictures::write_exr(
-            n,
-            &reconstruct(&d, !a.no_fuse),
+            level.n(),
+            level.positions(),
             &d.image.frame,
-            d.sideband.as_ref(),
+            level.sideband(),
         )?,
-        _ => pictures::grid_png(&d.image.grid)?,
+        _ => pictures::grid_png(&level.image().grid)?,
     };
     write_atomic(&a.output, &out)?;
     if let Some(p) = &a.normal_map {

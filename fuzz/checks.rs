@@ -1,0 +1,190 @@
+//! The property each fuzz target checks, shared by the cargo-fuzz targets (`fuzz_targets/*.rs`) and by the main
+//! crate's `tests/fuzz_replay.rs`, which replays every corpus and finding on stable Rust without the fuzzer.
+//! A check returns normally or panics; any panic is a finding.
+#![allow(dead_code)] // each fuzz target uses one check
+
+use gimcodec::codec::{
+    decode as decode_file, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate,
+};
+use gimcodec::container::{parse as parse_file, Limits};
+use gimcodec::decode::{Decoder, Surface};
+use gimcodec::image::{Frame, GeometryImage, SampleGrid};
+use gimcodec::mesh::{clean, read_mesh, validate, MeshFormat};
+use gimcodec::Sideband;
+
+/// Small limits keep every input fast and refuse huge allocations.
+fn opts(strict: bool) -> DecodeOptions {
+    DecodeOptions {
+        strict,
+        limits: Limits {
+            max_n: 1025,
+            max_alloc: 64 << 20,
+        },
+        ..Default::default()
+    }
+}
+
+/// Container parse: chunks, order, CRCs, header and sideband, without coefficients; agrees with the decoder's
+/// reading of the same bytes.
+pub fn parse(data: &[u8]) {
+    let strict = data.len().is_multiple_of(2);
+    let parsed = parse_file(data, strict, &opts(strict).limits);
+    let decoder = Decoder::from_bytes(data, opts(strict));
+    if let (Ok(p), Ok(d)) = (&parsed, &decoder) {
+        assert_eq!(Some(&p.header), d.header());
+        assert_eq!(p.sideband.as_ref(), d.sideband());
+        assert_eq!(p.metadata, d.metadata());
+        assert!(d.level_count().is_some_and(|l| l >= 1));
+    }
+}
+
+/// Full decode of any bytes, then fusing, every mip level and its buffers.
+pub fn decode(data: &[u8]) {
+    let Ok(d) = decode_file(data, &opts(false)) else {
+        return;
+    };
+    if d.image.n() > 257 {
+        return;
+    }
+    let surface = Surface::new(&d);
+    for k in 0..surface.level_count() {
+        let level = surface.level(k).expect("level below level_count");
+        let b = level.buffers();
+        assert_eq!(b.positions.len(), 3 * level.vertex_count());
+        assert!(b
+            .indices
+            .iter()
+            .all(|&i| (i as usize) < level.vertex_count()));
+        let _ = level.mesh().topology();
+    }
+}
+
+/// Incremental decode: the bytes fed in pieces (sizes from the first two bytes), with `current()` asked for along
+/// the way, give exactly what decoding them at once gives — result or error.
+pub fn chunked_decode(data: &[u8]) {
+    let Some((&[a, b], rest)) = data.split_first_chunk::<2>() else {
+        return;
+    };
+    let strict = a & 0x80 != 0;
+    let whole = decode_file(rest, &opts(strict));
+    let mut d = Decoder::new(opts(strict));
+    let mut at = 0;
+    let mut k = 0usize;
+    let mut fed = Ok(());
+    while at < rest.len() {
+        let size = 1 + (usize::from(a & 0x7f) * (k + 1) + usize::from(b)) % 257;
+        let piece = &rest[at..(at + size).min(rest.len())];
+        at += piece.len();
+        k += 1;
+        if let Err(e) = d.feed(piece) {
+            fed = Err(e);
+            break;
+        }
+        if k % 7 == (b as usize) % 7 {
+            if let Ok(Some(s)) = d.snapshot() {
+                assert!(s.image.n() >= 2);
+            }
+        }
+    }
+    let pieces = fed.and_then(|()| d.decode());
+    match (&whole, &pieces) {
+        (Ok(x), Ok(y)) => {
+            assert_eq!(x.image.grid, y.image.grid);
+            assert_eq!(x.stats, y.stats);
+            assert_eq!(x.truncated, y.truncated);
+            assert_eq!(x.normal_map, y.normal_map);
+            assert_eq!(x.warnings, y.warnings);
+        }
+        (Err(x), Err(y)) => assert_eq!(x.to_string(), y.to_string()),
+        _ => panic!(
+            "whole {:?} vs pieces {:?}",
+            whole.as_ref().map(|_| ()),
+            pieces.as_ref().map(|_| ())
+        ),
+    }
+}
+
+/// Any bytes as a sideband for a small grid: unpack validates or errors; a valid one packs back to the same bytes.
+pub fn sideband(data: &[u8]) {
+    let Some((&first, rest)) = data.split_first() else {
+        return;
+    };
+    let n = 2 + usize::from(first) * 4;
+    if let Ok(s) = Sideband::unpack(rest, n) {
+        assert_eq!(s.pack(), rest);
+        let _ = s.classes();
+        let _ = s.fuse_map();
+    }
+}
+
+/// Arbitrary small geometry images: lossless encoding decodes to the same samples, and a byte budget is never
+/// exceeded.
+pub fn roundtrip(data: &[u8]) {
+    if data.len() < 4 {
+        return;
+    }
+    let n = 2 + usize::from(data[0] % 31);
+    let bits = 1 + data[1] % 12;
+    let max = (1u32 << bits) - 1;
+    let body = &data[4..];
+    let samples: Vec<[u16; 3]> = (0..n * n)
+        .map(|k| {
+            [0, 1, 2].map(|c| u16::from(*body.get(3 * k + c).unwrap_or(&0)) % (max as u16 + 1))
+        })
+        .collect();
+    let image = GeometryImage {
+        grid: SampleGrid::new(n, bits, samples).unwrap(),
+        frame: Frame {
+            origin: [0.0; 3],
+            scale: 1.0,
+        },
+    };
+    let input = EncodeInput::new(&image);
+    let lossless = encode(
+        &input,
+        &EncodeOptions {
+            rate: Rate::Lossless,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        decode_file(&lossless, &DecodeOptions::default())
+            .unwrap()
+            .image
+            .grid,
+        image.grid
+    );
+    let budget = 120 + usize::from(u16::from_le_bytes([data[2], data[3]]) % 4000);
+    if let Ok(f) = encode(
+        &input,
+        &EncodeOptions {
+            rate: Rate::Bytes(budget),
+            ..Default::default()
+        },
+    ) {
+        assert!(f.len() <= budget);
+        decode_file(&f, &DecodeOptions::default()).unwrap();
+    }
+}
+
+/// Any bytes as an OBJ, PLY, OFF or STL file (the first byte picks the format): parsing, cleaning and validation
+/// return a mesh or an error, never a panic.
+pub fn mesh_import(data: &[u8]) {
+    let Some((&pick, rest)) = data.split_first() else {
+        return;
+    };
+    let format = [
+        MeshFormat::Obj,
+        MeshFormat::Ply,
+        MeshFormat::Off,
+        MeshFormat::Stl,
+    ][usize::from(pick % 4)];
+    if let Ok(mesh) = read_mesh(rest, format) {
+        if mesh.positions.len() > 100_000 || mesh.triangles.len() > 100_000 {
+            return;
+        }
+        let (m, _) = clean(&mesh);
+        let _ = validate(&m, pick & 0x80 != 0);
+    }
+}

@@ -1,0 +1,7 @@
+#![no_main]
+//! See `checks::chunked_decode` in `fuzz/checks.rs`.
+
+#[path = "../checks.rs"]
+mod checks;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::chunked_decode(data));
