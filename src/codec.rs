@@ -21,13 +21,114 @@ pub enum Rate {
     Full,
 }
 
-/// Encoder options; `Default` is the CLI's default (contexts on, 9/7, full rate).
+/// Encoder options, one field per `gimcodec encode` flag; `Default` is the CLI's default (contexts on, CDF 9/7,
+/// every bit plane).
+///
+/// | field | CLI |
+/// |---|---|
+/// | `rate` | `--bytes N`, `--bpp R`, `--lossless` (none of them: `Rate::Full`) |
+/// | `coder.levels` | `--levels L` |
+/// | `coder.contexts` | `--no-contexts` sets it false |
+/// | `coder.recon_offset` | `--recon-offset F` (F·256) |
+/// | `coder.segment_bytes` | (library only) how often a streaming decoder gets a better image |
+/// | `normal_share` | `--normal-share F` |
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EncodeOptions {
     pub rate: Rate,
     pub coder: CoderOptions,
-    /// Share of the data budget given to the normal map when there is one and a byte budget applies.
+    /// Share of the data budget given to the normal map when there is one and a byte budget applies (0 to 0.9).
     pub normal_share: f64,
+}
+
+impl EncodeOptions {
+    /// The default options at another rate.
+    pub fn at(rate: Rate) -> Self {
+        EncodeOptions {
+            rate,
+            ..Default::default()
+        }
+    }
+
+    /// Checks every field, so that a bad option fails before any work.
+    pub fn validate(&self) -> Result<()> {
+        match self.rate {
+            Rate::Bpp(r) if !(r.is_finite() && r > 0.0) => {
+                return param(format!("bits per sample {r} must be positive"))
+            }
+            Rate::Bytes(0) => return param("a budget of 0 bytes"),
+            _ => {}
+        }
+        if !(0.0..=0.9).contains(&self.normal_share) {
+            return param(format!(
+                "normal-map share {} must be between 0 and 0.9",
+                self.normal_share
+            ));
+        }
+        let c = &self.coder;
+        if !(c.step.is_finite() && c.step > 0.0) {
+            return param(format!(
+                "quantizer step {} must be finite and positive",
+                c.step
+            ));
+        }
+        if c.levels.is_some_and(|l| l > 32) {
+            return param(format!(
+                "{} wavelet levels is too many",
+                c.levels.unwrap_or(0)
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// An encoder with fixed options, for encoding many surfaces alike.
+///
+/// ```
+/// use gimcodec::analytic::Surface;
+/// use gimcodec::codec::{EncodeInput, EncodeOptions, Encoder, Rate};
+///
+/// let mut opts = EncodeOptions::at(Rate::Bpp(0.5));
+/// opts.coder.contexts = false; // `--no-contexts`
+/// let encoder = Encoder::new(opts)?;
+/// for s in [Surface::Torus, Surface::Sphere] {
+///     let (image, sideband) = s.geometry_image(65)?;
+///     let file = encoder.encode(&EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) })?;
+///     assert!(file.len() <= 65 * 65 / 16);
+/// }
+/// assert!(Encoder::new(EncodeOptions::at(Rate::Bpp(-1.0))).is_err());
+/// # Ok::<(), gimcodec::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Encoder {
+    opts: EncodeOptions,
+}
+
+impl Encoder {
+    pub fn new(opts: EncodeOptions) -> Result<Self> {
+        opts.validate()?;
+        Ok(Encoder { opts })
+    }
+
+    pub fn options(&self) -> &EncodeOptions {
+        &self.opts
+    }
+
+    /// The `.gim` bytes of `input`.
+    pub fn encode(&self, input: &EncodeInput<'_>) -> Result<Vec<u8>> {
+        encode(input, &self.opts)
+    }
+
+    /// Encodes `input` into `out`, returning the number of bytes written. The file is encoded completely before
+    /// the first byte is written, so an error never leaves a partial file in `out`.
+    pub fn encode_to<W: std::io::Write>(
+        &self,
+        input: &EncodeInput<'_>,
+        mut out: W,
+    ) -> Result<usize> {
+        let bytes = self.encode(input)?;
+        out.write_all(&bytes)?;
+        Ok(bytes.len())
+    }
 }
 
 impl Default for EncodeOptions {

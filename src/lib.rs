@@ -52,7 +52,10 @@ pub mod render;
 pub mod sideband;
 pub mod wavelet;
 
-pub use codec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Rate};
+pub use codec::{
+    decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Encoder, Rate,
+};
+pub use decode::{Decoder, Status, Surface};
 pub use error::{Error, FormatError, Result};
 pub use image::{Frame, GeometryImage, SampleGrid};
 pub use sideband::Sideband;

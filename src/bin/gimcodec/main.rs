@@ -15,7 +15,9 @@ mod rd;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use gimcodec::analytic::Surface;
-use gimcodec::codec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Rate};
+use gimcodec::codec::{
+    decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Encoder, Rate,
+};
 use gimcodec::coder::CoderOptions;
 use gimcodec::decode::gltf::Gltf;
 use gimcodec::decode::Surface as DecodedSurface;
@@ -269,7 +271,7 @@ impl Source {
             normal_map: self.normal_map.as_ref(),
             metadata: &metadata,
         };
-        Ok(encode(&input, opts)?)
+        Ok(Encoder::new(*opts)?.encode(&input)?)
     }
 }
 
