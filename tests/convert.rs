@@ -70,6 +70,32 @@ fn disk(k: usize) -> TriMesh {
     m
 }
 
+/// Coded at 1 bit per sample, decoded and fused: every mip level down to the coarse grid keeps the topology.
+fn assert_levels_keep_topology(
+    name: &str,
+    image: &gimcodec::GeometryImage,
+    sb: &gimcodec::Sideband,
+    v: &gimcodec::mesh::Validated,
+) {
+    let file = gimcodec::encode(
+        &gimcodec::EncodeInput {
+            sideband: Some(sb),
+            ..gimcodec::EncodeInput::new(image)
+        },
+        &gimcodec::EncodeOptions::at(gimcodec::Rate::Bpp(1.0)),
+    )
+    .unwrap();
+    let surface = gimcodec::Surface::new(&gimcodec::decode(&file, &Default::default()).unwrap());
+    let n = image.n();
+    assert!(surface.level_count() > (n / 65).ilog2() as usize, "{name}: {} levels", surface.level_count());
+    for k in 0..surface.level_count() {
+        let t = surface.level(k).unwrap().mesh().topology();
+        assert_eq!(t.bad_edges, 0, "{name} level {k}: {t:?}");
+        assert_eq!(t.boundary_loops, v.boundary_loops, "{name} level {k}: {t:?}");
+        assert_eq!(t.genus(), Some(v.genus), "{name} level {k}: {t:?}");
+    }
+}
+
 fn check(name: &str, mesh: &TriMesh, n: usize) {
     let v = validate(mesh, false).unwrap_or_else(|e| panic!("{name}: {e}"));
     let opts = ConvertOptions {
@@ -122,6 +148,7 @@ fn check(name: &str, mesh: &TriMesh, n: usize) {
     assert_eq!(t.bad_edges, 0, "{name}: {t:?}");
     assert_eq!(t.boundary_loops, v.boundary_loops, "{name}: {t:?}");
     assert_eq!(t.genus(), Some(v.genus), "{name}: {t:?}");
+    assert_levels_keep_topology(name, &c.image, sb, &v);
     eprintln!(
         "{name}: genus {}, {} loops, {} cut-paths {}, L2 stretch {:.3}",
         v.genus,
@@ -203,6 +230,7 @@ fn corpus_meshes_convert_above_the_quality_bar() {
             };
             let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(c.stretch.flipped, 0);
+            assert_levels_keep_topology(name, &c.image, &c.sideband, &v);
             let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
             let t = m.topology();
             assert!(
