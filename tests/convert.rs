@@ -87,11 +87,18 @@ fn assert_levels_keep_topology(
     .unwrap();
     let surface = gimcodec::Surface::new(&gimcodec::decode(&file, &Default::default()).unwrap());
     let n = image.n();
-    assert!(surface.level_count() > (n / 65).ilog2() as usize, "{name}: {} levels", surface.level_count());
+    assert!(
+        surface.level_count() > (n / 65).ilog2() as usize,
+        "{name}: {} levels",
+        surface.level_count()
+    );
     for k in 0..surface.level_count() {
         let t = surface.level(k).unwrap().mesh().topology();
         assert_eq!(t.bad_edges, 0, "{name} level {k}: {t:?}");
-        assert_eq!(t.boundary_loops, v.boundary_loops, "{name} level {k}: {t:?}");
+        assert_eq!(
+            t.boundary_loops, v.boundary_loops,
+            "{name} level {k}: {t:?}"
+        );
         assert_eq!(t.genus(), Some(v.genus), "{name} level {k}: {t:?}");
     }
 }

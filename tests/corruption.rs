@@ -1,9 +1,53 @@
 //! A corruption sweep over the conformance files: every truncation, and thousands of bit flips, byte insertions
-//! and deletions. Each decode must return an image or an error — the test fails on any panic.
+//! and deletions. Each decode must return an image or a clear error, never panic, and stay under a memory bound
+//! (a counting allocator tracks this thread's peak live bytes); the incremental decoder, fed the same bytes in
+//! pieces, must agree with the whole-file decoder. Counts and the slowest decode are printed.
 
-use gimcodec::codec::{decode, DecodeOptions};
+use gimcodec::codec::{decode, DecodeOptions, Decoded};
 use gimcodec::container::Limits;
+use gimcodec::decode::Decoder;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
+use std::time::{Duration, Instant};
+
+struct Tracking;
+
+thread_local! {
+    static LIVE: Cell<usize> = const { Cell::new(0) };
+    static PEAK: Cell<usize> = const { Cell::new(0) };
+}
+
+fn grow(by: usize) {
+    LIVE.with(|l| {
+        let v = l.get() + by;
+        l.set(v);
+        PEAK.with(|p| p.set(p.get().max(v)));
+    });
+}
+
+fn shrink(by: usize) {
+    LIVE.with(|l| l.set(l.get().saturating_sub(by)));
+}
+
+unsafe impl GlobalAlloc for Tracking {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        grow(layout.size());
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        shrink(layout.size());
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        grow(new_size);
+        shrink(layout.size());
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Tracking = Tracking;
 
 fn files() -> Vec<(String, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance");
@@ -23,37 +67,115 @@ fn files() -> Vec<(String, Vec<u8>)> {
     v
 }
 
+const MAX_ALLOC: u64 = 64 << 20;
+
 fn opts() -> DecodeOptions {
     DecodeOptions {
         limits: Limits {
             max_n: 1025,
-            max_alloc: 64 << 20,
+            max_alloc: MAX_ALLOC,
         },
         ..Default::default()
     }
 }
 
-#[test]
-fn every_truncation_decodes_or_errors() {
-    let mut ok = 0;
-    let mut err = 0;
-    for (name, bytes) in files() {
-        for cut in 0..bytes.len() {
-            match decode(&bytes[..cut], &opts()) {
-                Ok(d) => {
-                    // (x_trailing_data cut at its valid length is a whole, valid file.)
-                    assert!(
-                        d.truncated || name.starts_with("x_"),
-                        "{name} cut at {cut} is not reported as cut"
-                    );
-                    ok += 1;
+#[derive(Default)]
+struct Tally {
+    tried: usize,
+    decoded: usize,
+    errors: usize,
+    panics: Vec<String>,
+    peak: usize,
+    slowest: Duration,
+}
+
+impl Tally {
+    /// Decodes `bytes` under a panic guard, measuring time and this thread's peak live heap.
+    fn decode(&mut self, what: &str, bytes: &[u8]) -> Option<gimcodec::Result<Decoded>> {
+        self.tried += 1;
+        let base = LIVE.with(Cell::get);
+        PEAK.with(|p| p.set(base));
+        let start = Instant::now();
+        let r = std::panic::catch_unwind(|| decode(bytes, &opts()));
+        self.slowest = self.slowest.max(start.elapsed());
+        let peak = PEAK.with(Cell::get) - base;
+        self.peak = self.peak.max(peak);
+        assert!(
+            peak as u64 <= MAX_ALLOC + 16 * bytes.len() as u64,
+            "{what}: {peak} bytes live at once, over the {MAX_ALLOC}-byte limit"
+        );
+        match r {
+            Ok(r) => {
+                if r.is_ok() {
+                    self.decoded += 1;
+                } else {
+                    self.errors += 1;
                 }
-                Err(_) => err += 1,
+                Some(r)
+            }
+            Err(_) => {
+                self.panics.push(what.to_string());
+                None
             }
         }
     }
-    eprintln!("truncations: {ok} decoded, {err} errors, 0 panics");
-    assert!(ok > 0 && err > 0);
+
+    fn report(&self, name: &str) {
+        eprintln!(
+            "{name}: {} inputs, {} decoded, {} errors, {} panics; peak heap {:.1} MB, slowest decode {:.1} ms",
+            self.tried,
+            self.decoded,
+            self.errors,
+            self.panics.len(),
+            self.peak as f64 / 1e6,
+            self.slowest.as_secs_f64() * 1e3
+        );
+        assert!(self.panics.is_empty(), "panics on: {:?}", self.panics);
+    }
+}
+
+/// The incremental decoder, fed in 37-byte pieces, must give what the whole-file decoder gave.
+fn agrees_in_pieces(what: &str, bytes: &[u8], whole: &gimcodec::Result<Decoded>) {
+    let mut d = Decoder::new(opts());
+    let fed = bytes.chunks(37).try_for_each(|p| d.feed(p).map(|_| ()));
+    let pieces = fed.and_then(|()| d.decode());
+    match (whole, &pieces) {
+        (Ok(a), Ok(b)) => assert!(
+            a.image.grid == b.image.grid && a.stats == b.stats,
+            "{what}: pieces differ"
+        ),
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{what}"),
+        _ => panic!(
+            "{what}: whole {:?}, pieces {:?}",
+            whole.is_ok(),
+            pieces.is_ok()
+        ),
+    }
+}
+
+#[test]
+fn every_truncation_decodes_or_errors() {
+    let mut t = Tally::default();
+    for (name, bytes) in files() {
+        for cut in 0..bytes.len() {
+            let what = format!("{name} cut at {cut}");
+            let Some(r) = t.decode(&what, &bytes[..cut]) else {
+                continue;
+            };
+            if let Ok(d) = &r {
+                // (x_trailing_data cut at its valid length is a whole, valid file.)
+                assert!(
+                    d.truncated || name.starts_with("x_"),
+                    "{what} is not reported as cut"
+                );
+            }
+            if cut % 5 == 0 {
+                agrees_in_pieces(&what, &bytes[..cut], &r);
+            }
+        }
+    }
+    t.report("truncations");
+    assert!(t.decoded > 0 && t.errors > 0);
 }
 
 #[test]
@@ -65,9 +187,9 @@ fn random_mutations_decode_or_error() {
         s ^= s << 17;
         (s % m as u64) as usize
     };
-    let (mut ok, mut err, mut tried) = (0, 0, 0);
-    for (_, bytes) in files() {
-        for _ in 0..1500 {
+    let mut t = Tally::default();
+    for (name, bytes) in files() {
+        for k in 0..1500 {
             let mut b = bytes.clone();
             for _ in 0..1 + rnd(3) {
                 match rnd(3) {
@@ -86,16 +208,65 @@ fn random_mutations_decode_or_error() {
                     _ => {}
                 }
             }
-            tried += 1;
-            match decode(&b, &opts()) {
-                Ok(_) => ok += 1,
-                Err(_) => err += 1,
+            let what = format!("{name} mutation {k}");
+            let Some(r) = t.decode(&what, &b) else {
+                continue;
+            };
+            if k % 10 == 0 {
+                agrees_in_pieces(&what, &b, &r);
             }
         }
     }
-    eprintln!("mutations: {tried} tried, {ok} decoded, {err} errors, 0 panics");
+    t.report("mutations");
     assert!(
-        err > tried / 2,
+        t.errors > t.tried / 2,
         "most corruptions must be caught by CRCs and validation"
     );
+}
+
+#[test]
+fn headers_claiming_enormous_sizes_are_refused_before_allocating() {
+    let bytes = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance/x_huge_n.gim"),
+    )
+    .unwrap();
+    let mut t = Tally::default();
+    for limits in [Limits::default(), opts().limits] {
+        let base = LIVE.with(Cell::get);
+        PEAK.with(|p| p.set(base));
+        let e = decode(
+            &bytes,
+            &DecodeOptions {
+                limits,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, gimcodec::Error::LimitsExceeded(_)), "{e}");
+        let peak = PEAK.with(Cell::get) - base;
+        assert!(peak < 1 << 20, "{peak} bytes allocated before refusing");
+        t.tried += 1;
+        t.errors += 1;
+    }
+    // Every n from the format's largest down: refused or decoded, never more than the limit allocated.
+    let mut file = bytes.clone();
+    for n in [65537u32, 16385, 8193, 4097, 2049, 1025] {
+        gimcodec_patch_n(&mut file, n);
+        let _ = t.decode(&format!("n = {n}"), &file);
+    }
+    t.report("huge headers");
+}
+
+/// Rewrites the GHDR n field (offset 8 + 8 + 4 in the file) and fixes the chunk's CRC.
+fn gimcodec_patch_n(file: &mut [u8], n: u32) {
+    let start = 8;
+    let len = u32::from_le_bytes(file[start..start + 4].try_into().unwrap()) as usize;
+    let data = start + 8;
+    file[data + 4..data + 8].copy_from_slice(&n.to_le_bytes());
+    let crc = {
+        let mut h = crc32fast::Hasher::new();
+        h.update(&file[start + 4..data + len]);
+        h.finalize()
+    };
+    file[data + len..data + len + 4].copy_from_slice(&crc.to_le_bytes());
 }

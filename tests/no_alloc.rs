@@ -37,10 +37,22 @@ fn allocations() -> usize {
 #[test]
 fn writing_into_caller_buffers_does_not_allocate() {
     let (image, sideband) = Analytic::Sphere.geometry_image(129).unwrap();
-    let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
-    let file = encode(&input, &EncodeOptions { rate: Rate::Bytes(3000), ..Default::default() }).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        ..EncodeInput::new(&image)
+    };
+    let file = encode(
+        &input,
+        &EncodeOptions {
+            rate: Rate::Bytes(3000),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let surface = Surface::new(&decode(&file, &DecodeOptions::default()).unwrap());
-    let levels: Vec<_> = (0..surface.level_count()).map(|k| surface.level(k).unwrap()).collect();
+    let levels: Vec<_> = (0..surface.level_count())
+        .map(|k| surface.level(k).unwrap())
+        .collect();
     let full = &levels[0];
     let mut positions = vec![0f32; 3 * full.vertex_count()];
     let mut texcoords = vec![0f32; 2 * full.vertex_count()];
@@ -58,7 +70,11 @@ fn writing_into_caller_buffers_does_not_allocate() {
             level.fill(&mut buffers);
         }
     }
-    assert_eq!(allocations() - before, 0, "allocations while writing buffers");
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations while writing buffers"
+    );
     // The counter does count: fresh buffers allocate.
     let _fresh = full.buffers();
     assert!(allocations() > before);

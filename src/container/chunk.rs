@@ -76,19 +76,24 @@ pub fn split_chunks(bytes: &[u8]) -> Result<Vec<RawChunk<'_>>, FormatError> {
     }
     let mut chunks = Vec::new();
     let mut pos = 8;
-    while let Some(c) = chunk_at(bytes, pos)? {
+    while let Some(c) = chunk_at(bytes, pos, 0)? {
         chunks.push(c);
         if !c.complete {
             break;
         }
-        pos = c.offset + CHUNK_OVERHEAD + c.data.len();
+        pos += CHUNK_OVERHEAD + c.data.len();
     }
     Ok(chunks)
 }
 
 /// The chunk that starts at `pos` (complete, or cut by the end of `bytes`); `None` when fewer than the 8 bytes
-/// of its length and type are there.
-pub fn chunk_at(bytes: &[u8], pos: usize) -> Result<Option<RawChunk<'_>>, FormatError> {
+/// of its length and type are there. `bytes` starts at file offset `base`: offsets in the chunk and in errors are
+/// file offsets.
+pub fn chunk_at(
+    bytes: &[u8],
+    pos: usize,
+    base: usize,
+) -> Result<Option<RawChunk<'_>>, FormatError> {
     if bytes.len().saturating_sub(pos) < 8 {
         return Ok(None);
     }
@@ -97,7 +102,7 @@ pub fn chunk_at(bytes: &[u8], pos: usize) -> Result<Option<RawChunk<'_>>, Format
     if !ty.iter().all(|b| b.is_ascii_alphabetic()) {
         return Err(FormatError::ChunkOrder(format!(
             "bytes at offset {} are not a chunk type ({:02X?})",
-            pos + 4,
+            base + pos + 4,
             ty
         )));
     }
@@ -112,7 +117,7 @@ pub fn chunk_at(bytes: &[u8], pos: usize) -> Result<Option<RawChunk<'_>>, Format
     if end + 4 > bytes.len() as u64 {
         let data = &bytes[start..(end.min(bytes.len() as u64) as usize)];
         return Ok(Some(RawChunk {
-            offset: pos,
+            offset: base + pos,
             ty,
             length,
             data,
@@ -124,7 +129,7 @@ pub fn chunk_at(bytes: &[u8], pos: usize) -> Result<Option<RawChunk<'_>>, Format
     let data = &bytes[start..end];
     let stored = u32::from_le_bytes(bytes[end..end + 4].try_into().expect("4 bytes"));
     Ok(Some(RawChunk {
-        offset: pos,
+        offset: base + pos,
         ty,
         length,
         data,

@@ -217,7 +217,10 @@ impl Decoder {
             let cut = if d.finished || d.opts.strict {
                 None
             } else {
-                chunk_at(&d.buf, 0).ok().flatten().filter(|c| !c.complete)
+                chunk_at(&d.buf, 0, d.base)
+                    .ok()
+                    .flatten()
+                    .filter(|c| !c.complete)
             };
             let cut_part = cut.and_then(|c| d.rules.cut_segment(&c));
             let (grid, stats) = match cut_part {
@@ -354,7 +357,7 @@ impl Decoder {
         }
         let mut pos = 0;
         let mut result = Ok(());
-        while let Some(mut c) = chunk_at(&self.buf, pos)? {
+        while let Some(c) = chunk_at(&self.buf, pos, self.base)? {
             if self.rules.ended() {
                 result = Err(FormatError::TrailingData.into());
                 break;
@@ -362,7 +365,6 @@ impl Decoder {
             if !c.complete {
                 break;
             }
-            c.offset += self.base;
             self.chunks.push(ChunkInfo {
                 ty: type_name(c.ty),
                 offset: c.offset,
@@ -409,11 +411,7 @@ impl Decoder {
             }
             .into());
         }
-        let cut = chunk_at(&self.buf, 0)?;
-        let mut cut: Option<RawChunk<'_>> = cut.filter(|c| !c.complete);
-        if let Some(c) = cut.as_mut() {
-            c.offset += self.base;
-        }
+        let cut: Option<RawChunk<'_>> = chunk_at(&self.buf, 0, self.base)?.filter(|c| !c.complete);
         match self.rules.finish(cut.as_ref())? {
             Some(Part::Geometry(s)) => self.queue.push_back(Queued::new(false, &s)),
             Some(Part::Normal(s)) if self.normal.is_some() => {
