@@ -43,7 +43,9 @@ pub fn decode(data: &[u8]) {
     let Ok(d) = decode_file(data, &opts(false)) else {
         return;
     };
-    if d.image.n() > 257 {
+    // Fusing and remeshing cost O(n²) each: keep the fuzzer fast on small grids, where hostile sidebands are as
+    // varied as on large ones.
+    if d.image.n() > 65 {
         return;
     }
     let surface = Surface::new(&d);

@@ -1,4 +1,4 @@
-//! Connectivity of a validated, oriented mesh: half-edges (h = 3f + k runs from t[k] to t[k+1]), their twins,
+//! Connectivity of a validated, oriented mesh: half-edges (h = 3f + k runs from `t[k]` to `t[k+1]`), their twins,
 //! undirected edges, and vertex adjacency for shortest paths.
 
 pub const NONE: u32 = u32::MAX;
@@ -15,7 +15,7 @@ pub struct Topo {
     pub edges: Vec<[u32; 2]>,
     /// Edge lies on an original mesh boundary.
     pub on_boundary: Vec<bool>,
-    /// Vertex adjacency in CSR form: neighbours of v are adj[adj_start[v]..adj_start[v+1]] as (vertex, edge).
+    /// Vertex adjacency in CSR form: neighbours of v are `adj[adj_start[v]..adj_start[v+1]]` as (vertex, edge).
     pub adj_start: Vec<u32>,
     pub adj: Vec<(u32, u32)>,
 }

@@ -33,7 +33,7 @@
 pub mod gltf;
 pub mod surface;
 
-pub use surface::{Level, MeshBuffers, Surface};
+pub use surface::{level_count, Level, MeshBuffers, Surface};
 
 use crate::codec::{DecodeOptions, Decoded};
 use crate::coder::{SegmentRef, StreamDecoder, StreamParams, StreamStats};

@@ -120,7 +120,8 @@ impl Surface {
     }
 }
 
-pub(crate) fn level_count(n: usize, sideband: Option<&Sideband>) -> usize {
+/// The number of mip levels of an n×n image with this sideband (see [`Surface::level_count`]).
+pub fn level_count(n: usize, sideband: Option<&Sideband>) -> usize {
     let mut count = 1;
     while (n - 1).is_multiple_of(1 << count)
         && (n - 1) >> count >= 4

@@ -50,6 +50,9 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         .sum();
     let side_bytes = f.sideband.as_ref().map_or(0, |sb| sb.pack().len());
     let bps = bytes.len() as f64 * 8.0 / (s.n * s.n) as f64;
+    let mip: Vec<String> = (0..gimcodec::decode::level_count(s.n, f.sideband.as_ref()))
+        .map(|k| ((s.n - 1) / (1 << k) + 1).to_string())
+        .collect();
     if json {
         let mut o = String::from("{\n");
         let _ = writeln!(o, "  \"file\": {},", json_str(&path.display().to_string()));
@@ -62,6 +65,7 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         let _ = writeln!(o, "  \"filter\": {},", json_str(s.filter.name()));
         let _ = writeln!(o, "  \"levels\": {},", s.levels);
         let _ = writeln!(o, "  \"planes\": {},", s.planes);
+        let _ = writeln!(o, "  \"mip_levels\": [{}],", mip.join(", "));
         let _ = writeln!(o, "  \"step\": {},", json_num(s.step));
         let _ = writeln!(
             o,
@@ -191,6 +195,11 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         }
         None => outln!("  sideband      none (the cut cannot be fused)"),
     }
+    outln!(
+        "  mip levels    {}: {} samples a side",
+        mip.len(),
+        mip.join(", ")
+    );
     outln!(
         "  geometry      {} bytes in {} segments",
         geo_bytes,
