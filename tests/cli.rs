@@ -358,3 +358,114 @@ fn rd_render_and_target_quality() {
     ]));
     assert!(e.contains("mesh"), "{e}");
 }
+
+/// Every `x_` conformance file and a spread of cut and damaged copies of a real one, through every command that
+/// reads a `.gim`: either success or one line and exit status 1, never a panic, never an output file on failure.
+#[test]
+fn damaged_files_never_panic_or_leave_output() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance");
+    let mut inputs: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("x_"))
+        .map(|p| (p.display().to_string(), std::fs::read(&p).unwrap()))
+        .collect();
+    let good = std::fs::read(dir.join("torus-33-normals.gim")).unwrap();
+    for k in (0..good.len()).step_by(good.len() / 12) {
+        inputs.push((format!("cut at {k}"), good[..k].to_vec()));
+        let mut flipped = good.clone();
+        flipped[k] ^= 0x5A;
+        inputs.push((format!("flipped at {k}"), flipped));
+    }
+    let (mut succeeded, mut failed) = (0, 0);
+    for (i, (what, bytes)) in inputs.iter().enumerate() {
+        let input = tmp(&format!("damaged-{i}.gim"));
+        std::fs::write(&input, bytes).unwrap();
+        for (out, extra) in [
+            ("glb", vec!["decode", "--level", "1"]),
+            ("ply", vec!["decode", "--strict"]),
+            ("gim", vec!["encode", "--bytes", "400"]),
+            ("png", vec!["render"]),
+        ] {
+            let output = tmp(&format!("damaged-{i}-out.{out}"));
+            let mut args = vec![extra[0], s(&input), "-o", s(&output)];
+            args.extend(&extra[1..]);
+            let o = gim(&args);
+            match o.status.code() {
+                Some(0) => {
+                    assert!(output.exists(), "{what}: {args:?} succeeded without output");
+                    succeeded += 1;
+                }
+                _ => {
+                    let e = fails_cleanly(&o);
+                    assert!(
+                        !output.exists(),
+                        "{what}: {args:?} failed ({e}) but left {}",
+                        output.display()
+                    );
+                    failed += 1;
+                }
+            }
+        }
+        let o = gim(&["info", s(&input)]);
+        if !o.status.success() {
+            fails_cleanly(&o);
+        }
+        assert_eq!(
+            &std::fs::read(&input).unwrap(),
+            bytes,
+            "{what}: the input was touched"
+        );
+    }
+    eprintln!(
+        "{} damaged inputs: {succeeded} commands succeeded, {failed} failed cleanly",
+        inputs.len()
+    );
+    assert!(succeeded > 0 && failed > 0);
+    let e = fails_cleanly(&gim(&[
+        "decode",
+        s(&dir.join("torus-33-normals.gim")),
+        "-o",
+        s(&tmp("l.glb")),
+        "--level",
+        "9",
+    ]));
+    assert!(e.contains("level 9 does not exist"), "{e}");
+}
+
+/// Garbage and cut mesh files: `check`, `convert` and `encode` give one line and exit status 1, no output.
+#[test]
+fn damaged_meshes_fail_cleanly() {
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n";
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("obj", b"v 1 2\nf 1 2 3\n".to_vec()),
+        ("obj", obj.as_bytes()[..obj.len() / 2].to_vec()),
+        ("obj", obj.replace("f 2 4 3", "f 2 4 9").into_bytes()),
+        (
+            "ply",
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nend_header\n"
+                .to_vec(),
+        ),
+        (
+            "ply",
+            b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n".to_vec(),
+        ),
+        ("off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n".to_vec()),
+        ("off", b"OFF\n-3 99999999999 0\n".to_vec()),
+        ("stl", vec![0u8; 84 + 10]),
+        (
+            "stl",
+            b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nan\n".to_vec(),
+        ),
+    ];
+    for (i, (ext, bytes)) in cases.iter().enumerate() {
+        let input = tmp(&format!("badmesh-{i}.{ext}"));
+        std::fs::write(&input, bytes).unwrap();
+        fails_cleanly(&gim(&["check", s(&input)]));
+        for (cmd, out) in [("convert", "gim"), ("encode", "gim")] {
+            let output = tmp(&format!("badmesh-{i}-{cmd}.{out}"));
+            fails_cleanly(&gim(&[cmd, s(&input), "-o", s(&output), "--size", "65"]));
+            assert!(!output.exists(), "{cmd} left {}", output.display());
+        }
+    }
+}
