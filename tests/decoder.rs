@@ -328,3 +328,26 @@ fn every_mip_level_of_a_closed_surface_is_watertight() {
         assert_levels_watertight(&format!("{s:?}"), &surface, genus, 6);
     }
 }
+
+#[cfg(feature = "glam")]
+#[test]
+fn glam_buffers_match_the_f32_ones() {
+    let (image, sideband) = Analytic::Tube.geometry_image(33).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        ..EncodeInput::new(&image)
+    };
+    let file = encode(&input, &EncodeOptions::at(Rate::Bytes(1200))).unwrap();
+    let level = Surface::new(&decode(&file, &DecodeOptions::default()).unwrap())
+        .level(1)
+        .unwrap();
+    let flat = level.buffers();
+    let mut p = vec![glam::Vec3::ZERO; level.vertex_count()];
+    let mut uv = vec![glam::Vec2::ZERO; level.vertex_count()];
+    level.write_positions_vec3(&mut p).unwrap();
+    level.write_texcoords_vec2(level.n(), &mut uv).unwrap();
+    for k in 0..level.vertex_count() {
+        assert_eq!(p[k].to_array(), flat.positions[3 * k..3 * k + 3]);
+        assert_eq!(uv[k].to_array(), flat.texcoords[2 * k..2 * k + 2]);
+    }
+}
