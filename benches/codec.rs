@@ -1,9 +1,11 @@
 //! Whole files: encode and decode the analytic sphere at n = 257, 513, 1025, at 0.5 bits per sample and lossless.
-//! Throughput is in grid samples (n² per file).
+//! Throughput is in grid samples (n² per file). `decode_in_pieces` feeds the file to the incremental decoder 1 KB at a
+//! time, as a streaming client does.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gimcodec::analytic::Surface;
 use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::decode::Decoder;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -31,6 +33,20 @@ fn bench(c: &mut Criterion) {
                 BenchmarkId::new(format!("sphere.decode.{name}"), n),
                 &n,
                 |b, _| b.iter(|| black_box(decode(&file, &DecodeOptions::default()).unwrap())),
+            );
+            // The same file fed in 1 KB pieces to the incremental decoder (segments of 8 KB, the default).
+            g.bench_with_input(
+                BenchmarkId::new(format!("sphere.decode_in_pieces.{name}"), n),
+                &n,
+                |b, _| {
+                    b.iter(|| {
+                        let mut d = Decoder::new(DecodeOptions::default());
+                        for p in file.chunks(1024) {
+                            d.feed(p).unwrap();
+                        }
+                        black_box(d.decode().unwrap())
+                    })
+                },
             );
         }
     }
