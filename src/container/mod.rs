@@ -11,19 +11,25 @@ use chunk::*;
 pub use header::GeometryHeader;
 
 /// Bounds a decoder checks before it allocates anything.
+///
+/// They also bound time: decoding does at most about 2·3·n²·planes binary decisions (planes ≤ 32), whatever the
+/// file claims, so `max_n` caps the work a hostile file can cause. `cargo bench --bench hostile` measures the
+/// worst case (a zero payload claiming every decision): about 2.7 s at n = 1025 on a 2-core development machine,
+/// growing with n²; an engine should set `max_n` to the largest grid it renders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
     /// Largest grid size n (geometry) or m (normal map).
     pub max_n: usize,
-    /// Largest total of the decoder's buffers, in bytes.
+    /// Largest total of the decoder's buffers, in bytes (and the largest file `Decoder::from_reader` reads).
     pub max_alloc: u64,
 }
 
 impl Default for Limits {
+    /// n ≤ 4097 (a 4097² image needs about 940 MB to decode) and at most 1 GiB in all.
     fn default() -> Self {
         Limits {
-            max_n: 16385,
-            max_alloc: 2 << 30,
+            max_n: 4097,
+            max_alloc: 1 << 30,
         }
     }
 }
