@@ -304,6 +304,17 @@ fn assert_levels_watertight(name: &str, surface: &Surface, genus: i64, min_level
             level.mesh().signed_volume() > 0.0,
             "{name} level {k} is inside out"
         );
+        // Grid-indexed triangles all wind counter-clockwise in the (i, j) plane.
+        let nk = level.n() as i64;
+        for t in level.triangles() {
+            let p = t.map(|v| (i64::from(v) % nk, i64::from(v) / nk));
+            let cross =
+                (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[1].1 - p[0].1) * (p[2].0 - p[0].0);
+            assert!(
+                cross > 0,
+                "{name} level {k}: triangle {t:?} winds the other way"
+            );
+        }
     }
     assert!(surface.level(count).is_err());
 }
