@@ -17,8 +17,8 @@ fn opts(strict: bool) -> DecodeOptions {
     DecodeOptions {
         strict,
         limits: Limits {
-            max_n: 257,
-            max_alloc: 16 << 20,
+            max_n: 129,
+            max_alloc: 8 << 20,
         },
         ..Default::default()
     }
