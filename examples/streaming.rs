@@ -1,51 +1,63 @@
 //! A streaming client: a `.gim` file arrives in small pieces, as over a network, and the engine shows a better
 //! mesh after each one. Prints, per stage, the bytes received, the decisions decoded and the mesh PSNR (the paper's
-//! metric: symmetric rms surface distance over the bounding-box diagonal) against the fully decoded surface.
+//! metric: symmetric rms surface distance over the bounding-box diagonal) against the surface before coding — or,
+//! for a given file, against its complete decode.
 //!
-//! `cargo run --release --example streaming [FILE.gim] [PIECE_BYTES]` — without a file it streams a 257² torus
-//! coded at 24 KB in 1 KB segments. The engine's vertex and index buffers are allocated once and refilled.
+//! `cargo run --release --example streaming [FILE.gim] [PIECE_BYTES]` — without a file it streams a 257² octahedral sphere
+//! coded at 12 KB in 512-byte segments. The engine's vertex and index buffers are allocated once and refilled.
 
 use gimcodec::analytic::Surface as Analytic;
 use gimcodec::codec::{EncodeInput, EncodeOptions, Encoder, Rate};
-use gimcodec::decode::{Decoder, MeshBuffers, Status};
+use gimcodec::decode::{Decoder, MeshBuffers, Status, Surface};
 use gimcodec::metric::surface_distance;
+use gimcodec::remesh::{remesh, Mesh};
 
 fn main() -> gimcodec::Result<()> {
     let mut args = std::env::args().skip(1);
-    let file = match args.next() {
-        Some(path) => std::fs::read(&path)?,
+    let (file, reference, against): (Vec<u8>, Mesh, &str) = match args.next() {
+        Some(path) => {
+            let file = std::fs::read(&path)?;
+            let whole = Surface::new(&Decoder::from_bytes(&file, Default::default())?.decode()?);
+            (file, whole.level(0)?.mesh(), "the complete decode")
+        }
         None => {
-            let (image, sideband) = Analytic::Torus.geometry_image(257)?;
-            let mut opts = EncodeOptions::at(Rate::Bytes(24_000));
-            opts.coder.segment_bytes = 1024;
-            Encoder::new(opts)?.encode(&EncodeInput {
+            let (image, sideband) = Analytic::Sphere.geometry_image(257)?;
+            let mut opts = EncodeOptions::at(Rate::Bytes(12_000));
+            opts.coder.segment_bytes = 512;
+            let input = EncodeInput {
                 sideband: Some(&sideband),
                 ..EncodeInput::new(&image)
-            })?
+            };
+            let file = Encoder::new(opts)?.encode(&input)?;
+            let original = remesh(257, &image.positions(), Some(&sideband.fuse_map()));
+            (file, original, "the surface before coding")
         }
     };
-    let piece: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(700);
-
-    let reference = Decoder::from_bytes(&file, Default::default())?
-        .decode()
-        .map(|d| gimcodec::decode::Surface::new(&d))?;
-    let reference_mesh = reference.level(0)?.mesh();
+    let piece: usize = args
+        .next()
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(700)
+        .max(1);
 
     let mut decoder = Decoder::new(Default::default());
     let mut buffers = MeshBuffers::default();
     let mut received = 0;
+    let mut shown_header = false;
+    println!("PSNR against {against}");
     println!(
-        "{:>8} {:>12} {:>10} {:>9} {:>10}",
+        "{:>8} {:>12} {:>12} {:>9} {:>10}",
         "bytes", "decisions", "status", "PSNR dB", "triangles"
     );
-    for bytes in file.chunks(piece.max(1)) {
+    for bytes in file.chunks(piece) {
         received += bytes.len();
         let status = decoder.feed(bytes)?;
-        match status {
-            Status::HeaderReady => {
-                let h = decoder.header().expect("header ready");
+        // A piece can complete the header and a segment at once (the status is then BetterImage), so look at
+        // the header itself.
+        if let (false, Some(h)) = (shown_header, decoder.header()) {
+            if decoder.level_count().is_some() {
+                shown_header = true;
                 println!(
-                    "{received:>8} {:>12} {:>10}   {}×{} grid, {} mip levels, sideband {}",
+                    "{received:>8} {:>12} {:>12}   {}×{} grid, {} mip levels, sideband {}",
                     0,
                     "header",
                     h.stream.n,
@@ -56,27 +68,28 @@ fn main() -> gimcodec::Result<()> {
                         .map_or("none".into(), |s| s.label_string())
                 );
             }
-            Status::BetterImage | Status::Complete => {
+        }
+        match status {
+            status @ (Status::BetterImage | Status::Complete) => {
                 let surface = decoder.current()?.expect("the header came first");
                 let level = surface.level(0)?;
                 level.fill(&mut buffers); // reuses the buffers' memory after the first stage
-                let psnr = surface_distance(&level.mesh(), &reference_mesh, 100_000, 1).psnr();
+                let psnr = surface_distance(&level.mesh(), &reference, 100_000, 1).psnr();
                 println!(
-                    "{received:>8} {:>12} {:>10} {:>9.2} {:>10}",
+                    "{received:>8} {:>12} {:>12} {psnr:>9.2} {:>10}",
                     decoder.stats().map_or(0, |s| s.decisions),
                     format!("{status:?}"),
-                    psnr,
                     buffers.indices.len() / 3
                 );
             }
-            Status::NeedMoreData => {}
+            Status::HeaderReady | Status::NeedMoreData => {}
         }
     }
     decoder.finish()?;
     println!(
         "{} bytes in {} pieces of {piece}",
         file.len(),
-        file.len().div_ceil(piece.max(1))
+        file.len().div_ceil(piece)
     );
     Ok(())
 }

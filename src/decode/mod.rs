@@ -52,7 +52,9 @@ pub enum Status {
     Complete,
     /// A new segment was decoded: [`Decoder::current`] is better than before.
     BetterImage,
-    /// Everything before the coefficients (header, sideband, metadata) has just become readable.
+    /// Everything before the coefficients (header, sideband, metadata) has just become readable. A call that also
+    /// completes a segment says `BetterImage` instead, so code that acts once on the header should look at
+    /// [`Decoder::header`] after each call.
     HeaderReady,
     /// Nothing new to show yet.
     NeedMoreData,
