@@ -7,6 +7,8 @@ use gimcodec::container::Limits;
 use gimcodec::decode::{Decoder, Status, Surface};
 use std::path::Path;
 
+mod common;
+
 fn conformance_files() -> Vec<(String, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance");
     let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
@@ -262,19 +264,7 @@ fn header_sideband_chunks_and_levels_are_readable_before_decoding() {
 
 #[test]
 fn huge_headers_are_refused_before_allocation() {
-    let (image, sideband) = Analytic::Torus.geometry_image(65).unwrap();
-    let input = EncodeInput {
-        sideband: Some(&sideband),
-        ..EncodeInput::new(&image)
-    };
-    let file = encode(
-        &input,
-        &EncodeOptions {
-            rate: Rate::Bytes(1500),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let file = common::coded(Analytic::Torus, 65, Rate::Bytes(1500));
     let opts = DecodeOptions {
         limits: Limits {
             max_n: 33,
@@ -322,20 +312,7 @@ fn assert_levels_watertight(name: &str, surface: &Surface, genus: i64, min_level
 #[test]
 fn every_mip_level_of_a_closed_surface_is_watertight() {
     for (s, genus) in [(Analytic::Torus, 1), (Analytic::Sphere, 0)] {
-        let (image, sideband) = s.geometry_image(257).unwrap();
-        let input = EncodeInput {
-            sideband: Some(&sideband),
-            ..EncodeInput::new(&image)
-        };
-        let file = encode(
-            &input,
-            &EncodeOptions {
-                rate: Rate::Bytes(4000),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let surface = Surface::new(&decode(&file, &DecodeOptions::default()).unwrap());
+        let surface = common::coded_surface(s, 257, Rate::Bytes(4000));
         assert_levels_watertight(&format!("{s:?}"), &surface, genus, 6);
     }
 }
@@ -343,13 +320,7 @@ fn every_mip_level_of_a_closed_surface_is_watertight() {
 #[cfg(feature = "glam")]
 #[test]
 fn glam_buffers_match_the_f32_ones() {
-    let (image, sideband) = Analytic::Tube.geometry_image(33).unwrap();
-    let input = EncodeInput {
-        sideband: Some(&sideband),
-        ..EncodeInput::new(&image)
-    };
-    let file = encode(&input, &EncodeOptions::at(Rate::Bytes(1200))).unwrap();
-    let level = Surface::new(&decode(&file, &DecodeOptions::default()).unwrap())
+    let level = common::coded_surface(Analytic::Tube, 33, Rate::Bytes(1200))
         .level(1)
         .unwrap();
     let flat = level.buffers();

@@ -8,6 +8,8 @@ use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions,
 use gimcodec::decode::gltf::Gltf;
 use gimcodec::decode::Surface;
 
+mod common;
+
 fn u32_at(b: &[u8], at: usize) -> usize {
     u32::from_le_bytes(b[at..at + 4].try_into().unwrap()) as usize
 }
@@ -105,13 +107,7 @@ fn smooth_surfaces_give_a_flat_tangent_space_texture_at_every_level() {
 
 #[test]
 fn texture_coordinates_put_grid_corners_on_texel_centres() {
-    let (image, sideband) = Analytic::Torus.geometry_image(33).unwrap();
-    let input = EncodeInput {
-        sideband: Some(&sideband),
-        ..EncodeInput::new(&image)
-    };
-    let file = encode(&input, &EncodeOptions::default()).unwrap();
-    let surface = Surface::new(&decode(&file, &DecodeOptions::default()).unwrap());
+    let surface = common::coded_surface(Analytic::Torus, 33, Rate::Full);
     let level = surface.level(0).unwrap();
     let mut uv = vec![0f32; 2 * level.vertex_count()];
     level.write_texcoords(64, &mut uv).unwrap();

@@ -2,10 +2,12 @@
 //! buffers every frame or every streaming stage. A counting global allocator tallies this thread's allocations.
 
 use gimcodec::analytic::Surface as Analytic;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
-use gimcodec::decode::{MeshBuffers, Surface};
+use gimcodec::codec::Rate;
+use gimcodec::decode::MeshBuffers;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+
+mod common;
 
 struct Counting;
 
@@ -36,20 +38,7 @@ fn allocations() -> usize {
 
 #[test]
 fn writing_into_caller_buffers_does_not_allocate() {
-    let (image, sideband) = Analytic::Sphere.geometry_image(129).unwrap();
-    let input = EncodeInput {
-        sideband: Some(&sideband),
-        ..EncodeInput::new(&image)
-    };
-    let file = encode(
-        &input,
-        &EncodeOptions {
-            rate: Rate::Bytes(3000),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let surface = Surface::new(&decode(&file, &DecodeOptions::default()).unwrap());
+    let surface = common::coded_surface(Analytic::Sphere, 129, Rate::Bytes(3000));
     let levels: Vec<_> = (0..surface.level_count())
         .map(|k| surface.level(k).unwrap())
         .collect();
