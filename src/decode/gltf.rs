@@ -57,36 +57,23 @@ fn orthonormal_tangent(n: V3, t: V3) -> V3 {
     normalize(sub(t, n.map(|c| c * dot(n, t)))).unwrap_or_else(|| perpendicular(n))
 }
 
-/// Smooth normals per grid sample: area-weighted over the welded mesh, so mates share one normal.
+/// Smooth normals per grid sample: area-weighted over the welded mesh (sums gathered on each sample's fused
+/// vertex), so mates share one normal.
 fn vertex_normals(level: &Level) -> Vec<V3> {
-    let mesh = level.mesh();
-    let mut acc = vec![[0.0; 3]; mesh.positions.len()];
-    for t in &mesh.triangles {
-        let p = t.map(|v| mesh.positions[v as usize]);
-        let a = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-        for &v in t {
-            for c in 0..3 {
-                acc[v as usize][c] += a[c];
+    let p = level.positions();
+    let mut acc = vec![[0.0; 3]; p.len()];
+    for t in level.triangles() {
+        let [a, b, c] = t.map(|v| v as usize);
+        let area = cross(sub(p[b], p[a]), sub(p[c], p[a]));
+        for v in [a, b, c] {
+            let at = level.fused_vertex(v);
+            for k in 0..3 {
+                acc[at][k] += area[k];
             }
         }
     }
-    let unit: Vec<V3> = acc
-        .iter()
-        .map(|&a| normalize(a).unwrap_or([0.0, 0.0, 1.0]))
-        .collect();
-    // Welded vertex of each grid sample: the same vertex order remesh uses (fused targets first-come).
-    let n = level.n();
-    let positions = level.positions();
-    let mut of_position = std::collections::HashMap::new();
-    for (v, p) in mesh.positions.iter().enumerate() {
-        of_position.entry(p.map(f64::to_bits)).or_insert(v);
-    }
-    (0..n * n)
-        .map(|k| {
-            of_position
-                .get(&positions[k].map(f64::to_bits))
-                .map_or([0.0, 0.0, 1.0], |&v| unit[v])
-        })
+    (0..p.len())
+        .map(|v| normalize(acc[level.fused_vertex(v)]).unwrap_or([0.0, 0.0, 1.0]))
         .collect()
 }
 

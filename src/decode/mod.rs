@@ -204,7 +204,7 @@ impl Decoder {
 
     /// The best reconstruction so far, fused: `None` until the header has arrived.
     pub fn current(&mut self) -> Result<Option<Surface>> {
-        Ok(self.snapshot()?.map(|d| Surface::new(&d)))
+        Ok(self.snapshot()?.map(Surface::from))
     }
 
     /// The decoded samples so far, unfused, with the file's other parts: `None` until the header has arrived.

@@ -19,6 +19,13 @@ pub struct Surface {
     fused: bool,
 }
 
+/// The fused reconstruction, taking the decoded parts without copying them.
+impl From<Decoded> for Surface {
+    fn from(d: Decoded) -> Surface {
+        Surface::build(d.image, d.sideband, d.normal_map, true)
+    }
+}
+
 impl Surface {
     /// The reference reconstruction of `spec/gim.md` §9: the cut fused with inward diffusion when the file has a
     /// sideband, the decoded positions as they are otherwise.
@@ -28,18 +35,31 @@ impl Surface {
 
     /// `fuse_cut = false` keeps the border samples as decoded (the mesh then has cracks along the cut).
     pub fn with_options(decoded: &Decoded, fuse_cut: bool) -> Surface {
-        let image = decoded.image.clone();
+        Surface::build(
+            decoded.image.clone(),
+            decoded.sideband.clone(),
+            decoded.normal_map.clone(),
+            fuse_cut,
+        )
+    }
+
+    fn build(
+        image: GeometryImage,
+        sideband: Option<Sideband>,
+        normal_map: Option<SampleGrid>,
+        fuse_cut: bool,
+    ) -> Surface {
         let n = image.n();
         let raw = image.positions();
-        let (positions, fused) = match (&decoded.sideband, fuse_cut) {
+        let (positions, fused) = match (&sideband, fuse_cut) {
             (Some(sb), true) => (fuse(n, &raw, sb, true), true),
             _ => (raw, false),
         };
         Surface {
             image,
             positions,
-            sideband: decoded.sideband.clone(),
-            normal_map: decoded.normal_map.clone(),
+            sideband,
+            normal_map,
             fused,
         }
     }
@@ -222,6 +242,11 @@ impl Level {
     /// The welded mesh: mates are one vertex, so a closed input gives a watertight mesh.
     pub fn mesh(&self) -> Mesh {
         remesh(self.n(), &self.positions, self.fuse_map.as_deref())
+    }
+
+    /// The grid sample that sample k is fused into (k itself off the cut, or when the cut was not fused).
+    pub fn fused_vertex(&self, k: usize) -> usize {
+        self.fuse_map.as_ref().map_or(k, |m| m[k])
     }
 
     /// Triangles as indices of grid samples (j·n + i), split along the shorter diagonal, all wound the same way.
