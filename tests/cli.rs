@@ -64,6 +64,24 @@ fn session_generate_encode_decode_info() {
     ]));
     let len = std::fs::metadata(&small).unwrap().len();
     assert!((891..=900).contains(&len), "{len} bytes for --bytes 900");
+    // A budgeted file spends its bytes on geometry; --meta keeps the metadata.
+    let has_generator = |p: &Path| {
+        let b = std::fs::read(p).unwrap();
+        b.windows(9).any(|w| w == b"generator")
+    };
+    assert!(!has_generator(&small));
+    let with_meta = tmp("meta.gim");
+    ok(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&with_meta),
+        "--bytes",
+        "900",
+        "--meta",
+    ]));
+    assert!(has_generator(&with_meta));
+    assert!(has_generator(&src), "generate keeps the metadata");
     ok(&gim(&[
         "encode",
         s(&src),
@@ -76,6 +94,14 @@ fn session_generate_encode_decode_info() {
 
     let obj = tmp("small.obj");
     let out = gim(&["decode", s(&small), "-o", s(&obj)]);
+    ok(&out);
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(log.contains("mesh: 4096 vertices, 8192 triangles"), "{log}");
+    assert!(
+        !log.contains("genus"),
+        "no topology pass unless asked: {log}"
+    );
+    let out = gim(&["decode", s(&small), "-o", s(&obj), "--topology"]);
     ok(&out);
     let log = String::from_utf8_lossy(&out.stderr);
     assert!(

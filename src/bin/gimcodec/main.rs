@@ -177,6 +177,10 @@ struct EncodeArgs {
     /// Share of a byte budget given to the normal map, if the input has one.
     #[arg(long, default_value_t = 0.25)]
     normal_share: f64,
+    /// Keep the metadata (source name, face counts, generator) in a file coded to a budget; without it a budgeted
+    /// file spends its bytes on geometry only. Lossless and full-stream files always keep it.
+    #[arg(long)]
+    meta: bool,
     #[command(flatten)]
     mesh_opts: MeshArgs,
 }
@@ -201,6 +205,9 @@ struct DecodeArgs {
     /// Mip level to write: 0 is the full n×n grid, level k the ((n−1)/2^k+1)² subsampled one (`info` lists them).
     #[arg(long, default_value_t = 0)]
     level: usize,
+    /// Also check the decoded mesh's topology (edges, boundary loops, Euler characteristic, genus) and print it.
+    #[arg(long)]
+    topology: bool,
 }
 
 fn main() {
@@ -257,14 +264,17 @@ fn is_mesh(path: &Path) -> bool {
 }
 
 impl Source {
-    /// Encodes with the generator recorded in the metadata.
-    fn encode(&self, opts: &EncodeOptions) -> Result<Vec<u8>> {
-        let mut metadata = self.metadata.clone();
-        set_meta(
-            &mut metadata,
-            "generator",
-            &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
-        );
+    /// Encodes with the generator recorded in the metadata, or with no metadata at all when `meta` is false.
+    fn encode_with(&self, opts: &EncodeOptions, meta: bool) -> Result<Vec<u8>> {
+        let mut metadata = Vec::new();
+        if meta {
+            metadata = self.metadata.clone();
+            set_meta(
+                &mut metadata,
+                "generator",
+                &format!("gimcodec {}", env!("CARGO_PKG_VERSION")),
+            );
+        }
         let input = EncodeInput {
             image: &self.image,
             sideband: self.sideband.as_ref(),
@@ -273,6 +283,17 @@ impl Source {
         };
         Ok(Encoder::new(*opts)?.encode(&input)?)
     }
+
+    /// Encodes with full metadata.
+    fn encode(&self, opts: &EncodeOptions) -> Result<Vec<u8>> {
+        self.encode_with(opts, true)
+    }
+}
+
+/// Whether a file coded at `rate` carries metadata: always when it is lossless or the full stream, and at a byte
+/// budget only when asked (`--meta`), since at a few hundred bytes metadata would be half the file.
+fn keeps_metadata(rate: Rate, meta_flag: bool) -> bool {
+    meta_flag || matches!(rate, Rate::Lossless | Rate::Full)
 }
 
 fn read_source(path: &Path, mesh_opts: &MeshArgs) -> Result<(Source, Option<usize>)> {
@@ -343,11 +364,14 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
         ..CoderOptions::default()
     };
     let start = std::time::Instant::now();
-    let bytes = src.encode(&EncodeOptions {
-        rate,
-        coder,
-        normal_share: a.normal_share,
-    })?;
+    let bytes = src.encode_with(
+        &EncodeOptions {
+            rate,
+            coder,
+            normal_share: a.normal_share,
+        },
+        keeps_metadata(rate, a.meta),
+    )?;
     let secs = start.elapsed().as_secs_f64();
     write_atomic(&a.output, &bytes)?;
     let n = src.image.n();
@@ -450,16 +474,24 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
         }
         "obj" | "ply" => {
             let mesh = level.mesh();
-            let t = mesh.topology();
-            eprintln!(
-                "mesh: {} vertices, {} triangles, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
-                t.vertices,
-                t.faces,
-                t.boundary_edges,
-                t.boundary_loops,
-                t.euler,
-                t.genus().map(|g| format!(", genus {g}")).unwrap_or_default()
-            );
+            if a.topology {
+                let t = mesh.topology();
+                eprintln!(
+                    "mesh: {} vertices, {} triangles, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
+                    t.vertices,
+                    t.faces,
+                    t.boundary_edges,
+                    t.boundary_loops,
+                    t.euler,
+                    t.genus().map(|g| format!(", genus {g}")).unwrap_or_default()
+                );
+            } else {
+                eprintln!(
+                    "mesh: {} vertices, {} triangles",
+                    mesh.positions.len(),
+                    mesh.triangles.len()
+                );
+            }
             mesh_bytes(&mesh, &ext)?
         }
         "exr" => pictures::write_exr(
@@ -825,6 +857,7 @@ fn encode_to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
     let coder = CoderOptions {
         contexts: !a.no_contexts,
         levels: a.levels,
+        recon_offset: (a.recon_offset * 256.0).round() as u8,
         ..CoderOptions::default()
     };
     let mut best: Option<(usize, f64, Vec<u8>)> = None;
@@ -840,11 +873,14 @@ fn encode_to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
             )
         };
         let at = |budget: usize| -> Result<Option<Vec<u8>>> {
-            match src.encode(&EncodeOptions {
-                rate: Rate::Bytes(budget),
-                coder,
-                normal_share: a.normal_share,
-            }) {
+            match src.encode_with(
+                &EncodeOptions {
+                    rate: Rate::Bytes(budget),
+                    coder,
+                    normal_share: a.normal_share,
+                },
+                a.meta,
+            ) {
                 Ok(b) => Ok(Some(b)),
                 Err(e)
                     if matches!(
