@@ -13,7 +13,7 @@ use std::time::Instant;
 
 fn hostile(n: usize, payload: usize) -> Vec<u8> {
     let header = GeometryHeader {
-        version: 1,
+        version: gimcodec::container::header::FORMAT_VERSION,
         stream: StreamParams {
             n,
             bit_depth: 16,
@@ -28,6 +28,7 @@ fn hostile(n: usize, payload: usize) -> Vec<u8> {
             origin: [0.0; 3],
             scale: 1.0,
         },
+        sideband: None,
     };
     let segment = Segment {
         decisions: u32::MAX,
@@ -35,7 +36,6 @@ fn hostile(n: usize, payload: usize) -> Vec<u8> {
     };
     write_file(&FileParts {
         header,
-        sideband: None,
         metadata: &[],
         geometry: std::slice::from_ref(&segment),
         normal: None,

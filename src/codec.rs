@@ -203,15 +203,48 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             Some((r * (n * n) as f64 / 8.0).floor() as usize)
         }
     };
+    let mut copts_check = copts;
+    if copts_check.filter == Filter::LeGall53 {
+        copts_check.step = 1.0;
+    }
+    if !container::header::step_representable(copts_check.step) {
+        return param(format!(
+            "quantizer step {} must be a power of two or an f32",
+            copts.step
+        ));
+    }
+    // The header as it will be written, but for the bit-plane count (a fixed-width field): its size is known now.
+    let provisional = |n: usize, filter, levels: Option<usize>, bit_depth| StreamParams {
+        n,
+        bit_depth,
+        filter,
+        levels: levels.unwrap_or_else(|| crate::wavelet::default_levels(n)),
+        planes: 0,
+        step: if filter == Filter::LeGall53 {
+            1.0
+        } else {
+            copts.step
+        },
+        recon_offset: copts.recon_offset,
+        contexts: copts.contexts,
+    };
+    let header = GeometryHeader {
+        version: container::header::FORMAT_VERSION,
+        stream: provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth),
+        frame: input.image.frame,
+        sideband: input.sideband.cloned(),
+    };
     // Under a byte budget the normal map gets its share, or is left out when that share cannot hold a segment.
     let mut normal_map = input.normal_map;
     let split = |normal_map: Option<&SampleGrid>| -> Result<(Option<usize>, Option<usize>)> {
-        let fixed = container::fixed_size(input.sideband, input.metadata, normal_map.is_some());
+        let normal_params =
+            normal_map.map(|nm| provisional(nm.n, copts.filter, None, nm.bit_depth));
+        let fixed = container::fixed_size(&header, input.metadata, normal_params.as_ref());
         let Some(b) = budget else {
             return Ok((None, None));
         };
         // The smallest useful stream: one segment with a few bytes of payload.
-        let min = fixed + coder::SEGMENT_OVERHEAD + 4;
+        let min = fixed + coder::segment_file_bytes(1, 4);
         if b < min {
             return param(format!("a budget of {b} bytes is below the {min} bytes that headers, sideband and one segment need"));
         }
@@ -225,7 +258,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         })
     };
     let (mut geo_budget, mut normal_budget) = split(normal_map)?;
-    if normal_budget.is_some_and(|nb| nb < coder::SEGMENT_OVERHEAD + 8) {
+    if normal_budget.is_some_and(|nb| nb < coder::segment_file_bytes(1, 8)) {
         normal_map = None;
         (geo_budget, normal_budget) = split(None)?;
     }
@@ -238,14 +271,9 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         }
         None => None,
     };
-    let header = GeometryHeader {
-        version: container::header::FORMAT_VERSION,
-        stream,
-        frame: input.image.frame,
-    };
+    let header = GeometryHeader { stream, ..header };
     let bytes = container::write_file(&FileParts {
         header,
-        sideband: input.sideband,
         metadata: input.metadata,
         geometry: &segments,
         normal: normal.as_ref().map(|(p, s)| (*p, s.as_slice())),

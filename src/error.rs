@@ -8,8 +8,10 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum FormatError {
-    /// The first 8 bytes are not the `.gim` signature (or show a line-ending or 7-bit transfer conversion).
+    /// The first bytes are not the `.gim` signature.
     Signature,
+    /// A `.gim` file of another format version (version 1 was written by gimcodec 0.1).
+    Version(u8),
     /// The file ends before something that must be complete.
     Truncated { what: &'static str },
     /// A chunk's stored CRC-32 does not match its contents.
@@ -26,7 +28,7 @@ pub enum FormatError {
     Sideband(String),
     /// The coded stream is inconsistent (too many decisions, empty segment, ...).
     Stream(String),
-    /// Bytes after the `GEND` chunk.
+    /// Bytes after the `END` chunk.
     TrailingData,
 }
 
@@ -34,6 +36,17 @@ impl fmt::Display for FormatError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             FormatError::Signature => write!(f, "not a .gim file (bad signature)"),
+            FormatError::Version(1) => write!(
+                f,
+                "a .gim file of format version 1 (gimcodec 0.1); this decoder reads version {}: decode it with \
+                 gimcodec 0.1 (to .exr, which keeps the sideband) and encode that again",
+                crate::container::header::FORMAT_VERSION
+            ),
+            FormatError::Version(v) => write!(
+                f,
+                "a .gim file of format version {v}; this decoder reads version {}",
+                crate::container::header::FORMAT_VERSION
+            ),
             FormatError::Truncated { what } => {
                 write!(f, "file is truncated: it ends inside {what}")
             }
@@ -56,7 +69,7 @@ impl fmt::Display for FormatError {
             FormatError::Header(s) => write!(f, "bad header: {s}"),
             FormatError::Sideband(s) => write!(f, "bad topological sideband: {s}"),
             FormatError::Stream(s) => write!(f, "bad coded stream: {s}"),
-            FormatError::TrailingData => write!(f, "data after the GEND chunk"),
+            FormatError::TrailingData => write!(f, "data after the END chunk"),
         }
     }
 }

@@ -60,6 +60,18 @@ impl SampleGrid {
     }
 }
 
+/// The smallest value ≥ `v` of the compact scale form: an f32 whose low 8 mantissa bits are zero.
+fn compact_scale_up(v: f64) -> f64 {
+    let mut b = (v as f32).to_bits();
+    if f64::from(f32::from_bits(b)) < v {
+        b += 1;
+    }
+    if b & 0xFF != 0 {
+        b = (b | 0xFF) + 1;
+    }
+    f64::from(f32::from_bits(b))
+}
+
 pub fn max_sample(bit_depth: u8) -> u16 {
     ((1u32 << bit_depth) - 1) as u16
 }
@@ -91,12 +103,53 @@ impl Frame {
             return param("no points to fit a frame to");
         }
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
-        let scale = if extent > 0.0 {
-            extent / f64::from(max_sample(bit_depth))
+        let max = f64::from(max_sample(bit_depth));
+        // One step of slack, so that the box still fits after the origin is moved onto the scale's grid; the scale
+        // rounded up to the `HEAD`'s compact form (§3), so the frame costs a few bytes instead of 32.
+        let scale = if extent > 0.0 && max > 1.0 {
+            compact_scale_up(extent / (max - 1.0))
         } else {
             1.0
         };
-        Ok(Frame { origin: lo, scale })
+        // The box centred in the sample range, the origin a whole number of steps: centred meshes get origins that
+        // code in a few bits.
+        let origin = [0, 1, 2].map(|a| {
+            let centre = 0.5 * (lo[a] + hi[a]);
+            (centre / scale - 0.5 * max + 0.5).floor() * scale
+        });
+        Ok(Frame { origin, scale })
+    }
+
+    /// The compact form of §3, when the frame has one: the scale's top 24 bits as an f32 and each origin as a whole
+    /// number e of steps from −2^(bit_depth−1)·scale.
+    pub fn compact(&self, bit_depth: u8) -> Option<(u32, [i64; 3])> {
+        let s32 = self.scale as f32;
+        if f64::from(s32) != self.scale || s32.to_bits() & 0xFF != 0 || s32.to_bits() >> 31 != 0 {
+            return None;
+        }
+        let half = f64::from(1u32 << (bit_depth - 1));
+        let mut e = [0i64; 3];
+        for a in 0..3 {
+            let steps = self.origin[a] / self.scale;
+            if steps.fract() != 0.0
+                || steps.abs() >= (1u64 << 52) as f64
+                || steps * self.scale != self.origin[a]
+            {
+                return None;
+            }
+            e[a] = (steps + half) as i64;
+        }
+        Some((s32.to_bits() >> 8, e))
+    }
+
+    /// The frame a compact form stands for.
+    pub fn from_compact(scale_hi: u32, e: [i64; 3], bit_depth: u8) -> Frame {
+        let scale = f64::from(f32::from_bits(scale_hi << 8));
+        let half = i64::from(1u32 << (bit_depth - 1));
+        Frame {
+            origin: e.map(|v| (v - half) as f64 * scale),
+            scale,
+        }
     }
 
     pub fn validate(&self) -> std::result::Result<(), String> {

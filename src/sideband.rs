@@ -124,65 +124,96 @@ impl Sideband {
         &self.paths
     }
 
-    /// Packs the sideband into bytes (§5 bit layout).
-    pub fn pack(&self) -> Vec<u8> {
-        let per = perimeter(self.n);
-        let b = bits_for(per);
-        let b1 = bits_for(per + 1);
-        let mut w = BitWriter::endian(Vec::new(), BigEndian);
-        // Writes to a Vec cannot fail.
-        let _ = (|| -> std::io::Result<()> {
-            write_gamma(&mut w, self.paths.len() as u64)?;
-            w.write_var::<u64>(b, u64::from(self.start))?;
-            let mut open: Vec<u32> = Vec::new();
-            for p in &self.paths {
-                match p.kind {
-                    PathKind::Open { label } => {
-                        w.write_bit(false)?;
-                        w.write_var::<u64>(b1, u64::from(p.len))?;
-                        open.push(label);
-                    }
-                    PathKind::Close { label } => {
-                        w.write_var::<u8>(2, 0b10)?;
-                        let at = open
-                            .iter()
-                            .position(|&l| l == label)
-                            .expect("validated sideband");
-                        w.write_var::<u64>(bits_for(open.len() as u64), at as u64)?;
-                        open.remove(at);
-                    }
-                    PathKind::Boundary => {
-                        w.write_var::<u8>(2, 0b11)?;
-                        w.write_var::<u64>(b1, u64::from(p.len))?;
-                    }
+    /// The granularity exponent g of §5: the largest g ≤ 15 such that 2^g divides the start, every length and the
+    /// perimeter, so those are written in units of 2^g (the converter puts cut-nodes on a coarse grid).
+    fn granularity(&self) -> u32 {
+        let mut all = perimeter(self.n) | u64::from(self.start);
+        for p in &self.paths {
+            all |= u64::from(p.len);
+        }
+        all.trailing_zeros().min(MAX_GRANULARITY)
+    }
+
+    /// Writes the sideband's bit string (§5), without padding: the `HEAD` chunk carries it among other fields.
+    pub fn write_bits<W: BitWrite>(&self, w: &mut W) -> std::io::Result<()> {
+        let g = self.granularity();
+        let units = perimeter(self.n) >> g;
+        let b = bits_for(units);
+        let b1 = bits_for(units + 1);
+        write_gamma(w, self.paths.len() as u64)?;
+        w.write_var::<u32>(4, g)?;
+        w.write_var::<u64>(b, u64::from(self.start) >> g)?;
+        let mut open: Vec<u32> = Vec::new();
+        for p in &self.paths {
+            match p.kind {
+                PathKind::Open { label } => {
+                    w.write_bit(false)?;
+                    w.write_var::<u64>(b1, u64::from(p.len) >> g)?;
+                    open.push(label);
+                }
+                PathKind::Close { label } => {
+                    w.write_var::<u8>(2, 0b10)?;
+                    let at = open
+                        .iter()
+                        .position(|&l| l == label)
+                        .expect("validated sideband");
+                    w.write_var::<u64>(bits_for(open.len() as u64), at as u64)?;
+                    open.remove(at);
+                }
+                PathKind::Boundary => {
+                    w.write_var::<u8>(2, 0b11)?;
+                    w.write_var::<u64>(b1, u64::from(p.len) >> g)?;
                 }
             }
-            w.byte_align()
-        })();
+        }
+        Ok(())
+    }
+
+    /// The sideband on its own, padded with zero bits to a byte boundary (as an EXR attribute carries it).
+    pub fn pack(&self) -> Vec<u8> {
+        let mut w = BitWriter::endian(Vec::new(), BigEndian);
+        // Writes to a Vec cannot fail.
+        let _ = self.write_bits(&mut w).and_then(|()| w.byte_align());
         w.into_writer()
     }
 
-    /// Unpacks and validates a sideband for an n×n image.
-    pub fn unpack(bytes: &[u8], n: usize) -> std::result::Result<Self, FormatError> {
+    /// Bits `write_bits` writes.
+    pub fn bit_len(&self) -> u64 {
+        let mut w = bitstream_io::BitRecorder::<u64, BigEndian>::new();
+        let _ = self.write_bits(&mut w);
+        w.written()
+    }
+
+    /// Reads and validates a sideband bit string for an n×n image from `r`, leaving `r` just after it.
+    pub fn read_bits<R: BitRead>(r: &mut R, n: usize) -> std::result::Result<Self, FormatError> {
         if n < 2 {
             return Err(bad(format!("grid size {n} is below 2")));
         }
         let per = perimeter(n);
-        let b = bits_for(per);
-        let b1 = bits_for(per + 1);
         let eof = |_| bad("it ends in the middle of a field");
-        let mut r = BitReader::endian(bytes, BigEndian);
-        let q = read_gamma(&mut r).map_err(eof)?;
+        let q = read_gamma(r).map_err(eof)?;
         if q == 0 || q > per {
             return Err(bad(format!("{q} paths: must be 1 to {per}")));
         }
-        let start = r.read_var::<u64>(b).map_err(eof)?;
-        let mut paths = Vec::with_capacity(q as usize);
+        let g = r.read_var::<u32>(4).map_err(eof)?;
+        if g > MAX_GRANULARITY || !per.is_multiple_of(1 << g) {
+            return Err(bad(format!(
+                "granularity 2^{g} does not divide the border's {per} positions"
+            )));
+        }
+        let units = per >> g;
+        let b = bits_for(units);
+        let b1 = bits_for(units + 1);
+        let start = r.read_var::<u64>(b).map_err(eof)? << g;
+        let mut paths = Vec::with_capacity(q.min(4096) as usize);
         let mut open: Vec<(u32, u32)> = Vec::new();
         let mut next_label = 0u32;
         for _ in 0..q {
             let path = if !r.read_bit().map_err(eof)? {
-                let len = r.read_var::<u64>(b1).map_err(eof)?;
+                let len = r.read_var::<u64>(b1).map_err(eof)? << g;
+                if len > per {
+                    return Err(bad(format!("path length {len} exceeds the border's {per}")));
+                }
                 let label = next_label;
                 next_label += 1;
                 open.push((label, len as u32));
@@ -209,30 +240,33 @@ impl Sideband {
                     len,
                 }
             } else {
-                let len = r.read_var::<u64>(b1).map_err(eof)?;
+                let len = r.read_var::<u64>(b1).map_err(eof)? << g;
+                if len > per {
+                    return Err(bad(format!("path length {len} exceeds the border's {per}")));
+                }
                 CutPath {
                     kind: PathKind::Boundary,
                     len: len as u32,
                 }
             };
-            if u64::from(path.len) > per {
-                return Err(bad(format!(
-                    "path length {} exceeds the border's {per}",
-                    path.len
-                )));
-            }
             paths.push(path);
         }
-        // Padding must be zero and nothing may follow it.
-        while !r.byte_aligned() {
-            if r.read_bit().map_err(eof)? {
-                return Err(bad("non-zero padding bits"));
-            }
+        let s = Sideband::new(n, start as u32, paths)?;
+        if s.granularity() != g {
+            return Err(bad(format!(
+                "granularity 2^{g} is not the largest that divides the start and lengths (2^{})",
+                s.granularity()
+            )));
         }
-        if r.read_var::<u8>(8).is_ok() {
-            return Err(bad("bytes follow the end of the sideband"));
-        }
-        Sideband::new(n, start as u32, paths)
+        Ok(s)
+    }
+
+    /// Unpacks and validates a sideband written by `pack`: its padding must be zero and nothing may follow.
+    pub fn unpack(bytes: &[u8], n: usize) -> std::result::Result<Self, FormatError> {
+        let mut r = BitReader::endian(bytes, BigEndian);
+        let s = Sideband::read_bits(&mut r, n)?;
+        check_padding(&mut r).map_err(bad)?;
+        Ok(s)
     }
 
     /// The label string, e.g. `a b ā b̄` for the torus; `∂` marks boundary paths.
@@ -349,7 +383,25 @@ pub fn border_point(n: usize, t: u64) -> (usize, usize) {
     (i as usize, j as usize)
 }
 
-fn write_gamma<W: BitWrite>(w: &mut W, v: u64) -> std::io::Result<()> {
+/// The largest granularity exponent the 4-bit field can hold.
+const MAX_GRANULARITY: u32 = 15;
+
+/// Zero padding up to a byte boundary, then the end of the data.
+pub(crate) fn check_padding<R: BitRead>(r: &mut R) -> std::result::Result<(), String> {
+    while !r.byte_aligned() {
+        if r.read_bit()
+            .map_err(|_| "it ends in the middle of a field".to_string())?
+        {
+            return Err("non-zero padding bits".into());
+        }
+    }
+    if r.read_var::<u8>(8).is_ok() {
+        return Err("bytes follow the end of the data".into());
+    }
+    Ok(())
+}
+
+pub(crate) fn write_gamma<W: BitWrite>(w: &mut W, v: u64) -> std::io::Result<()> {
     debug_assert!(v >= 1);
     let bits = 64 - v.leading_zeros();
     for _ in 1..bits {
@@ -358,7 +410,7 @@ fn write_gamma<W: BitWrite>(w: &mut W, v: u64) -> std::io::Result<()> {
     w.write_var::<u64>(bits, v)
 }
 
-fn read_gamma<R: BitRead>(r: &mut R) -> std::io::Result<u64> {
+pub(crate) fn read_gamma<R: BitRead>(r: &mut R) -> std::io::Result<u64> {
     let mut zeros = 0;
     while !r.read_bit()? {
         zeros += 1;

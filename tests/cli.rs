@@ -195,7 +195,7 @@ fn bad_input_fails_cleanly_without_output() {
     fails_cleanly(&gim(&["generate", "klein-bottle", "-o", s(&tmp("k.gim"))]));
     // A corrupted file: CRC error, named.
     let mut bad = before.clone();
-    bad[40] ^= 0xFF;
+    bad[8] ^= 0xFF; // inside the HEAD data
     std::fs::write(tmp("corrupt.gim"), &bad).unwrap();
     let e = fails_cleanly(&gim(&["info", s(&tmp("corrupt.gim"))]));
     assert!(e.contains("CRC"), "{e}");

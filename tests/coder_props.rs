@@ -54,9 +54,10 @@ proptest! {
         let bytes = encode(&EncodeInput::new(&image), &opts).unwrap();
         prop_assert!(bytes.len() <= budget);
         let full = decode(&bytes, &DecodeOptions::default()).unwrap();
-        // Two thirds of the file, but at least signature and GHDR chunk (8 + 12 + 56 bytes): a tiny image's file
-        // is little more than its header.
-        let cut = (bytes.len() * 2 / 3).max(76);
+        // Two thirds of the file, but at least signature and HEAD chunk: a tiny image's file is little more than
+        // its header.
+        let head = &gimcodec::container::chunk::split_chunks(&bytes).unwrap()[0];
+        let cut = (bytes.len() * 2 / 3).max(head.offset + head.size);
         let half = decode(&bytes[..cut], &DecodeOptions::default()).unwrap();
         prop_assert!(half.stats.decisions <= full.stats.decisions);
         let _ = image_psnr(&image.grid, &half.image.grid);

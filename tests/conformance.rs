@@ -8,7 +8,10 @@
 use gimcodec::analytic::Surface;
 use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::coder::CoderOptions;
-use gimcodec::container::chunk::{crc, write_chunk, SIGNATURE};
+use gimcodec::container::chunk::{
+    split_chunks, type_name, write_chunk, END, HEAD, SIGNATURE, SIGNATURE_V1,
+};
+use gimcodec::container::GeometryHeader;
 use gimcodec::{Error, FormatError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -153,45 +156,70 @@ fn build(case: &Case) -> Vec<u8> {
     bytes
 }
 
+/// The file rebuilt from its signature, a replacement `HEAD` data and the chunks after `HEAD`, with `extra`
+/// inserted right after `HEAD`.
+fn rebuild(good: &[u8], head: &[u8], extra: &[u8]) -> Vec<u8> {
+    let chunks = split_chunks(good).unwrap();
+    assert_eq!(chunks[0].ty, HEAD);
+    let mut out = SIGNATURE.to_vec();
+    write_chunk(&mut out, HEAD, head);
+    out.extend_from_slice(extra);
+    out.extend_from_slice(&good[chunks[0].offset + chunks[0].size..]);
+    out
+}
+
 /// Files that must fail, with the error they must fail with.
 fn failures() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     let good = build(&cases()[0]);
+    let head = split_chunks(&good).unwrap()[0].data.to_vec();
     let mut out = Vec::new();
     let mut sig = good.clone();
     sig[1] = b'X';
     out.push(("x_bad_signature.gim", sig, "Signature"));
+    let mut v1 = SIGNATURE_V1.to_vec();
+    v1.extend_from_slice(&good[SIGNATURE.len()..]);
+    out.push(("x_version_1.gim", v1, "Version"));
     let mut crcbad = good.clone();
-    crcbad[30] ^= 0x01; // inside GHDR data
-    out.push(("x_ghdr_crc.gim", crcbad, "Crc"));
-    // A critical chunk type nobody knows, right after GHDR.
-    let ghdr_end = 8 + 12 + 56;
-    let mut unk = good[..ghdr_end].to_vec();
-    write_chunk(&mut unk, *b"ZZZZ", b"future");
-    unk.extend_from_slice(&good[ghdr_end..]);
-    out.push(("x_unknown_critical.gim", unk, "UnknownCritical"));
-    // A SIDE chunk whose bits parse to an impossible sideband (a path longer than the whole border).
-    let mut side = good[..ghdr_end].to_vec();
-    write_chunk(
-        &mut side,
-        *b"SIDE",
-        &[0b0010_0000, 0b0001_1100, 0x0e, 0x43, 0x80],
-    );
-    let side_start = ghdr_end;
-    let side_len =
-        u32::from_le_bytes(good[side_start..side_start + 4].try_into().unwrap()) as usize;
-    side.extend_from_slice(&good[side_start + 12 + side_len..]);
-    out.push(("x_bad_sideband.gim", side, "Sideband"));
+    crcbad[SIGNATURE.len() + 3] ^= 0x01; // inside the HEAD data
+    out.push(("x_head_crc.gim", crcbad, "Crc"));
+    // A critical chunk type nobody knows, right after HEAD.
+    let mut unk = Vec::new();
+    write_chunk(&mut unk, 0x7E, b"future");
+    out.push((
+        "x_unknown_critical.gim",
+        rebuild(&good, &head, &unk),
+        "UnknownCritical",
+    ));
+    // A HEAD whose sideband bits parse to an impossible sideband: the first single-bit change, from the end of the
+    // HEAD backwards, that the sideband check rejects.
+    let bad_side = (0..head.len() * 8)
+        .rev()
+        .map(|bit| {
+            let mut h = head.clone();
+            h[bit / 8] ^= 0x80 >> (bit % 8);
+            h
+        })
+        .find(|h| matches!(GeometryHeader::parse(h), Err(FormatError::Sideband(_))))
+        .expect("some bit flip breaks the sideband");
+    out.push((
+        "x_bad_sideband.gim",
+        rebuild(&good, &bad_side, &[]),
+        "Sideband",
+    ));
     let mut trailing = good.clone();
     trailing.extend_from_slice(b"junk");
     out.push(("x_trailing_data.gim", trailing, "TrailingData"));
     // A header claiming n = 65537: refused by the default limit before anything is allocated.
-    let mut huge = good.clone();
-    huge[8 + 8 + 4..8 + 8 + 8].copy_from_slice(&65537u32.to_le_bytes());
-    let c = crc(*b"GHDR", &huge[16..16 + 56]);
-    huge[16 + 56..16 + 60].copy_from_slice(&c.to_le_bytes());
-    out.push(("x_huge_n.gim", huge, "LimitsExceeded"));
+    let mut h = GeometryHeader::parse(&head).unwrap();
+    h.stream.n = 65537;
+    h.sideband = None;
+    out.push((
+        "x_huge_n.gim",
+        rebuild(&good, &h.to_bytes(), &[]),
+        "LimitsExceeded",
+    ));
     let mut order = SIGNATURE.to_vec();
-    write_chunk(&mut order, *b"GEND", &[]);
+    order.push(END);
     out.push(("x_no_header.gim", order, "ChunkOrder"));
     out
 }
@@ -200,6 +228,7 @@ fn error_kind(e: &Error) -> String {
     match e {
         Error::Format(f) => match f {
             FormatError::Signature => "Signature",
+            FormatError::Version(_) => "Version",
             FormatError::Truncated { .. } => "Truncated",
             FormatError::Crc { .. } => "Crc",
             FormatError::UnknownCritical { .. } => "UnknownCritical",
@@ -291,7 +320,7 @@ fn analytic_corpus_files_decode_to_the_generator_output() {
 #[ignore = "writes corpus/ and spec/example.md; run deliberately"]
 fn regenerate() {
     let mut manifest = String::from(
-        "# gimcodec conformance set, format version 1. Regenerate: cargo test --release --test conformance -- --ignored\n\
+        "# gimcodec conformance set, format version 2. Regenerate: cargo test --release --test conformance -- --ignored\n\
          # name  crc32-of-decoded-samples (spec/gim.md §6.5) | expected error  description\n",
     );
     for case in cases() {
@@ -361,77 +390,96 @@ fn hex_example(f: &[u8]) -> String {
     let mut o = String::from(
         "# Annotated example: `corpus/conformance/sphere-9-lossless.gim`\n\n\
          Generated by `cargo test --release --test conformance -- --ignored` (do not edit by hand). A 9×9 octahedral\n\
-         sphere coded losslessly (LeGall 5/3). Offsets are hexadecimal; numbers are little-endian.\n\n```\n",
+         sphere coded losslessly (LeGall 5/3). Offsets are hexadecimal; multi-byte numbers are little-endian, bit\n\
+         fields most significant bit first.\n\n```\n",
     );
-    let mut at = 0;
-    o += &hex_line(&f[..8], 0, "signature \\x89 G I M \\r \\n \\x1a \\n");
-    at += 8;
-    while at + 8 <= f.len() {
-        let len = u32::from_le_bytes(f[at..at + 4].try_into().unwrap()) as usize;
-        let ty = String::from_utf8_lossy(&f[at + 4..at + 8]).to_string();
+    o += &hex_line(&f[..4], 0, "signature G I M, format version 2");
+    for c in split_chunks(f).unwrap() {
+        let ty = type_name(c.ty);
+        if c.ty == END {
+            o += &hex_line(&f[c.offset..c.offset + 1], c.offset, "END");
+            break;
+        }
+        let d = c.offset + c.size - 4 - c.data.len();
         o += &hex_line(
-            &f[at..at + 8],
-            at,
-            &format!("chunk length {len}, type {ty}"),
+            &f[c.offset..d],
+            c.offset,
+            &format!("chunk type {ty}, data length {} (varint)", c.length),
         );
-        let d = at + 8;
         match ty.as_str() {
-            "GHDR" => {
-                let fields: [(usize, usize, &str); 15] = [
-                    (0, 2, "version 1"),
-                    (2, 1, "filter 1 = LeGall 5/3"),
-                    (3, 1, "levels"),
-                    (4, 4, "n = 9"),
-                    (8, 1, "bit depth 12"),
-                    (9, 1, "3 channels"),
-                    (10, 1, "layout 0 = x y z"),
-                    (11, 1, "coder flags: bit 0 = contexts on"),
-                    (12, 1, "bit planes"),
-                    (13, 1, "reconstruction offset x/256"),
-                    (14, 2, "reserved"),
-                    (16, 8, "step (f64) = 1.0"),
-                    (24, 8, "origin x (f64)"),
-                    (32, 16, "origin y, origin z (f64)"),
-                    (48, 8, "scale (f64): world units per sample step"),
-                ];
-                for (off, n, what) in fields {
-                    o += &hex_line(&f[d + off..d + off + n], d + off, what);
+            "HEAD" => {
+                o += &hex_line(c.data, d, "HEAD bit fields:");
+                for line in head_fields(c.data) {
+                    o += &format!("{:56}   {line}\n", "");
                 }
             }
-            "SIDE" => {
-                o += &hex_line(
-                    &f[d..d + len],
-                    d,
-                    "sideband bits: q=8 (Elias-γ 0001000), start (5 bits), then 4×(0 + 6-bit length 4, 10 = close open label 0)",
-                );
-            }
-            "mETA" => {
-                o += &hex_line(
-                    &f[d..d + len],
-                    d,
-                    "key \"source\", 0, value \"analytic sphere\"",
-                )
-            }
+            "mETA" => o += &hex_line(c.data, d, "key \"source\", 0, value \"analytic sphere\""),
             "GDAT" => {
-                o += &hex_line(&f[d..d + 4], d, "decisions in this segment (u32)");
-                for (k, chunk) in f[d + 4..d + len].chunks(16).enumerate() {
+                let k = c.data.iter().position(|&b| b & 0x80 == 0).unwrap() + 1;
+                o += &hex_line(&c.data[..k], d, "decisions in this segment (varint)");
+                for (i, chunk) in c.data[k..].chunks(16).enumerate() {
                     o += &hex_line(
                         chunk,
-                        d + 4 + 16 * k,
-                        if k == 0 { "range-coded payload" } else { "" },
+                        d + k + 16 * i,
+                        if i == 0 { "range-coded payload" } else { "" },
                     );
                 }
             }
             _ => {}
         }
-        at = d + len;
+        let at = d + c.data.len();
         o += &hex_line(
             &f[at..at + 4],
             at,
-            &format!("CRC-32 of \"{ty}\" and its data"),
+            &format!("CRC-32 of the {ty} chunk's type, length and data"),
         );
-        at += 4;
     }
     o += "```\n";
     o
+}
+
+/// The HEAD's bit fields one per line, read in the order of spec §3.
+fn head_fields(data: &[u8]) -> Vec<String> {
+    let bits: String = data.iter().map(|b| format!("{b:08b}")).collect();
+    let mut at = 0usize;
+    let mut out = Vec::new();
+    let mut take = |k: usize, what: &str, out: &mut Vec<String>| -> u64 {
+        let k = k.min(bits.len() - at);
+        let s = &bits[at..at + k];
+        at += k;
+        out.push(format!("{s:<34}  {what}"));
+        u64::from_str_radix(if s.is_empty() { "0" } else { s }, 2).unwrap()
+    };
+    take(1, "charts C = 1 (Elias-γ)", &mut out);
+    take(4, "bit depth − 1 = 11", &mut out);
+    take(1, "frame: 0 = compact", &mut out);
+    take(24, "scale: top 24 bits of an f32", &mut out);
+    for axis in ["x", "y", "z"] {
+        let len = take(6, &format!("origin {axis}: magnitude bits L"), &mut out) as usize;
+        if len > 0 {
+            take(len, "  magnitude", &mut out);
+            take(1, "  sign", &mut out);
+        }
+    }
+    take(1, "n = 2^k + 1", &mut out);
+    take(5, "k = 3: n = 9", &mut out);
+    take(2, "filter 1 = LeGall 5/3 (no step field)", &mut out);
+    take(1, "contexts on", &mut out);
+    take(5, "wavelet levels", &mut out);
+    take(6, "bit planes", &mut out);
+    take(8, "reconstruction offset ×256", &mut out);
+    take(1, "sideband present", &mut out);
+    let q = take(7, "paths q = 8 (Elias-γ)", &mut out);
+    assert_eq!(q, 8);
+    take(
+        4,
+        "granularity g: start and lengths in units of 2^g border steps",
+        &mut out,
+    );
+    take(
+        usize::MAX,
+        "start, 8 path records (0 + length = open, 10 + index = mate), zero padding",
+        &mut out,
+    );
+    out
 }

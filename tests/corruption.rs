@@ -257,16 +257,15 @@ fn headers_claiming_enormous_sizes_are_refused_before_allocating() {
     t.report("huge headers");
 }
 
-/// Rewrites the GHDR n field (offset 8 + 8 + 4 in the file) and fixes the chunk's CRC.
-fn gimcodec_patch_n(file: &mut [u8], n: u32) {
-    let start = 8;
-    let len = u32::from_le_bytes(file[start..start + 4].try_into().unwrap()) as usize;
-    let data = start + 8;
-    file[data + 4..data + 8].copy_from_slice(&n.to_le_bytes());
-    let crc = {
-        let mut h = crc32fast::Hasher::new();
-        h.update(&file[start + 4..data + len]);
-        h.finalize()
-    };
-    file[data + len..data + len + 4].copy_from_slice(&crc.to_le_bytes());
+/// Rewrites the HEAD's n (the sideband dropped, as it is for another n) and fixes the chunk's CRC.
+fn gimcodec_patch_n(file: &mut Vec<u8>, n: u32) {
+    use gimcodec::container::chunk::{split_chunks, write_chunk, HEAD, SIGNATURE};
+    let head = split_chunks(file).unwrap()[0];
+    let mut h = gimcodec::container::GeometryHeader::parse(head.data).unwrap();
+    h.stream.n = n as usize;
+    h.sideband = None;
+    let mut out = SIGNATURE.to_vec();
+    write_chunk(&mut out, HEAD, &h.to_bytes());
+    out.extend_from_slice(&file[head.offset + head.size..]);
+    *file = out;
 }

@@ -245,8 +245,8 @@ fn header_sideband_chunks_and_levels_are_readable_before_decoding() {
         "257 down to 5: the torus's cut-nodes are the corners"
     );
     let types: Vec<&str> = d.chunks().iter().map(|c| c.ty.as_str()).collect();
-    assert_eq!(types.first(), Some(&"GHDR"));
-    assert_eq!(types.last(), Some(&"GEND"));
+    assert_eq!(types.first(), Some(&"HEAD"));
+    assert_eq!(types.last(), Some(&"END"));
     let from_reader =
         Decoder::from_reader(std::io::Cursor::new(&file), DecodeOptions::default()).unwrap();
     assert_eq!(summary(&from_reader.decode()), summary(&d.decode()));

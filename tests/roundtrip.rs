@@ -106,7 +106,8 @@ fn every_cut_of_a_file_decodes() {
     let file = encode_surface(Surface::Sphere, 33, Rate::Bytes(1500), true);
     let (image, _) = Surface::Sphere.geometry_image(33).unwrap();
     let mut last_decisions = 0;
-    let header_end = 8 + 12 + 56;
+    let head = gimcodec::container::chunk::split_chunks(&file).unwrap()[0];
+    let header_end = head.offset + head.size;
     for cut in 0..=file.len() {
         let r = decode(&file[..cut], &DecodeOptions::default());
         if cut < header_end {
@@ -267,4 +268,32 @@ fn normal_maps_travel_with_the_geometry() {
     // A cut inside the normal map leaves the geometry whole.
     let geo_only = decode(&lossy[..lossy.len() - 200], &DecodeOptions::default()).unwrap();
     assert_eq!(geo_only.image.grid, d.image.grid);
+}
+
+/// Bytes of a file that are not range-coded payload: signature, chunk framing, HEAD with frame and sideband, segment
+/// decision counts and END.
+fn fixed_cost(file: &[u8]) -> usize {
+    use gimcodec::container::chunk::{split_chunks, GDAT};
+    let payload: usize = split_chunks(file)
+        .unwrap()
+        .iter()
+        .filter(|c| c.ty == GDAT)
+        .map(|c| c.data.len() - c.data.iter().position(|&b| b & 0x80 == 0).unwrap() - 1)
+        .sum();
+    file.len() - payload
+}
+
+#[test]
+fn a_lossy_file_with_its_sideband_costs_at_most_40_bytes_besides_its_payload() {
+    for s in Surface::ALL {
+        for n in [65, 257, 513] {
+            let file = encode_surface(s, n, Rate::Bytes(3000), true);
+            let cost = fixed_cost(&file);
+            eprintln!("{} {n}: {cost} bytes of {}", s.name(), file.len());
+            assert!(cost <= 40, "{} at {n}: {cost} bytes", s.name());
+        }
+    }
+    // The smallest budget that still holds a segment.
+    let tiny = encode_surface(Surface::Torus, 257, Rate::Bytes(64), true);
+    assert!(tiny.len() <= 64 && tiny.len() > 40, "{} bytes", tiny.len());
 }

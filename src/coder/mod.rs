@@ -12,7 +12,7 @@ use crate::wavelet;
 use bands::{band_layout, Band};
 use context::{ContextLayout, Neighbourhood};
 
-/// The wavelet filter of a stream (`GHDR.filter`).
+/// The wavelet filter of a stream (the `filter` stream field of `HEAD`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Filter {
     /// CDF 9/7, irreversible, f64 lifting: the lossy filter.
@@ -128,8 +128,13 @@ pub struct Segment {
     pub payload: Vec<u8>,
 }
 
-/// Bytes a segment costs in the file besides its payload: chunk length, type and CRC, and the decision count.
-pub const SEGMENT_OVERHEAD: usize = 16;
+/// Bytes a segment of `decisions` decisions and `payload` bytes takes in the file (`spec/gim.md` §2, §6.6): chunk
+/// type, varint length, varint decision count, payload and CRC-32.
+pub fn segment_file_bytes(decisions: u32, payload: usize) -> usize {
+    let varint_len = |v: u64| (64 - v.max(1).leading_zeros() as usize).div_ceil(7);
+    let data = varint_len(u64::from(decisions)) + payload;
+    1 + varint_len(data as u64) + data + 4
+}
 
 /// A segment as the decoder sees it: complete (CRC checked) or the cut prefix at the end of a truncated file.
 #[derive(Debug, Clone, Copy)]
@@ -427,7 +432,7 @@ impl EncoderSink {
         let enc = std::mem::take(&mut self.enc);
         if self.decisions > 0 {
             let payload = enc.finish();
-            self.bytes_done += SEGMENT_OVERHEAD + payload.len();
+            self.bytes_done += segment_file_bytes(self.decisions, payload.len());
             self.segments.push(Segment {
                 decisions: self.decisions,
                 payload,
@@ -444,7 +449,9 @@ impl Decisions for EncoderSink {
         let mark = self.enc.checkpoint();
         self.enc.encode(bit, model.p1());
         if let Some(budget) = self.budget {
-            if self.bytes_done + SEGMENT_OVERHEAD + self.enc.flushed_len() > budget {
+            if self.bytes_done + segment_file_bytes(self.decisions + 1, self.enc.flushed_len())
+                > budget
+            {
                 self.enc.rollback(mark);
                 return None;
             }

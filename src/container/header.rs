@@ -1,173 +1,301 @@
-//! The fixed-size headers `GHDR` (§3) and `nHDR` (§8).
+//! The bit-packed headers: `HEAD` (§3: frame, charts, stream fields and sideband) and `nHDR` (§8).
 
-use crate::coder::{Filter, StreamParams};
+use crate::coder::{Filter, StreamParams, MAX_PLANES};
 use crate::error::FormatError;
 use crate::image::Frame;
+use crate::sideband::{check_padding, read_gamma, write_gamma, Sideband};
+use bitstream_io::{BigEndian, BitRead, BitReader, BitWrite, BitWriter};
 
-pub const FORMAT_VERSION: u16 = 1;
-pub const GHDR_LEN: usize = 56;
-pub const NHDR_LEN: usize = 24;
+/// The format version this crate writes and reads (the byte after `GIM` in the signature).
+pub const FORMAT_VERSION: u8 = 2;
 /// The largest n the format allows.
 pub const MAX_N: usize = 65537;
+/// The most charts a `HEAD` may declare (§3).
+pub const MAX_CHARTS: u64 = 65536;
 
-/// The geometry header: stream parameters plus the world frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The geometry header: stream parameters, the world frame and the sideband of the file's one chart.
+#[derive(Debug, Clone, PartialEq)]
 pub struct GeometryHeader {
-    pub version: u16,
+    pub version: u8,
     pub stream: StreamParams,
     pub frame: Frame,
+    pub sideband: Option<Sideband>,
 }
 
-fn header_err(s: String) -> FormatError {
-    FormatError::Header(s)
+fn header_err(s: impl Into<String>) -> FormatError {
+    FormatError::Header(s.into())
 }
 
-fn f64_at(d: &[u8], at: usize) -> f64 {
-    f64::from_le_bytes(d[at..at + 8].try_into().expect("8 bytes"))
+fn eof(what: &'static str) -> impl Fn(std::io::Error) -> FormatError {
+    move |_| header_err(format!("{what} ends in the middle of a field"))
 }
 
-fn flags_byte(contexts: bool) -> u8 {
-    u8::from(contexts)
-}
-
-fn parse_flags(b: u8) -> Result<bool, FormatError> {
-    if b & !1 != 0 {
-        return Err(header_err(format!("unknown coder flags {b:#04x}")));
+/// A signed integer as a 6-bit length L, L magnitude bits (the top one set) and a sign bit when it is not zero.
+fn write_signed<W: BitWrite>(w: &mut W, v: i64) -> std::io::Result<()> {
+    let m = v.unsigned_abs();
+    let len = 64 - m.leading_zeros();
+    w.write_var::<u32>(6, len)?;
+    if len > 0 {
+        w.write_var::<u64>(len, m)?;
+        w.write_bit(v < 0)?;
     }
-    Ok(b & 1 == 1)
+    Ok(())
+}
+
+fn read_signed<R: BitRead>(r: &mut R) -> Result<i64, FormatError> {
+    let len = r.read_var::<u32>(6).map_err(eof("HEAD"))?;
+    if len == 0 {
+        return Ok(0);
+    }
+    if len > 52 {
+        return Err(header_err(format!(
+            "a frame origin of {len} bits (at most 52)"
+        )));
+    }
+    let m = r.read_var::<u64>(len).map_err(eof("HEAD"))?;
+    if m >> (len - 1) != 1 {
+        return Err(header_err(
+            "a frame origin is not written in its fewest bits",
+        ));
+    }
+    let neg = r.read_bit().map_err(eof("HEAD"))?;
+    Ok(if neg { -(m as i64) } else { m as i64 })
+}
+
+/// n: 1 and k (5 bits) for n = 2^k + 1, else 0 and n − 2 (16 bits).
+fn write_n<W: BitWrite>(w: &mut W, n: usize) -> std::io::Result<()> {
+    let m = n - 1;
+    if m.is_power_of_two() && (1..=16).contains(&m.trailing_zeros()) {
+        w.write_bit(true)?;
+        w.write_var::<u32>(5, m.trailing_zeros())
+    } else {
+        w.write_bit(false)?;
+        w.write_var::<u32>(16, (n - 2) as u32)
+    }
+}
+
+fn read_n<R: BitRead>(r: &mut R, what: &'static str) -> Result<usize, FormatError> {
+    if r.read_bit().map_err(eof(what))? {
+        let k = r.read_var::<u32>(5).map_err(eof(what))?;
+        if !(1..=16).contains(&k) {
+            return Err(header_err(format!(
+                "grid size 2^{k} + 1 is outside 3…{MAX_N}"
+            )));
+        }
+        Ok((1usize << k) + 1)
+    } else {
+        let v = r.read_var::<u32>(16).map_err(eof(what))? as usize + 2;
+        let m = v - 1;
+        if m.is_power_of_two() && (1..=16).contains(&m.trailing_zeros()) {
+            return Err(header_err(format!(
+                "grid size {v} must be written as 2^k + 1"
+            )));
+        }
+        Ok(v)
+    }
+}
+
+/// The coding fields of one stream (§3 "stream fields"), without n and bit depth.
+fn write_stream_fields<W: BitWrite>(w: &mut W, s: &StreamParams) -> std::io::Result<()> {
+    w.write_var::<u8>(2, s.filter as u8)?;
+    w.write_bit(s.contexts)?;
+    w.write_var::<u8>(5, s.levels as u8)?;
+    w.write_var::<u8>(6, s.planes)?;
+    w.write_var::<u8>(8, s.recon_offset)?;
+    if s.filter == Filter::Cdf97 {
+        match step_exponent(s.step) {
+            Some(e) => {
+                w.write_bit(true)?;
+                w.write_signed_var::<i8>(7, e)?;
+            }
+            None => {
+                w.write_bit(false)?;
+                w.write_var::<u32>(32, (s.step as f32).to_bits())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// e with step = 2^e, −64 ≤ e ≤ 63, when the step is such a power of two.
+fn step_exponent(step: f64) -> Option<i8> {
+    (-64..=63)
+        .map(|e: i32| e as i8)
+        .find(|&e| 2f64.powi(i32::from(e)) == step)
+}
+
+/// Whether a step can be written (a power of two in range, or an f32).
+pub fn step_representable(step: f64) -> bool {
+    step_exponent(step).is_some() || f64::from(step as f32) == step
+}
+
+fn read_stream_fields<R: BitRead>(
+    r: &mut R,
+    n: usize,
+    bit_depth: u8,
+    what: &'static str,
+) -> Result<StreamParams, FormatError> {
+    let filter_id = r.read_var::<u8>(2).map_err(eof(what))?;
+    let filter = Filter::from_id(filter_id)
+        .ok_or_else(|| header_err(format!("unknown filter id {filter_id}")))?;
+    let contexts = r.read_bit().map_err(eof(what))?;
+    let levels = usize::from(r.read_var::<u8>(5).map_err(eof(what))?);
+    let planes = r.read_var::<u8>(6).map_err(eof(what))?;
+    if planes > MAX_PLANES {
+        return Err(header_err(format!(
+            "{planes} bit planes is more than {MAX_PLANES}"
+        )));
+    }
+    let recon_offset = r.read_var::<u8>(8).map_err(eof(what))?;
+    let step = if filter == Filter::Cdf97 {
+        if r.read_bit().map_err(eof(what))? {
+            2f64.powi(i32::from(r.read_signed_var::<i8>(7).map_err(eof(what))?))
+        } else {
+            let v = f64::from(f32::from_bits(r.read_var::<u32>(32).map_err(eof(what))?));
+            if step_exponent(v).is_some() {
+                return Err(header_err(format!(
+                    "step {v} must be written as a power of two"
+                )));
+            }
+            v
+        }
+    } else {
+        1.0
+    };
+    let s = StreamParams {
+        n,
+        bit_depth,
+        filter,
+        levels,
+        planes,
+        step,
+        recon_offset,
+        contexts,
+    };
+    s.validate().map_err(header_err)?;
+    Ok(s)
 }
 
 impl GeometryHeader {
     pub fn to_bytes(&self) -> Vec<u8> {
         let s = &self.stream;
-        let mut d = Vec::with_capacity(GHDR_LEN);
-        d.extend_from_slice(&self.version.to_le_bytes());
-        d.push(s.filter as u8);
-        d.push(s.levels as u8);
-        d.extend_from_slice(&(s.n as u32).to_le_bytes());
-        d.push(s.bit_depth);
-        d.push(3);
-        d.push(0);
-        d.push(flags_byte(s.contexts));
-        d.push(s.planes);
-        d.push(s.recon_offset);
-        d.extend_from_slice(&[0, 0]);
-        d.extend_from_slice(&s.step.to_le_bytes());
-        for v in self.frame.origin {
-            d.extend_from_slice(&v.to_le_bytes());
-        }
-        d.extend_from_slice(&self.frame.scale.to_le_bytes());
-        debug_assert_eq!(d.len(), GHDR_LEN);
-        d
+        let mut w = BitWriter::endian(Vec::new(), BigEndian);
+        // Writes to a Vec cannot fail.
+        let _ = (|| -> std::io::Result<()> {
+            write_gamma(&mut w, 1)?;
+            w.write_var::<u8>(4, s.bit_depth - 1)?;
+            match self.frame.compact(s.bit_depth) {
+                Some((scale_hi, e)) => {
+                    w.write_bit(false)?;
+                    w.write_var::<u32>(24, scale_hi)?;
+                    for v in e {
+                        write_signed(&mut w, v)?;
+                    }
+                }
+                None => {
+                    w.write_bit(true)?;
+                    w.write_var::<u64>(64, self.frame.scale.to_bits())?;
+                    for v in self.frame.origin {
+                        w.write_var::<u64>(64, v.to_bits())?;
+                    }
+                }
+            }
+            write_n(&mut w, s.n)?;
+            write_stream_fields(&mut w, s)?;
+            w.write_bit(self.sideband.is_some())?;
+            if let Some(sb) = &self.sideband {
+                sb.write_bits(&mut w)?;
+            }
+            w.byte_align()
+        })();
+        w.into_writer()
     }
 
     pub fn parse(d: &[u8]) -> Result<Self, FormatError> {
-        if d.len() != GHDR_LEN {
+        let mut r = BitReader::endian(d, BigEndian);
+        let charts = read_gamma(&mut r).map_err(eof("HEAD"))?;
+        if charts > MAX_CHARTS {
             return Err(header_err(format!(
-                "GHDR has {} bytes, not {GHDR_LEN}",
-                d.len()
+                "{charts} charts (at most {MAX_CHARTS})"
             )));
         }
-        let version = u16::from_le_bytes([d[0], d[1]]);
-        if version != FORMAT_VERSION {
+        if charts != 1 {
             return Err(header_err(format!(
-                "format version {version} (this decoder reads version {FORMAT_VERSION})"
+                "{charts} charts: this decoder reads files of one chart"
             )));
         }
-        let filter = Filter::from_id(d[2])
-            .ok_or_else(|| header_err(format!("unknown filter id {}", d[2])))?;
-        let n = u32::from_le_bytes(d[4..8].try_into().expect("4 bytes")) as usize;
-        if !(2..=MAX_N).contains(&n) {
-            return Err(header_err(format!(
-                "grid size n = {n} is outside 2…{MAX_N}"
-            )));
-        }
-        if d[9] != 3 {
-            return Err(header_err(format!("{} channels (geometry has 3)", d[9])));
-        }
-        if d[10] != 0 {
-            return Err(header_err(format!("unknown channel layout {}", d[10])));
-        }
-        if d[14] != 0 || d[15] != 0 {
-            return Err(header_err("reserved header bytes are not zero".into()));
-        }
-        let stream = StreamParams {
-            n,
-            bit_depth: d[8],
-            filter,
-            levels: usize::from(d[3]),
-            planes: d[12],
-            step: f64_at(d, 16),
-            recon_offset: d[13],
-            contexts: parse_flags(d[11])?,
-        };
-        stream.validate().map_err(header_err)?;
-        let frame = Frame {
-            origin: [f64_at(d, 24), f64_at(d, 32), f64_at(d, 40)],
-            scale: f64_at(d, 48),
+        let bit_depth = r.read_var::<u8>(4).map_err(eof("HEAD"))? + 1;
+        let frame = if !r.read_bit().map_err(eof("HEAD"))? {
+            let scale_hi = r.read_var::<u32>(24).map_err(eof("HEAD"))?;
+            let e = [
+                read_signed(&mut r)?,
+                read_signed(&mut r)?,
+                read_signed(&mut r)?,
+            ];
+            Frame::from_compact(scale_hi, e, bit_depth)
+        } else {
+            let mut f = [0f64; 4];
+            for v in &mut f {
+                *v = f64::from_bits(r.read_var::<u64>(64).map_err(eof("HEAD"))?);
+            }
+            let frame = Frame {
+                origin: [f[1], f[2], f[3]],
+                scale: f[0],
+            };
+            if frame.compact(bit_depth).is_some() {
+                return Err(header_err("a frame with a compact form is written in full"));
+            }
+            frame
         };
         frame.validate().map_err(header_err)?;
+        let n = read_n(&mut r, "HEAD")?;
+        let stream = read_stream_fields(&mut r, n, bit_depth, "HEAD")?;
+        let sideband = if r.read_bit().map_err(eof("HEAD"))? {
+            Some(Sideband::read_bits(&mut r, n)?)
+        } else {
+            None
+        };
+        check_padding(&mut r).map_err(|e| header_err(format!("HEAD: {e}")))?;
         Ok(GeometryHeader {
-            version,
+            version: FORMAT_VERSION,
             stream,
             frame,
+            sideband,
         })
     }
 }
 
-/// The normal-map header: the stream parameters of an m×m, 3-channel attribute image.
+/// Attribute kind of an `nHDR` (§8): an object-space normal map.
+pub const ATTRIBUTE_NORMAL_MAP: u8 = 1;
+
+/// The normal-map header: kind, then the stream parameters of an m×m, 3-channel attribute image.
 pub fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
-    let mut d = Vec::with_capacity(NHDR_LEN);
-    d.extend_from_slice(&(s.n as u32).to_le_bytes());
-    d.push(s.bit_depth);
-    d.push(s.filter as u8);
-    d.push(s.levels as u8);
-    d.push(flags_byte(s.contexts));
-    d.push(s.planes);
-    d.push(s.recon_offset);
-    d.extend_from_slice(&[0, 0]);
-    d.extend_from_slice(&s.step.to_le_bytes());
-    d.extend_from_slice(&[0; 4]);
-    debug_assert_eq!(d.len(), NHDR_LEN);
-    d
+    let mut w = BitWriter::endian(vec![ATTRIBUTE_NORMAL_MAP], BigEndian);
+    let _ = (|| -> std::io::Result<()> {
+        write_n(&mut w, s.n)?;
+        w.write_var::<u8>(4, s.bit_depth - 1)?;
+        write_stream_fields(&mut w, s)?;
+        w.byte_align()
+    })();
+    w.into_writer()
 }
 
 pub fn parse_normal_header(d: &[u8]) -> Result<StreamParams, FormatError> {
-    if d.len() != NHDR_LEN {
-        return Err(header_err(format!(
-            "nHDR has {} bytes, not {NHDR_LEN}",
-            d.len()
-        )));
-    }
-    let m = u32::from_le_bytes(d[0..4].try_into().expect("4 bytes")) as usize;
-    if !(2..=MAX_N).contains(&m) {
-        return Err(header_err(format!(
-            "normal-map size {m} is outside 2…{MAX_N}"
-        )));
-    }
-    if !(8..=16).contains(&d[4]) {
-        return Err(header_err(format!(
-            "normal-map bit depth {} is not 8 to 16",
-            d[4]
-        )));
-    }
-    let filter = Filter::from_id(d[5])
-        .ok_or_else(|| header_err(format!("unknown normal-map filter id {}", d[5])))?;
-    let s = StreamParams {
-        n: m,
-        bit_depth: d[4],
-        filter,
-        levels: usize::from(d[6]),
-        planes: d[8],
-        step: f64_at(d, 12),
-        recon_offset: d[9],
-        contexts: parse_flags(d[7])?,
+    let Some((&kind, rest)) = d.split_first() else {
+        return Err(header_err("an empty nHDR"));
     };
-    if d[10..12] != [0, 0] || d[20..24] != [0; 4] {
-        return Err(header_err(
-            "reserved normal-map header bytes are not zero".into(),
-        ));
+    if kind != ATTRIBUTE_NORMAL_MAP {
+        return Err(header_err(format!("unknown attribute kind {kind}")));
     }
-    s.validate().map_err(header_err)?;
+    let mut r = BitReader::endian(rest, BigEndian);
+    let m = read_n(&mut r, "nHDR")?;
+    let bit_depth = r.read_var::<u8>(4).map_err(eof("nHDR"))? + 1;
+    if !(8..=16).contains(&bit_depth) {
+        return Err(header_err(format!(
+            "normal-map bit depth {bit_depth} is not 8 to 16"
+        )));
+    }
+    let s = read_stream_fields(&mut r, m, bit_depth, "nHDR")?;
+    check_padding(&mut r).map_err(|e| header_err(format!("nHDR: {e}")))?;
     Ok(s)
 }

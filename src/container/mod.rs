@@ -78,7 +78,7 @@ pub struct GimFile<'a> {
     pub geometry: Vec<SegmentRef<'a>>,
     pub normal: Option<(StreamParams, Vec<SegmentRef<'a>>)>,
     pub chunks: Vec<ChunkInfo>,
-    /// The file ends before `GEND`.
+    /// The file ends before `END`.
     pub truncated: bool,
     /// Ancillary chunks that were skipped, and why.
     pub warnings: Vec<String>,
@@ -95,16 +95,24 @@ enum Stage {
     End,
 }
 
-fn segment(data: &[u8], complete: bool) -> Option<SegmentRef<'_>> {
-    if data.len() < 4 {
-        return None;
+/// A data chunk's segment: its decision count (a varint) and payload. `None` when a cut chunk does not yet hold the
+/// whole count.
+fn segment(data: &[u8], complete: bool) -> Result<Option<SegmentRef<'_>>> {
+    match read_varint(data, 5, "a segment's decision count")? {
+        Varint::Cut if !complete => Ok(None),
+        Varint::Cut => {
+            Err(FormatError::Stream("a data chunk ends inside its decision count".into()).into())
+        }
+        Varint::Value(d, k) => {
+            let decisions = u32::try_from(d)
+                .map_err(|_| FormatError::Stream(format!("a segment claims {d} decisions")))?;
+            Ok(Some(SegmentRef {
+                decisions,
+                payload: &data[k..],
+                complete,
+            }))
+        }
     }
-    let decisions = u32::from_le_bytes(data[..4].try_into().expect("4 bytes"));
-    Some(SegmentRef {
-        decisions,
-        payload: &data[4..],
-        complete,
-    })
 }
 
 fn order(msg: impl Into<String>) -> Error {
@@ -115,7 +123,6 @@ fn order(msg: impl Into<String>) -> Error {
 #[derive(Debug, Clone, Copy)]
 pub enum Part<'a> {
     Header,
-    Sideband,
     Metadata,
     Geometry(SegmentRef<'a>),
     NormalHeader,
@@ -154,7 +161,7 @@ impl ChunkRules {
         }
     }
 
-    /// `GEND` has been accepted: nothing may follow.
+    /// `END` has been accepted: nothing may follow.
     pub fn ended(&self) -> bool {
         self.stage == Stage::End
     }
@@ -165,17 +172,19 @@ impl ChunkRules {
     }
 
     /// Everything before the geometry data has been read, judging by the type of the chunk that comes next.
-    pub fn header_done_before(&self, next: [u8; 4]) -> bool {
-        self.past_header() || self.stage == Stage::Header && !matches!(next, SIDE | META)
+    pub fn header_done_before(&self, next: u8) -> bool {
+        self.past_header() || self.stage == Stage::Header && next != META
     }
 
     /// The prefix segment a cut chunk holds, when it is a data chunk in its place.
     pub fn cut_segment<'a>(&self, c: &RawChunk<'a>) -> Option<Part<'a>> {
         match c.ty {
             GDAT if matches!(self.stage, Stage::Header | Stage::Geometry) => {
-                segment(c.data, false).map(Part::Geometry)
+                segment(c.data, false).ok().flatten().map(Part::Geometry)
             }
-            NDAT if self.stage == Stage::Normal => segment(c.data, false).map(Part::Normal),
+            NDAT if self.stage == Stage::Normal => {
+                segment(c.data, false).ok().flatten().map(Part::Normal)
+            }
             _ => None,
         }
     }
@@ -198,8 +207,8 @@ impl ChunkRules {
             ));
             return Ok(Part::Skipped);
         }
-        if self.stage == Stage::Start && c.ty != GHDR {
-            return Err(order(format!("the first chunk is {name}, not GHDR")));
+        if self.stage == Stage::Start && c.ty != HEAD {
+            return Err(order(format!("the first chunk is {name}, not HEAD")));
         }
         // A data run ends at the first chunk of another type.
         if self.stage == Stage::Geometry && c.ty != GDAT {
@@ -209,31 +218,16 @@ impl ChunkRules {
             self.stage = Stage::AfterNormal;
         }
         Ok(match c.ty {
-            GHDR => {
+            HEAD => {
                 if self.stage != Stage::Start {
-                    return Err(order("a second GHDR chunk"));
+                    return Err(order("a second HEAD chunk"));
                 }
                 let h = GeometryHeader::parse(c.data)?;
                 self.limits.check(h.stream.n, "geometry image")?;
+                self.sideband = h.sideband.clone();
                 self.header = Some(h);
                 self.stage = Stage::Header;
                 Part::Header
-            }
-            SIDE => {
-                if self.stage != Stage::Header {
-                    return Err(order("SIDE after the geometry data"));
-                }
-                if self.sideband.is_some() {
-                    return Err(order("a second SIDE chunk"));
-                }
-                let n = self
-                    .header
-                    .as_ref()
-                    .expect("stage Header has a header")
-                    .stream
-                    .n;
-                self.sideband = Some(Sideband::unpack(c.data, n)?);
-                Part::Sideband
             }
             META => match parse_meta(c.data) {
                 Some(kv) if self.stage == Stage::Header => {
@@ -250,9 +244,7 @@ impl ChunkRules {
                 if !matches!(self.stage, Stage::Header | Stage::Geometry) {
                     return Err(order("GDAT chunks are not consecutive"));
                 }
-                let s = segment(c.data, true).ok_or_else(|| {
-                    FormatError::Stream("a GDAT chunk is shorter than 4 bytes".into())
-                })?;
+                let s = segment(c.data, true)?.expect("a complete chunk");
                 self.stage = Stage::Geometry;
                 Part::Geometry(s)
             }
@@ -275,16 +267,13 @@ impl ChunkRules {
                 }
             }
             NDAT => match segment(c.data, true) {
-                Some(s) if self.stage == Stage::Normal && s.decisions > 0 => Part::Normal(s),
+                Ok(Some(s)) if self.stage == Stage::Normal && s.decisions > 0 => Part::Normal(s),
                 _ => self.skip(format!(
                     "skipped nDAT at offset {}: out of place or malformed",
                     c.offset
                 )),
             },
-            GEND => {
-                if c.length != 0 {
-                    return Err(order("GEND chunk is not empty"));
-                }
+            END => {
                 self.stage = Stage::End;
                 Part::End
             }
@@ -315,9 +304,9 @@ impl ChunkRules {
                 }
                 .into());
             }
-            if c.ty == GHDR {
+            if c.ty == HEAD {
                 return Err(FormatError::Truncated {
-                    what: "the GHDR header",
+                    what: "the HEAD header",
                 }
                 .into());
             }
@@ -326,16 +315,16 @@ impl ChunkRules {
         if self.header.is_none() {
             return Err(if self.stage == Stage::Start && cut.is_none() {
                 FormatError::Truncated {
-                    what: "the GHDR header",
+                    what: "the HEAD header",
                 }
                 .into()
             } else {
-                order("no GHDR chunk")
+                order("no HEAD chunk")
             });
         }
         if self.stage != Stage::End && self.strict {
             return Err(FormatError::Truncated {
-                what: "the chunk list (no GEND)",
+                what: "the chunk list (no END)",
             }
             .into());
         }
@@ -372,7 +361,7 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
             Part::Normal(s) => normal_segments.push(s),
             _ => {}
         }
-        end = c.offset + CHUNK_OVERHEAD + c.data.len();
+        end = c.offset + c.size;
     }
     if cut.is_none() && end != bytes.len() && rules.ended() {
         return Err(FormatError::TrailingData.into());
@@ -416,27 +405,24 @@ fn parse_meta(d: &[u8]) -> Option<(String, String)> {
 /// The parts of a file to write.
 pub struct FileParts<'a> {
     pub header: GeometryHeader,
-    pub sideband: Option<&'a Sideband>,
     pub metadata: &'a [(String, String)],
     pub geometry: &'a [Segment],
     pub normal: Option<(StreamParams, &'a [Segment])>,
 }
 
-/// Bytes of everything but the data segments: signature, headers, sideband, metadata and `GEND`.
+/// Bytes of everything but the data segments: signature, headers (with the sideband), metadata and `END`.
 pub fn fixed_size(
-    sideband: Option<&Sideband>,
+    header: &GeometryHeader,
     metadata: &[(String, String)],
-    normal: bool,
+    normal: Option<&StreamParams>,
 ) -> usize {
-    let mut n = SIGNATURE.len() + CHUNK_OVERHEAD + header::GHDR_LEN + CHUNK_OVERHEAD;
-    if let Some(s) = sideband {
-        n += CHUNK_OVERHEAD + s.pack().len();
-    }
+    let chunk = |len: usize| chunk_overhead(len) + len;
+    let mut n = SIGNATURE.len() + chunk(header.to_bytes().len()) + 1;
     for (k, v) in metadata {
-        n += CHUNK_OVERHEAD + k.len() + 1 + v.len();
+        n += chunk(k.len() + 1 + v.len());
     }
-    if normal {
-        n += CHUNK_OVERHEAD + header::NHDR_LEN;
+    if let Some(p) = normal {
+        n += chunk(header::normal_header_bytes(p).len());
     }
     n
 }
@@ -455,10 +441,7 @@ pub fn validate_metadata(metadata: &[(String, String)]) -> Result<()> {
 pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
     let mut out = Vec::new();
     out.extend_from_slice(&SIGNATURE);
-    write_chunk(&mut out, GHDR, &parts.header.to_bytes());
-    if let Some(s) = parts.sideband {
-        write_chunk(&mut out, SIDE, &s.pack());
-    }
+    write_chunk(&mut out, HEAD, &parts.header.to_bytes());
     for (k, v) in parts.metadata {
         let mut d = k.as_bytes().to_vec();
         d.push(0);
@@ -467,8 +450,8 @@ pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
     }
     let write_segments = |out: &mut Vec<u8>, ty, segs: &[Segment]| {
         for s in segs {
-            let mut d = Vec::with_capacity(4 + s.payload.len());
-            d.extend_from_slice(&s.decisions.to_le_bytes());
+            let mut d = Vec::with_capacity(5 + s.payload.len());
+            write_varint(&mut d, u64::from(s.decisions));
             d.extend_from_slice(&s.payload);
             write_chunk(out, ty, &d);
         }
@@ -478,6 +461,6 @@ pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
         write_chunk(&mut out, NHDR, &header::normal_header_bytes(p));
         write_segments(&mut out, NDAT, segs);
     }
-    write_chunk(&mut out, GEND, &[]);
+    out.push(END);
     out
 }

@@ -37,7 +37,7 @@ pub use surface::{level_count, Level, MeshBuffers, Surface};
 
 use crate::codec::{DecodeOptions, Decoded};
 use crate::coder::{SegmentRef, StreamDecoder, StreamParams, StreamStats};
-use crate::container::chunk::{chunk_at, type_name, RawChunk, CHUNK_OVERHEAD, SIGNATURE};
+use crate::container::chunk::{check_signature, chunk_at, type_name, RawChunk, SIGNATURE};
 use crate::container::{ChunkInfo, ChunkRules, GeometryHeader, Part};
 use crate::error::{Error, FormatError, Result};
 use crate::image::GeometryImage;
@@ -48,7 +48,7 @@ use std::io::Read;
 /// What a call to [`Decoder::feed`] achieved, the most advanced first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
-    /// The whole file, up to `GEND`, has been read and decoded.
+    /// The whole file, up to `END`, has been read and decoded.
     Complete,
     /// A new segment was decoded: [`Decoder::current`] is better than before.
     BetterImage,
@@ -211,7 +211,8 @@ impl Decoder {
     pub fn snapshot(&mut self) -> Result<Option<Decoded>> {
         self.guard(|d| {
             d.drain()?;
-            let (Some(header), Some(geometry)) = (d.rules.header, d.geometry.as_ref()) else {
+            let (Some(header), Some(geometry)) = (d.rules.header.clone(), d.geometry.as_ref())
+            else {
                 return Ok(None);
             };
             let mut warnings = d.rules.warnings.clone();
@@ -249,12 +250,10 @@ impl Decoder {
                 }
                 _ => None,
             };
+            let frame = header.frame;
             Ok(Some(Decoded {
                 header,
-                image: GeometryImage {
-                    grid,
-                    frame: header.frame,
-                },
+                image: GeometryImage { grid, frame },
                 sideband: d.rules.sideband.clone(),
                 metadata: d.rules.metadata.clone(),
                 normal_map,
@@ -290,7 +289,7 @@ impl Decoder {
 
     /// How many mip levels the surface has (see [`Surface::level_count`]), once header and sideband are known.
     pub fn level_count(&self) -> Option<usize> {
-        let header = self.rules.header?;
+        let header = self.rules.header.as_ref()?;
         (self.header_ready() || self.finished)
             .then(|| surface::level_count(header.stream.n, self.rules.sideband.as_ref()))
     }
@@ -300,7 +299,7 @@ impl Decoder {
         self.geometry.as_ref().map(StreamDecoder::stats)
     }
 
-    /// `GEND` has been read: the file is complete.
+    /// `END` has been read: the file is complete.
     pub fn is_complete(&self) -> bool {
         self.rules.ended()
     }
@@ -336,10 +335,7 @@ impl Decoder {
             return false;
         }
         self.rules.past_header()
-            || self.buf.len() >= 8
-                && self
-                    .rules
-                    .header_done_before(self.buf[4..8].try_into().expect("4 bytes"))
+            || !self.buf.is_empty() && self.rules.header_done_before(self.buf[0])
     }
 
     /// Takes bytes: checks every chunk they complete, then decodes the segments (unless `defer`). Returns whether a
@@ -347,11 +343,7 @@ impl Decoder {
     fn push(&mut self, bytes: &[u8], defer: bool) -> Result<bool> {
         self.buf.extend_from_slice(bytes);
         if self.base == 0 {
-            let k = self.buf.len().min(SIGNATURE.len());
-            if self.buf[..k] != SIGNATURE[..k] {
-                return Err(FormatError::Signature.into());
-            }
-            if k < SIGNATURE.len() {
+            if !check_signature(&self.buf)? {
                 return Ok(false);
             }
             self.buf.drain(..SIGNATURE.len());
@@ -374,7 +366,7 @@ impl Decoder {
                 complete: true,
                 crc_ok: c.crc_ok,
             });
-            pos += CHUNK_OVERHEAD + c.data.len();
+            pos += c.size;
             if let Err(e) = accept(
                 self.opts.normal_map,
                 &mut self.rules,
@@ -469,7 +461,7 @@ fn accept(
 ) -> Result<()> {
     match rules.accept(c)? {
         Part::Header => {
-            let h = rules.header.expect("Part::Header sets the header");
+            let h = rules.header.as_ref().expect("Part::Header sets the header");
             *geometry = Some(StreamDecoder::new(&h.stream)?);
         }
         Part::NormalHeader if want_normal => {

@@ -744,7 +744,7 @@ fn report_md(a: &RdArgs, rows: &[Row], meshes: &[String]) -> String {
             .collect();
         let _ = writeln!(
             o,
-            "\nPrefix of one long encode minus a dedicated encode of the same size (positive: the prefix is better; it has no GEND chunk, so 12 more bytes of data): {}.\n",
+            "\nPrefix of one long encode minus a dedicated encode of the same size (positive: the prefix is better; it has no END byte, so 1 more byte of data): {}.\n",
             gaps.join("; ")
         );
         // Penalties at equal bytes: what the Floater map and the plain (Davis-style) models cost against stretch with
