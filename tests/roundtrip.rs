@@ -195,6 +195,31 @@ fn border_step(n: usize, fused: &[[f64; 3]], decoded: &[[f64; 3]]) -> f64 {
 }
 
 #[test]
+fn fusing_never_costs_quality() {
+    use gimcodec::decode::Surface as Decoded;
+    use gimcodec::metric::surface_distance;
+    for s in [Surface::Torus, Surface::Sphere] {
+        let n = 129;
+        let (image, sideband) = s.geometry_image(n).unwrap();
+        let reference = remesh::remesh(n, &image.positions(), Some(&sideband.fuse_map()));
+        for bytes in [400, 1000, 3000] {
+            let d = decode(
+                &encode_surface(s, n, Rate::Bytes(bytes), true),
+                &DecodeOptions::default(),
+            )
+            .unwrap();
+            let psnr = |fuse_cut| {
+                let m = Decoded::with_options(&d, fuse_cut).level(0).unwrap().mesh();
+                surface_distance(&reference, &m, 50_000, 5).psnr()
+            };
+            let (fused, unfused) = (psnr(true), psnr(false));
+            eprintln!("{} {bytes} B: fused {fused:.2} dB, unfused {unfused:.2} dB", s.name());
+            assert!(fused >= unfused - 0.01, "{} {bytes} B: {fused} < {unfused}", s.name());
+        }
+    }
+}
+
+#[test]
 fn diffusion_removes_the_step_next_to_the_cut() {
     let n = 129;
     let file = encode_surface(Surface::Torus, n, Rate::Bytes(500), true);

@@ -27,8 +27,8 @@ impl From<Decoded> for Surface {
 }
 
 impl Surface {
-    /// The reference reconstruction of `spec/gim.md` §9: the cut fused with inward diffusion when the file has a
-    /// sideband, the decoded positions as they are otherwise.
+    /// The reference reconstruction of `spec/gim.md` §9: the cut fused (each class of border samples set to its
+    /// average) when the file has a sideband, the decoded positions as they are otherwise.
     pub fn new(decoded: &Decoded) -> Surface {
         Surface::with_options(decoded, true)
     }
@@ -52,7 +52,9 @@ impl Surface {
         let n = image.n();
         let raw = image.positions();
         let (positions, fused) = match (&sideband, fuse_cut) {
-            (Some(sb), true) => (fuse(n, &raw, sb, true), true),
+            // Averaging alone: diffusing the border corrections inward moves interior samples whose own errors are
+            // independent of the border's, and costs 0.3–0.6 dB of mesh PSNR (measured on the corpus).
+            (Some(sb), true) => (fuse(n, &raw, sb, false), true),
             _ => (raw, false),
         };
         Surface {

@@ -1,0 +1,75 @@
+//! Coder ablation at equal whole-file bytes, with the paper's metric: each configuration of the coefficient coder
+//! (levels, reconstruction offset, contexts, pass structure) on the same lossless geometry images.
+//!
+//! `cargo run --release --example coder_ablation -- MESH=LOSSLESS.gim...` where each argument pairs an original
+//! mesh with its lossless conversion (`gimcodec convert MESH -o LOSSLESS.gim`). Prints fused mesh PSNR per
+//! configuration and rate, and each configuration's mean difference from the default.
+
+use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::coder::CoderOptions;
+use gimcodec::decode::Surface;
+use gimcodec::metric::surface_distance;
+
+const RATES_BPS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
+
+fn configs() -> Vec<(&'static str, CoderOptions)> {
+    let d = CoderOptions::default();
+    vec![
+        ("default", d),
+        ("recon 0.5", CoderOptions { recon_offset: 128, ..d }),
+        ("recon 0.5625", CoderOptions { recon_offset: 144, ..d }),
+        ("recon 0.625", CoderOptions { recon_offset: 160, ..d }),
+        ("L6 recon 0.5", CoderOptions { levels: Some(6), recon_offset: 128, ..d }),
+        ("L7 recon 0.5", CoderOptions { levels: Some(7), recon_offset: 128, ..d }),
+    ]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let samples = 200_000;
+    let configs = configs();
+    let mut gains = vec![Vec::new(); configs.len()];
+    for arg in std::env::args().skip(1) {
+        let (mesh, gim) = arg.split_once('=').ok_or("MESH=LOSSLESS.gim")?;
+        let original = gimcodec::mesh::clean(&gimcodec::mesh::load(std::path::Path::new(mesh))?).0;
+        let src = decode(&std::fs::read(gim)?, &DecodeOptions::default())?;
+        let n = src.image.n();
+        let input = EncodeInput {
+            sideband: src.sideband.as_ref(),
+            ..EncodeInput::new(&src.image)
+        };
+        println!("\n{mesh} ({n}²): fused mesh PSNR, dB");
+        print!("{:<14}", "config");
+        for r in RATES_BPS {
+            print!(" {:>8}", format!("{r} b/s"));
+        }
+        println!();
+        let mut base = Vec::new();
+        for (k, (name, coder)) in configs.iter().enumerate() {
+            print!("{name:<14}");
+            for (i, r) in RATES_BPS.iter().enumerate() {
+                let opts = EncodeOptions {
+                    rate: Rate::Bpp(*r),
+                    coder: *coder,
+                    normal_share: 0.0,
+                };
+                let bytes = encode(&input, &opts)?;
+                let d = decode(&bytes, &DecodeOptions::default())?;
+                let m = Surface::with_options(&d, true).level(0)?.mesh();
+                let db = surface_distance(&original, &m, samples, 3).psnr();
+                if k == 0 {
+                    base.push(db);
+                } else {
+                    gains[k].push(db - base[i]);
+                }
+                print!(" {db:>8.2}");
+            }
+            println!();
+        }
+    }
+    println!("\nmean difference from the default over all meshes and rates:");
+    for (k, (name, _)) in configs.iter().enumerate().skip(1) {
+        let g = &gains[k];
+        println!("{name:<14} {:+.2} dB", g.iter().sum::<f64>() / g.len().max(1) as f64);
+    }
+    Ok(())
+}
