@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gimcodec::analytic::Surface;
 use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
-use gimcodec::decode::Decoder;
+use gimcodec::decode::{Decoder, MeshBuffers, Surface as DecodedSurface};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -53,5 +53,29 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// What an engine does with a downloaded file: decode, fuse and fill the level-0 buffers, at 257² and three rates.
+fn pipeline(c: &mut Criterion) {
+    let mut g = c.benchmark_group("pipeline");
+    g.sample_size(20);
+    let n = 257;
+    let (image, sideband) = Surface::Sphere.geometry_image(n).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        ..EncodeInput::new(&image)
+    };
+    for bps in [0.25, 1.0, 4.0] {
+        let file = encode(&input, &EncodeOptions::at(Rate::Bpp(bps))).unwrap();
+        let mut buffers = MeshBuffers::default();
+        g.bench_function(format!("sphere257.decode_fuse_level0.{bps}bps"), |b| {
+            b.iter(|| {
+                let d = decode(&file, &DecodeOptions::default()).unwrap();
+                DecodedSurface::from(d).level(0).unwrap().fill(&mut buffers);
+                black_box(buffers.indices.len())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, pipeline);
 criterion_main!(benches);

@@ -16,11 +16,14 @@ fn configs() -> Vec<(&'static str, CoderOptions)> {
     let d = CoderOptions::default();
     vec![
         ("default", d),
-        ("recon 0.5", CoderOptions { recon_offset: 128, ..d }),
-        ("recon 0.5625", CoderOptions { recon_offset: 144, ..d }),
-        ("recon 0.625", CoderOptions { recon_offset: 160, ..d }),
-        ("L6 recon 0.5", CoderOptions { levels: Some(6), recon_offset: 128, ..d }),
-        ("L7 recon 0.5", CoderOptions { levels: Some(7), recon_offset: 128, ..d }),
+        (
+            "L6 recon 0.625",
+            CoderOptions {
+                levels: Some(6),
+                recon_offset: 160,
+                ..d
+            },
+        ),
     ]
 }
 
@@ -69,7 +72,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("\nmean difference from the default over all meshes and rates:");
     for (k, (name, _)) in configs.iter().enumerate().skip(1) {
         let g = &gains[k];
-        println!("{name:<14} {:+.2} dB", g.iter().sum::<f64>() / g.len().max(1) as f64);
+        println!(
+            "{name:<14} {:+.2} dB",
+            g.iter().sum::<f64>() / g.len().max(1) as f64
+        );
     }
     Ok(())
 }

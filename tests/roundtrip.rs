@@ -213,8 +213,15 @@ fn fusing_never_costs_quality() {
                 surface_distance(&reference, &m, 50_000, 5).psnr()
             };
             let (fused, unfused) = (psnr(true), psnr(false));
-            eprintln!("{} {bytes} B: fused {fused:.2} dB, unfused {unfused:.2} dB", s.name());
-            assert!(fused >= unfused - 0.01, "{} {bytes} B: {fused} < {unfused}", s.name());
+            eprintln!(
+                "{} {bytes} B: fused {fused:.2} dB, unfused {unfused:.2} dB",
+                s.name()
+            );
+            assert!(
+                fused >= unfused - 0.01,
+                "{} {bytes} B: {fused} < {unfused}",
+                s.name()
+            );
         }
     }
 }

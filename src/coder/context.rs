@@ -13,6 +13,7 @@ pub struct ContextLayout {
     pub s_base: usize,
     pub sign_base: usize,
     pub r_base: usize,
+    pub b_base: usize,
     pub total: usize,
 }
 
@@ -21,19 +22,21 @@ impl ContextLayout {
         let nbands = 3 * levels + 1;
         let a_base = 0;
         let s_base = a_base + nbands * 3 * 2;
-        let (s_len, sign_len, r_len) = if contexts {
+        let (s_len, sign_len, r_len, b_len) = if contexts {
             (
-                (levels + 1) * 3 * 3 * 3 * 9,
+                2 * (levels + 1) * 3 * 3 * 3 * 9,
                 3 * 3 * 3 * 3,
                 (levels + 1) * 3 * 3,
+                (levels + 1) * 3 * 3 * 2 * 3,
             )
         } else {
             let per = nbands * 3 * planes.max(1);
-            (per, per, per)
+            (per, per, per, per)
         };
         let sign_base = s_base + s_len;
         let r_base = sign_base + sign_len;
-        let total = r_base + r_len;
+        let b_base = r_base + r_len;
+        let total = b_base + b_len;
         ContextLayout {
             contexts,
             nbands,
@@ -43,8 +46,22 @@ impl ContextLayout {
             s_base,
             sign_base,
             r_base,
+            b_base,
             total,
         }
+    }
+
+    /// A block activation flag (§7.3): level, channel, active neighbour blocks (0–2), parent block, earlier
+    /// channels with this block active.
+    #[inline]
+    pub fn block(&self, level: usize, c: usize, nb: usize, parent: usize, cross: usize) -> usize {
+        self.b_base + (((level * 3 + c) * 3 + nb) * 2 + parent) * 3 + cross
+    }
+
+    /// A block activation flag in plain mode (§7.4).
+    #[inline]
+    pub fn block_plain(&self, band: usize, c: usize, plane: usize) -> usize {
+        self.plain(self.b_base, band, c, plane)
     }
 
     #[inline]
@@ -58,12 +75,24 @@ impl ContextLayout {
     }
 
     #[inline]
-    pub fn significance(&self, n: &Neighbourhood, band: usize, c: usize, plane: usize) -> usize {
+    pub fn significance(
+        &self,
+        n: &Neighbourhood,
+        searching: bool,
+        band: usize,
+        c: usize,
+        plane: usize,
+    ) -> usize {
         if !self.contexts {
             return self.plain(self.s_base, band, c, plane);
         }
         let kappa = n.class();
-        self.s_base + (((n.level * 3 + c) * 3 + n.parent) * 3 + n.cross) * 9 + kappa
+        self.s_base
+            + ((((usize::from(searching) * (self.levels + 1) + n.level) * 3 + c) * 3 + n.parent)
+                * 3
+                + n.cross)
+                * 9
+            + kappa
     }
 
     #[inline]

@@ -114,7 +114,9 @@ impl Default for CoderOptions {
             // 1/16 of a sample step: fine enough that the full 9/7 stream is longer than the lossless one, so any
             // byte budget below the lossless size is filled.
             step: 1.0 / 16.0,
-            recon_offset: 96,
+            // 0.625 of the bin: +0.5 dB of mesh PSNR over 0.375 on the corpus at 0.05 to 1 bit per sample
+            // (`examples/coder_ablation`).
+            recon_offset: 160,
             contexts: true,
             segment_bytes: 8192,
         }
@@ -154,6 +156,11 @@ struct Coefs {
     flags: Vec<u8>,
     mag: Vec<u32>,
     lsb: Vec<u8>,
+    /// Significant neighbours inside the band, kept up to date as coefficients become significant so that a
+    /// context costs one load: bits 0–1 horizontal (0–2), 2–3 vertical (0–2), 4–6 diagonal (0–4).
+    nb: Vec<u8>,
+    /// Sums of the neighbours' signs (+1 positive, −1 negative), plus 2: bits 0–2 horizontal, 3–5 vertical.
+    nb_sign: Vec<u8>,
 }
 
 impl Coefs {
@@ -162,6 +169,52 @@ impl Coefs {
             flags: vec![0; len],
             mag: vec![0; len],
             lsb: vec![0; len],
+            nb: vec![0; len],
+            nb_sign: vec![2 | 2 << 3; len],
+        }
+    }
+
+    /// The coefficient at (x, y) of `band` (file index `idx`) has just become significant: its neighbours inside
+    /// the band learn it.
+    #[inline]
+    fn mark_significant(
+        &mut self,
+        idx: usize,
+        x: usize,
+        y: usize,
+        band: &Band,
+        n: usize,
+        neg: bool,
+    ) {
+        let (left, right, up, down) = (x > 0, x + 1 < band.w, y > 0, y + 1 < band.h);
+        // Each biased sign sum stays in 0..=4, so adding ±1 never carries into the other field.
+        let bump = |v: &mut u8, shift: u8| {
+            if neg {
+                *v -= 1 << shift;
+            } else {
+                *v += 1 << shift;
+            }
+        };
+        if left {
+            self.nb[idx - 1] += 1;
+            bump(&mut self.nb_sign[idx - 1], 0);
+        }
+        if right {
+            self.nb[idx + 1] += 1;
+            bump(&mut self.nb_sign[idx + 1], 0);
+        }
+        for (row, present) in [(idx.wrapping_sub(n), up), (idx + n, down)] {
+            if !present {
+                continue;
+            }
+            self.nb[row] += 1 << 2;
+            bump(&mut self.nb_sign[row], 3);
+            if left {
+                self.nb[row - 1] += 1 << 4;
+            }
+            if right {
+                self.nb[row + 1] += 1 << 4;
+            }
         }
     }
 }
@@ -171,12 +224,17 @@ struct Truth {
     q: [Vec<u32>; 3],
     neg: [Vec<bool>; 3],
     band_max: Vec<[u32; 3]>,
+    /// Largest q of each block (indexed like `ScanState::block_active`), per channel.
+    block_max: [Vec<u32>; 3],
 }
 
 /// A source or sink of binary decisions. `None` ends the scan: the budget is spent or the data ran out.
 trait Decisions {
     fn code(&mut self, model: &mut BitModel, truth: impl FnOnce() -> bool) -> Option<bool>;
 }
+
+/// Side of the square blocks whose activation flags let the scan skip insignificant regions (§6.7).
+pub const BLOCK: usize = 8;
 
 /// Where the scan of §6.7 stands between two decisions, so that a decoder can stop when a segment runs out and go
 /// on when the next one arrives. The encoder starts from `ScanState::new` and never resumes.
@@ -187,32 +245,99 @@ struct ScanState {
     band: usize,
     /// Next channel whose band activation flag is to be coded (3: activation of this band is done).
     activation: usize,
-    y: usize,
-    x: usize,
+    /// Block of the band, in raster order of blocks.
+    block: usize,
+    /// Next channel whose block activation flag is to be coded (3: done for this block).
+    block_flag: usize,
+    /// Position inside the block, raster order.
+    pos: usize,
     c: usize,
-    /// The significance decision at (y, x, c) came out 1 and its sign is still to be coded.
+    /// The significance decision at (pos, c) came out 1 and its sign is still to be coded.
     sign_pending: bool,
+    /// Channels (bit c) whose block flag came out 1 at this block in this plane and that have not yet found the
+    /// coefficient that made it 1: the decoder knows one of the remaining ones is significant.
+    searching: u8,
     /// Band activation flags, kept across planes.
     active: Vec<[bool; 3]>,
+    /// Block activation flags of every band (bit c for channel c), kept across planes; band b's blocks start at
+    /// `block_start[b]`.
+    block_active: Vec<u8>,
+    block_start: Vec<usize>,
 }
 
 impl ScanState {
-    fn new(planes: u8, bands: usize) -> Self {
+    fn new(planes: u8, bands: &[Band]) -> Self {
+        let mut block_start = Vec::with_capacity(bands.len() + 1);
+        let mut total = 0;
+        for b in bands {
+            block_start.push(total);
+            total += b.w.div_ceil(BLOCK) * b.h.div_ceil(BLOCK);
+        }
+        block_start.push(total);
         ScanState {
             planes_left: usize::from(planes),
             band: 0,
             activation: 0,
-            y: 0,
-            x: 0,
+            block: 0,
+            block_flag: 0,
+            pos: 0,
             c: 0,
             sign_pending: false,
-            active: vec![[false; 3]; bands],
+            searching: 0,
+            active: vec![[false; 3]; bands.len()],
+            block_active: vec![0; total],
+            block_start,
         }
     }
 
     fn done(&self) -> bool {
         self.planes_left == 0
     }
+}
+
+/// The context of a block activation flag: active edge neighbours among the blocks of the same band (0, 1, 2+),
+/// whether the parent block (same orientation, one level coarser) is active, and how many earlier channels have
+/// this block active.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn block_context(
+    state: &ScanState,
+    bands: &[Band],
+    bi: usize,
+    bx: usize,
+    by: usize,
+    bw: usize,
+    c: usize,
+) -> (usize, usize, usize) {
+    let band = &bands[bi];
+    let bh = band.h.div_ceil(BLOCK);
+    let base = state.block_start[bi];
+    let act = |x: usize, y: usize| state.block_active[base + y * bw + x] >> c & 1 == 1;
+    let mut nb = 0;
+    if bx > 0 && act(bx - 1, by) {
+        nb += 1;
+    }
+    if bx + 1 < bw && act(bx + 1, by) {
+        nb += 1;
+    }
+    if by > 0 && act(bx, by - 1) {
+        nb += 1;
+    }
+    if by + 1 < bh && act(bx, by + 1) {
+        nb += 1;
+    }
+    let parent = match band.coarser.filter(|_| band.has_parent) {
+        Some(pb) => {
+            let p = &bands[pb];
+            let (pw, ph) = (p.w.div_ceil(BLOCK), p.h.div_ceil(BLOCK));
+            let (px, py) = ((bx / 2).min(pw - 1), (by / 2).min(ph - 1));
+            usize::from(state.block_active[state.block_start[pb] + py * pw + px] >> c & 1 == 1)
+        }
+        None => 0,
+    };
+    let here = state.block_active[base + by * bw + bx];
+    let cross = (0..c).filter(|&k| here >> k & 1 == 1).count();
+    (nb.min(2), parent, cross)
 }
 
 /// The scan of `spec/gim.md` §6.7, from where `state` stands. Returns `Some(())` when every plane was coded;
@@ -257,78 +382,118 @@ fn scan<D: Decisions>(
                     None
                 };
                 let base_nb = Neighbourhood::for_band(band.level, band.orient);
-                let (mut y, mut x, mut c0, mut sign_pending) =
-                    (state.y, state.x, state.c, state.sign_pending);
-                macro_rules! pause {
-                    ($c:expr, $sign:expr) => {{
-                        (state.y, state.x, state.c, state.sign_pending) = (y, x, $c, $sign);
-                        return None;
-                    }};
-                }
-                while y < band.h {
-                    while x < band.w {
-                        let idx = (band.y0 + y) * n + band.x0 + x;
-                        let pidx = parent_band.map(|pb| {
-                            (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
-                        });
-                        for c in c0..3 {
-                            if !act[c] {
-                                continue;
-                            }
-                            let nb = if layout.contexts {
-                                neighbourhood(base_nb, coefs, c, idx, pidx, n, x, y, band, plane)
+                let bw = band.w.div_ceil(BLOCK);
+                let nblocks = bw * band.h.div_ceil(BLOCK);
+                while state.block < nblocks {
+                    let (bx, by) = (state.block % bw, state.block / bw);
+                    let bslot = state.block_start[bi] + state.block;
+                    while state.block_flag < 3 {
+                        let c = state.block_flag;
+                        if act[c] && state.block_active[bslot] >> c & 1 == 0 {
+                            let ctx = if layout.contexts {
+                                let (nb, parent, cross) =
+                                    block_context(state, bands, bi, bx, by, bw, c);
+                                layout.block(band.level, c, nb, parent, cross)
                             } else {
-                                base_nb
+                                layout.block_plain(bi, c, plane)
                             };
-                            let f = coefs[c].flags[idx];
-                            if f & SIG == 0 {
-                                let s = if sign_pending {
-                                    sign_pending = false;
-                                    true
+                            let on = io.code(&mut models[ctx], || {
+                                truth.unwrap().block_max[c][bslot] >> plane != 0
+                            })?;
+                            state.block_active[bslot] |= u8::from(on) << c;
+                            state.searching |= u8::from(on) << c;
+                        }
+                        state.block_flag += 1;
+                    }
+                    let bact = state.block_active[bslot];
+                    if bact != 0 {
+                        let (x0, y0) = (bx * BLOCK, by * BLOCK);
+                        let (w, h) = (BLOCK.min(band.w - x0), BLOCK.min(band.h - y0));
+                        let (mut pos, mut c0, mut sign_pending) =
+                            (state.pos, state.c, state.sign_pending);
+                        macro_rules! pause {
+                            ($c:expr, $sign:expr) => {{
+                                (state.pos, state.c, state.sign_pending) = (pos, $c, $sign);
+                                return None;
+                            }};
+                        }
+                        while pos < w * h {
+                            let (x, y) = (x0 + pos % w, y0 + pos / w);
+                            let idx = (band.y0 + y) * n + band.x0 + x;
+                            let pidx = parent_band.map(|pb| {
+                                (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
+                            });
+                            for c in c0..3 {
+                                if bact >> c & 1 == 0 {
+                                    continue;
+                                }
+                                let nb = if layout.contexts {
+                                    neighbourhood(base_nb, coefs, c, idx, pidx, plane)
                                 } else {
-                                    let ctx = layout.significance(&nb, bi, c, plane);
-                                    match io
-                                        .code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
-                                    {
-                                        Some(s) => s,
-                                        None => pause!(c, false),
-                                    }
+                                    base_nb
                                 };
-                                if s {
-                                    let ctx = layout.sign(&nb, bi, c, plane);
-                                    let Some(neg) =
-                                        io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])
-                                    else {
-                                        pause!(c, true)
+                                let f = coefs[c].flags[idx];
+                                if f & SIG == 0 {
+                                    let searching = state.searching >> c & 1 == 1;
+                                    let s = if sign_pending {
+                                        sign_pending = false;
+                                        true
+                                    } else if searching && pos + 1 == w * h {
+                                        // The block's flag said some coefficient here reaches this plane, and
+                                        // none before this last one did.
+                                        true
+                                    } else {
+                                        let ctx = layout.significance(&nb, searching, bi, c, plane);
+                                        match io.code(&mut models[ctx], || {
+                                            bit_of(truth.unwrap().q[c][idx])
+                                        }) {
+                                            Some(s) => s,
+                                            None => pause!(c, false),
+                                        }
+                                    };
+                                    if s {
+                                        state.searching &= !(1 << c);
+                                        let ctx = layout.sign(&nb, bi, c, plane);
+                                        let Some(neg) = io
+                                            .code(&mut models[ctx], || truth.unwrap().neg[c][idx])
+                                        else {
+                                            pause!(c, true)
+                                        };
+                                        let st = &mut coefs[c];
+                                        st.flags[idx] = SIG | if neg { NEG } else { 0 };
+                                        st.mag[idx] = 1 << plane;
+                                        st.lsb[idx] = plane as u8;
+                                        if layout.contexts {
+                                            st.mark_significant(idx, x, y, band, n, neg);
+                                        }
+                                    }
+                                } else {
+                                    let ctx =
+                                        layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
+                                    let Some(r) = io.code(&mut models[ctx], || {
+                                        bit_of(truth.unwrap().q[c][idx])
+                                    }) else {
+                                        pause!(c, false)
                                     };
                                     let st = &mut coefs[c];
-                                    st.flags[idx] = SIG | if neg { NEG } else { 0 };
-                                    st.mag[idx] = 1 << plane;
+                                    if r {
+                                        st.mag[idx] |= 1 << plane;
+                                    }
+                                    st.flags[idx] |= REFINED;
                                     st.lsb[idx] = plane as u8;
                                 }
-                            } else {
-                                let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
-                                let Some(r) =
-                                    io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
-                                else {
-                                    pause!(c, false)
-                                };
-                                let st = &mut coefs[c];
-                                if r {
-                                    st.mag[idx] |= 1 << plane;
-                                }
-                                st.flags[idx] |= REFINED;
-                                st.lsb[idx] = plane as u8;
                             }
+                            c0 = 0;
+                            pos += 1;
                         }
-                        c0 = 0;
-                        x += 1;
                     }
-                    x = 0;
-                    y += 1;
+                    (state.pos, state.c, state.sign_pending) = (0, 0, false);
+                    state.searching = 0;
+                    state.block_flag = 0;
+                    state.block += 1;
                 }
             }
-            (state.y, state.x, state.c, state.sign_pending) = (0, 0, 0, false);
+            state.block = 0;
             state.activation = 0;
             state.band += 1;
         }
@@ -338,7 +503,8 @@ fn scan<D: Decisions>(
     Some(())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The context of a coefficient: its neighbours' significance and signs (kept incrementally in `Coefs::nb`), its
+/// parent's state and the channels already coded at the same position.
 #[inline]
 fn neighbourhood(
     mut nb: Neighbourhood,
@@ -346,62 +512,18 @@ fn neighbourhood(
     c: usize,
     idx: usize,
     pidx: Option<usize>,
-    n: usize,
-    x: usize,
-    y: usize,
-    band: &Band,
     plane: usize,
 ) -> Neighbourhood {
-    let fl = &coefs[c].flags;
-    let left = x > 0;
-    let right = x + 1 < band.w;
-    let up = y > 0;
-    let down = y + 1 < band.h;
-    let sig = |i: usize| fl[i] & SIG != 0;
-    let sgn = |i: usize| -> i8 {
-        match fl[i] & (SIG | NEG) {
-            SIG => 1,
-            3 => -1,
-            _ => 0,
-        }
-    };
-    let (mut h, mut v, mut d) = (0u8, 0u8, 0u8);
-    let (mut sh, mut sv) = (0i8, 0i8);
-    if left {
-        h += u8::from(sig(idx - 1));
-        sh += sgn(idx - 1);
-    }
-    if right {
-        h += u8::from(sig(idx + 1));
-        sh += sgn(idx + 1);
-    }
-    if up {
-        v += u8::from(sig(idx - n));
-        sv += sgn(idx - n);
-        if left {
-            d += u8::from(sig(idx - n - 1));
-        }
-        if right {
-            d += u8::from(sig(idx - n + 1));
-        }
-    }
-    if down {
-        v += u8::from(sig(idx + n));
-        sv += sgn(idx + n);
-        if left {
-            d += u8::from(sig(idx + n - 1));
-        }
-        if right {
-            d += u8::from(sig(idx + n + 1));
-        }
-    }
-    nb.h = h;
-    nb.v = v;
-    nb.d = d;
-    nb.sign_h = sh.clamp(-1, 1);
-    nb.sign_v = sv.clamp(-1, 1);
+    let st = &coefs[c];
+    let packed = st.nb[idx];
+    nb.h = packed & 3;
+    nb.v = packed >> 2 & 3;
+    nb.d = packed >> 4;
+    let signs = st.nb_sign[idx];
+    nb.sign_h = ((signs & 7) as i8 - 2).clamp(-1, 1);
+    nb.sign_v = ((signs >> 3) as i8 - 2).clamp(-1, 1);
     nb.parent = match pidx {
-        Some(p) if fl[p] & SIG != 0 => 1 + usize::from(coefs[c].mag[p] >> (plane + 2) != 0),
+        Some(p) if st.flags[p] & SIG != 0 => 1 + usize::from(st.mag[p] >> (plane + 2) != 0),
         _ => 0,
     };
     nb.cross = (0..c).filter(|&k| coefs[k].flags[idx] & SIG != 0).count();
@@ -583,7 +705,26 @@ pub fn encode_grid(
     let layout = ContextLayout::new(opts.contexts, levels, planes as usize);
     let mut models = vec![BitModel::default(); layout.total];
     let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
-    let truth = Truth { q, neg, band_max };
+    let mut state = ScanState::new(planes, &bands);
+    let mut block_max: [Vec<u32>; 3] = Default::default();
+    for (c, bm) in block_max.iter_mut().enumerate() {
+        *bm = vec![0; state.block_active.len()];
+        for (bi, b) in bands.iter().enumerate() {
+            let bw = b.w.div_ceil(BLOCK);
+            for y in 0..b.h {
+                for x in 0..b.w {
+                    let slot = state.block_start[bi] + (y / BLOCK) * bw + x / BLOCK;
+                    bm[slot] = bm[slot].max(q[c][(b.y0 + y) * n + b.x0 + x]);
+                }
+            }
+        }
+    }
+    let truth = Truth {
+        q,
+        neg,
+        band_max,
+        block_max,
+    };
     let mut sink = EncoderSink {
         enc: RangeEncoder::new(),
         decisions: 0,
@@ -592,7 +733,6 @@ pub fn encode_grid(
         budget,
         segment_bytes: opts.segment_bytes.max(64),
     };
-    let mut state = ScanState::new(planes, bands.len());
     scan(
         n,
         &bands,
@@ -654,7 +794,7 @@ impl StreamDecoder {
         Ok(StreamDecoder {
             params: *params,
             models: vec![BitModel::default(); layout.total],
-            state: ScanState::new(params.planes, bands.len()),
+            state: ScanState::new(params.planes, &bands),
             bands,
             layout,
             coefs: [Coefs::new(len), Coefs::new(len), Coefs::new(len)],

@@ -28,11 +28,12 @@ pub fn max_levels(n: usize) -> usize {
     l
 }
 
-/// gimcodec's default: the fewest levels that leave a low band of at most 9×9 (5 at 257, 6 at 513), and at least
-/// two where the size allows, so that even tiny images are transformed.
+/// gimcodec's default: the fewest levels that leave a low band of at most 5×5 (6 at 257, 7 at 513; one more level
+/// than a 9×9 band is worth +0.1 to +0.4 dB at low rates on the corpus), and at least two where the size allows, so
+/// that even tiny images are transformed.
 pub fn default_levels(n: usize) -> usize {
     let mut l = max_levels(n).min(2);
-    while low_size(n, l) > 9 && l < max_levels(n) {
+    while low_size(n, l) > 5 && l < max_levels(n) {
         l += 1;
     }
     l
@@ -150,10 +151,10 @@ mod tests {
 
     #[test]
     fn level_counts() {
-        assert_eq!(default_levels(257), 5);
-        assert_eq!(low_size(257, 5), 9);
-        assert_eq!(default_levels(513), 6);
-        assert_eq!(default_levels(1025), 7);
+        assert_eq!(default_levels(257), 6);
+        assert_eq!(low_size(257, 6), 5);
+        assert_eq!(default_levels(513), 7);
+        assert_eq!(default_levels(1025), 8);
         assert_eq!(max_levels(257), 9);
         assert_eq!(max_levels(2), 1);
         for k in 1..8 {

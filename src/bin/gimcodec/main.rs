@@ -165,14 +165,14 @@ struct EncodeArgs {
     output: PathBuf,
     #[command(flatten)]
     rate: RateArgs,
-    /// Wavelet levels (default: the fewest that leave a low band of at most 9×9).
+    /// Wavelet levels (default: the fewest that leave a low band of at most 5×5).
     #[arg(long)]
     levels: Option<usize>,
     /// Davis-style zeroth-order models per band and plane instead of neighbour/parent/channel contexts.
     #[arg(long)]
     no_contexts: bool,
     /// Reconstruction point inside a quantizer bin, 0…1 (0.5 = midpoint).
-    #[arg(long, default_value_t = 0.375)]
+    #[arg(long, default_value_t = 0.625)]
     recon_offset: f64,
     /// Share of a byte budget given to the normal map, if the input has one.
     #[arg(long, default_value_t = 0.25)]
