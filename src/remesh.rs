@@ -17,6 +17,17 @@ fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Triangulates an n×n grid of positions. `fuse_map[k]` is the grid index that sample k becomes (see
 /// `Sideband::fuse_map`); without it every sample is its own vertex.
 pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> Mesh {
+    let triangles = grid_triangles(n, positions, fuse_map);
+    weld(n, positions, fuse_map, &triangles)
+}
+
+/// The mesh of `grid_triangles`' triangles (grid-sample indices) with fused samples welded into one vertex.
+pub fn weld(
+    n: usize,
+    positions: &[[f64; 3]],
+    fuse_map: Option<&[usize]>,
+    triangles: &[[u32; 3]],
+) -> Mesh {
     assert_eq!(positions.len(), n * n, "remesh needs n×n positions");
     let target = |k: usize| fuse_map.map_or(k, |m| m[k]);
     let mut vertex_of = vec![u32::MAX; n * n];
@@ -30,8 +41,8 @@ pub fn remesh(n: usize, positions: &[[f64; 3]], fuse_map: Option<&[usize]>) -> M
     for k in 0..n * n {
         vertex_of[k] = vertex_of[target(k)];
     }
-    mesh.triangles = grid_triangles(n, positions, fuse_map)
-        .into_iter()
+    mesh.triangles = triangles
+        .iter()
         .map(|t| t.map(|k| vertex_of[k as usize]))
         .collect();
     mesh

@@ -144,6 +144,14 @@ pub struct Neighbourhood {
 }
 
 impl Neighbourhood {
+    /// Takes the neighbour counts packed as `Coefs::nb` keeps them (h bits 0–1, v bits 2–3, d bits 4–6).
+    #[inline]
+    pub fn set_counts(&mut self, packed: u8) {
+        self.h = packed & 3;
+        self.v = packed >> 2 & 3;
+        self.d = packed >> 4;
+    }
+
     pub fn for_band(level: usize, orient: Orientation) -> Self {
         Neighbourhood {
             level,

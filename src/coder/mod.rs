@@ -427,11 +427,11 @@ fn scan<D: Decisions>(
                                 if bact >> c & 1 == 0 {
                                     continue;
                                 }
-                                let nb = if layout.contexts {
-                                    neighbourhood(base_nb, coefs, c, idx, pidx, plane)
-                                } else {
-                                    base_nb
-                                };
+                                // Each kind of decision reads only the parts of the context it uses.
+                                let mut nb = base_nb;
+                                if layout.contexts {
+                                    nb.set_counts(coefs[c].nb[idx]);
+                                }
                                 let f = coefs[c].flags[idx];
                                 if f & SIG == 0 {
                                     let searching = state.searching >> c & 1 == 1;
@@ -443,6 +443,9 @@ fn scan<D: Decisions>(
                                         // none before this last one did.
                                         true
                                     } else {
+                                        if layout.contexts {
+                                            parent_and_cross(&mut nb, coefs, c, idx, pidx, plane);
+                                        }
                                         let ctx = layout.significance(&nb, searching, bi, c, plane);
                                         match io.code(&mut models[ctx], || {
                                             bit_of(truth.unwrap().q[c][idx])
@@ -453,6 +456,9 @@ fn scan<D: Decisions>(
                                     };
                                     if s {
                                         state.searching &= !(1 << c);
+                                        if layout.contexts {
+                                            signs(&mut nb, coefs, c, idx);
+                                        }
                                         let ctx = layout.sign(&nb, bi, c, plane);
                                         let Some(neg) = io
                                             .code(&mut models[ctx], || truth.unwrap().neg[c][idx])
@@ -503,30 +509,30 @@ fn scan<D: Decisions>(
     Some(())
 }
 
-/// The context of a coefficient: its neighbours' significance and signs (kept incrementally in `Coefs::nb`), its
-/// parent's state and the channels already coded at the same position.
+/// The parent's state and the channels already coded at the same position, for a significance context.
 #[inline]
-fn neighbourhood(
-    mut nb: Neighbourhood,
+fn parent_and_cross(
+    nb: &mut Neighbourhood,
     coefs: &[Coefs; 3],
     c: usize,
     idx: usize,
     pidx: Option<usize>,
     plane: usize,
-) -> Neighbourhood {
+) {
     let st = &coefs[c];
-    let packed = st.nb[idx];
-    nb.h = packed & 3;
-    nb.v = packed >> 2 & 3;
-    nb.d = packed >> 4;
-    let signs = st.nb_sign[idx];
-    nb.sign_h = ((signs & 7) as i8 - 2).clamp(-1, 1);
-    nb.sign_v = ((signs >> 3) as i8 - 2).clamp(-1, 1);
     nb.parent = match pidx {
         Some(p) if st.flags[p] & SIG != 0 => 1 + usize::from(st.mag[p] >> (plane + 2) != 0),
         _ => 0,
     };
     nb.cross = (0..c).filter(|&k| coefs[k].flags[idx] & SIG != 0).count();
+}
+
+/// The neighbours' signs and the previous channel's sign here, for a sign context.
+#[inline]
+fn signs(nb: &mut Neighbourhood, coefs: &[Coefs; 3], c: usize, idx: usize) {
+    let s = coefs[c].nb_sign[idx];
+    nb.sign_h = ((s & 7) as i8 - 2).clamp(-1, 1);
+    nb.sign_v = ((s >> 3) as i8 - 2).clamp(-1, 1);
     nb.cross_sign = if c == 0 {
         0
     } else {
@@ -536,7 +542,6 @@ fn neighbourhood(
             _ => 0,
         }
     };
-    nb
 }
 
 struct EncoderSink {

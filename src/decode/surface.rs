@@ -6,7 +6,7 @@ use crate::codec::Decoded;
 use crate::error::{param, Result};
 use crate::fuse::fuse;
 use crate::image::{GeometryImage, SampleGrid};
-use crate::remesh::{grid_triangles, remesh, Mesh};
+use crate::remesh::{grid_triangles, weld, Mesh};
 use crate::sideband::{CutPath, Sideband};
 
 /// A decoded surface: the samples as decoded, their fused world positions, the sideband and the normal map.
@@ -243,7 +243,12 @@ impl Level {
 
     /// The welded mesh: mates are one vertex, so a closed input gives a watertight mesh.
     pub fn mesh(&self) -> Mesh {
-        remesh(self.n(), &self.positions, self.fuse_map.as_deref())
+        weld(
+            self.n(),
+            &self.positions,
+            self.fuse_map.as_deref(),
+            &self.triangles,
+        )
     }
 
     /// The grid sample that sample k is fused into (k itself off the cut, or when the cut was not fused).
