@@ -17,10 +17,30 @@ fn configs() -> Vec<(&'static str, CoderOptions)> {
     vec![
         ("default", d),
         (
-            "L6 recon 0.625",
+            "recon 0.375",
             CoderOptions {
-                levels: Some(6),
-                recon_offset: 160,
+                recon_offset: 96,
+                ..d
+            },
+        ),
+        (
+            "recon 0.5",
+            CoderOptions {
+                recon_offset: 128,
+                ..d
+            },
+        ),
+        (
+            "levels 5",
+            CoderOptions {
+                levels: Some(5),
+                ..d
+            },
+        ),
+        (
+            "contexts off",
+            CoderOptions {
+                contexts: false,
                 ..d
             },
         ),

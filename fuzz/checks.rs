@@ -12,12 +12,12 @@ use gimcodec::image::{Frame, GeometryImage, SampleGrid};
 use gimcodec::mesh::{clean, read_mesh, validate, MeshFormat};
 use gimcodec::Sideband;
 
-/// Small limits keep every input fast and refuse huge allocations.
+/// Small limits keep every input fast (decode time grows with n²) and refuse huge allocations.
 fn opts(strict: bool) -> DecodeOptions {
     DecodeOptions {
         strict,
         limits: Limits {
-            max_n: 129,
+            max_n: 65,
             max_alloc: 8 << 20,
         },
         ..Default::default()
@@ -49,7 +49,8 @@ pub fn decode(data: &[u8]) {
         return;
     }
     let surface = Surface::new(&d);
-    for k in 0..surface.level_count() {
+    let levels = surface.level_count();
+    for k in 0..levels {
         let level = surface.level(k).expect("level below level_count");
         let b = level.buffers();
         assert_eq!(b.positions.len(), 3 * level.vertex_count());
@@ -57,7 +58,11 @@ pub fn decode(data: &[u8]) {
             .indices
             .iter()
             .all(|&i| (i as usize) < level.vertex_count()));
-        let _ = level.mesh().topology();
+        // The welded mesh at every level; its topology (hash maps, most of the time per input) at the coarsest.
+        let mesh = level.mesh();
+        if k + 1 == levels {
+            let _ = mesh.topology();
+        }
     }
 }
 

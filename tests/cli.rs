@@ -275,6 +275,33 @@ fn mesh_session_convert_encode_psnr() {
         .and_then(|v| v.parse().ok())
         .unwrap();
     assert!(db > 60.0, "lossless remesh PSNR {db}");
+    // --size auto at a byte budget: the best of three sizes by mesh PSNR.
+    let auto = tmp("t33-auto.gim");
+    let o = gim(&[
+        "encode",
+        s(&obj),
+        "-o",
+        s(&auto),
+        "--bytes",
+        "900",
+        "--size",
+        "auto",
+    ]);
+    ok(&o);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(log.contains("the best of 129, 257 and 513"), "{log}");
+    assert!(std::fs::metadata(&auto).unwrap().len() <= 900);
+    let e = fails_cleanly(&gim(&[
+        "encode",
+        s(&obj),
+        "-o",
+        s(&tmp("t33-auto-bpp.gim")),
+        "--bpp",
+        "1",
+        "--size",
+        "auto",
+    ]));
+    assert!(e.contains("--size auto needs a budget"), "{e}");
     let small = tmp("t33-bpv.gim");
     ok(&gim(&[
         "encode",

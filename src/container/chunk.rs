@@ -205,7 +205,9 @@ pub fn chunk_at(
         length: length as u32,
         data: &bytes[start..end],
         complete: true,
-        crc_ok: stored == crc(&bytes[pos..end]),
+        // Fuzzers cannot forge CRC-32s; under `cfg(fuzzing)` every CRC passes so that mutated files reach the
+        // header, sideband and coefficient decoders.
+        crc_ok: cfg!(fuzzing) || stored == crc(&bytes[pos..end]),
         size: end + 4 - pos,
     }))
 }

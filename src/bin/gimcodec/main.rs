@@ -133,8 +133,9 @@ struct RateArgs {
 
 #[derive(Args, Clone)]
 struct MeshArgs {
-    /// Geometry image size n (2^k + 1, 65 to 2049), or `auto` with --psnr: the size that reaches the target in
-    /// the fewest bytes (129, 257, 513 or 1025).
+    /// Geometry image size n (2^k + 1, 65 to 2049), or `auto` (mesh input): with --psnr the size that reaches the
+    /// target in the fewest bytes (129, 257, 513 or 1025), with --bytes or --bpv the one with the best mesh PSNR at
+    /// that budget (129, 257 or 513).
     #[arg(long, default_value = "257")]
     size: String,
     /// Interior parametrization: stretch (geometric-stretch minimizing) or floater (the paper's baseline).
@@ -340,6 +341,9 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
     }
     if let Some(db) = a.rate.psnr {
         return encode_to_psnr(&a, db);
+    }
+    if a.mesh_opts.size == "auto" {
+        return encode_best_size(&a);
     }
     let (src, vertices) = read_source(&a.input, &a.mesh_opts)?;
     let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless, a.rate.bpv) {
@@ -634,7 +638,7 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
             "--size {:?}: use 2^k + 1 between 65 and 2049 (e.g. 257){}",
             o.size,
             if o.size == "auto" {
-                "; auto needs --psnr"
+                "; auto needs a mesh and --psnr, --bytes or --bpv"
             } else {
                 ""
             }
@@ -829,6 +833,63 @@ fn cmd_render(input: &Path, output: &Path, size: &str, flat: bool) -> Result<()>
         "{}: {} triangles rendered at {w}×{h}",
         output.display(),
         mesh.triangles.len()
+    );
+    Ok(())
+}
+
+/// `encode MESH --bytes N|--bpv R --size auto`: converts at 129², 257² and 513², encodes each at the budget and
+/// keeps the one with the best mesh PSNR against the input (small budgets favour small grids).
+fn encode_best_size(a: &EncodeArgs) -> Result<()> {
+    if !is_mesh(&a.input) {
+        bail!("--size auto needs the original mesh as input, to measure each size against it");
+    }
+    if a.rate.bytes.is_none() && a.rate.bpv.is_none() {
+        bail!("--size auto needs a budget: --bytes N, --bpv R or --psnr DB");
+    }
+    let raw =
+        gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+    let original = gimcodec::mesh::clean(&raw).0;
+    let coder = CoderOptions {
+        contexts: !a.no_contexts,
+        levels: a.levels,
+        recon_offset: (a.recon_offset * 256.0).round() as u8,
+        ..CoderOptions::default()
+    };
+    let mut best: Option<(usize, f64, Vec<u8>)> = None;
+    for n in [129usize, 257, 513] {
+        let mut opts = a.mesh_opts.clone();
+        opts.size = n.to_string();
+        let (src, vertices) = convert_mesh(&a.input, &opts)?;
+        let budget = match (a.rate.bytes, a.rate.bpv) {
+            (Some(b), _) => b,
+            (_, Some(bpv)) if bpv.is_finite() && bpv > 0.0 => {
+                (bpv * vertices as f64 / 8.0) as usize
+            }
+            (_, Some(bpv)) => bail!("--bpv {bpv} must be positive"),
+            _ => bail!("--size auto needs a budget: --bytes N, --bpv R or --psnr DB"),
+        };
+        let bytes = src.encode_with(
+            &EncodeOptions {
+                rate: Rate::Bytes(budget),
+                coder,
+                normal_share: a.normal_share,
+            },
+            a.meta,
+        )?;
+        let d = decode(&bytes, &DecodeOptions::default())?;
+        let db =
+            gimcodec::metric::surface_distance(&original, &mesh_of(&d, true), 100_000, 1).psnr();
+        eprintln!("size {n}: {} bytes, mesh PSNR {db:.2} dB", bytes.len());
+        if best.as_ref().is_none_or(|b| db > b.1) {
+            best = Some((n, db, bytes));
+        }
+    }
+    let (n, db, bytes) = best.expect("three sizes were tried");
+    write_atomic(&a.output, &bytes)?;
+    eprintln!(
+        "{}: {} bytes at {n}×{n}, mesh PSNR {db:.2} dB (the best of 129, 257 and 513)",
+        a.output.display(),
+        bytes.len()
     );
     Ok(())
 }
