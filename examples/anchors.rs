@@ -95,14 +95,17 @@ fn opj_at(ctx: &Ctx, image: &GeometryImage, budget: usize) -> Res<(usize, f64, P
     let raw_bytes = (n * n * 3 * 12) as f64 / 8.0;
     let j2k = ctx.dir.join(format!("o{budget}.j2k"));
     let mut ratio = raw_bytes / budget as f64;
-    let mut best: Option<(usize, f64)> = None;
-    for _ in 0..8 {
+    let compress = |ratio: f64| {
         run(Command::new("opj_compress")
             .arg("-i")
             .arg(&raw)
             .args(["-F", &format!("{n},{n},3,12,u"), "-o"])
             .arg(&j2k)
-            .args(["-r", &format!("{ratio:.6}"), "-I", "-n", "6", "-mct", "0"]))?;
+            .args(["-r", &format!("{ratio:.6}"), "-I", "-n", "6", "-mct", "0"]))
+    };
+    let mut best: Option<(usize, f64)> = None;
+    for _ in 0..8 {
+        compress(ratio)?;
         let len = std::fs::metadata(&j2k)?.len() as usize;
         if len <= budget && best.is_none_or(|(l, _)| len > l) {
             best = Some((len, ratio));
@@ -113,12 +116,7 @@ fn opj_at(ctx: &Ctx, image: &GeometryImage, budget: usize) -> Res<(usize, f64, P
         ratio *= len as f64 / budget as f64 * if len > budget { 1.01 } else { 0.995 };
     }
     let (len, ratio) = best.ok_or("OpenJPEG never fit the budget")?;
-    run(Command::new("opj_compress")
-        .arg("-i")
-        .arg(&raw)
-        .args(["-F", &format!("{n},{n},3,12,u"), "-o"])
-        .arg(&j2k)
-        .args(["-r", &format!("{ratio:.6}"), "-I", "-n", "6", "-mct", "0"]))?;
+    compress(ratio)?;
     let out = ctx.dir.join("o.rawl");
     run(Command::new("opj_decompress")
         .arg("-i")

@@ -837,6 +837,19 @@ fn cmd_render(input: &Path, output: &Path, size: &str, flat: bool) -> Result<()>
     Ok(())
 }
 
+/// The cleaned input mesh (what every size is measured against) and the coder options of `encode`'s flags.
+fn original_and_coder(a: &EncodeArgs) -> Result<(remesh::Mesh, CoderOptions)> {
+    let raw =
+        gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+    let coder = CoderOptions {
+        contexts: !a.no_contexts,
+        levels: a.levels,
+        recon_offset: (a.recon_offset * 256.0).round() as u8,
+        ..CoderOptions::default()
+    };
+    Ok((gimcodec::mesh::clean(&raw).0, coder))
+}
+
 /// `encode MESH --bytes N|--bpv R --size auto`: converts at 129², 257² and 513², encodes each at the budget and
 /// keeps the one with the best mesh PSNR against the input (small budgets favour small grids).
 fn encode_best_size(a: &EncodeArgs) -> Result<()> {
@@ -846,15 +859,7 @@ fn encode_best_size(a: &EncodeArgs) -> Result<()> {
     if a.rate.bytes.is_none() && a.rate.bpv.is_none() {
         bail!("--size auto needs a budget: --bytes N, --bpv R or --psnr DB");
     }
-    let raw =
-        gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
-    let original = gimcodec::mesh::clean(&raw).0;
-    let coder = CoderOptions {
-        contexts: !a.no_contexts,
-        levels: a.levels,
-        recon_offset: (a.recon_offset * 256.0).round() as u8,
-        ..CoderOptions::default()
-    };
+    let (original, coder) = original_and_coder(a)?;
     let mut best: Option<(usize, f64, Vec<u8>)> = None;
     for n in [129usize, 257, 513] {
         let mut opts = a.mesh_opts.clone();
@@ -912,15 +917,7 @@ fn encode_to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
             .parse()
             .with_context(|| format!("--size {:?}", a.mesh_opts.size))?]
     };
-    let raw =
-        gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
-    let original = gimcodec::mesh::clean(&raw).0;
-    let coder = CoderOptions {
-        contexts: !a.no_contexts,
-        levels: a.levels,
-        recon_offset: (a.recon_offset * 256.0).round() as u8,
-        ..CoderOptions::default()
-    };
+    let (original, coder) = original_and_coder(a)?;
     let mut best: Option<(usize, f64, Vec<u8>)> = None;
     for &n in &sizes {
         let mut opts = a.mesh_opts.clone();
