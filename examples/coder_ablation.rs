@@ -3,7 +3,8 @@
 //!
 //! `cargo run --release --example coder_ablation -- MESH=LOSSLESS.gim...` where each argument pairs an original
 //! mesh with its lossless conversion (`gimcodec convert MESH -o LOSSLESS.gim`). Prints fused mesh PSNR per
-//! configuration and rate, and each configuration's mean difference from the default.
+//! configuration and rate, and each configuration's mean difference from the default. `--default-only` runs just
+//! the default, to compare two builds of the coder.
 
 use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::coder::CoderOptions;
@@ -49,9 +50,13 @@ fn configs() -> Vec<(&'static str, CoderOptions)> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let samples = 200_000;
-    let configs = configs();
+    let mut configs = configs();
+    // `--default-only`: just the default configuration (to compare builds of the coder).
+    if std::env::args().any(|a| a == "--default-only") {
+        configs.truncate(1);
+    }
     let mut gains = vec![Vec::new(); configs.len()];
-    for arg in std::env::args().skip(1) {
+    for arg in std::env::args().skip(1).filter(|a| a != "--default-only") {
         let (mesh, gim) = arg.split_once('=').ok_or("MESH=LOSSLESS.gim")?;
         let original = gimcodec::mesh::clean(&gimcodec::mesh::load(std::path::Path::new(mesh))?).0;
         let src = decode(&std::fs::read(gim)?, &DecodeOptions::default())?;

@@ -141,10 +141,18 @@ impl Decoder {
     pub fn from_bytes(bytes: &[u8], opts: DecodeOptions) -> Result<Self> {
         let mut d = Decoder::new(opts);
         d.guard(|d| {
-            d.push(bytes, true)?;
-            d.end_input(true)
+            d.push(bytes, true)
+                .and_then(|_| d.end_input(true))
+                .or_else(|e| d.earlier_error(e))
         })?;
         Ok(d)
+    }
+
+    /// A structural error was found after some segments were queued: a segment before it may be bad too, and an
+    /// incremental decoder would have met that one first, so decode the queue and report whichever comes first.
+    fn earlier_error(&mut self, structural: Error) -> Result<()> {
+        self.drain()?;
+        Err(structural)
     }
 
     /// [`from_bytes`](Decoder::from_bytes) for a file read from `reader` to its end; a file larger than
@@ -167,9 +175,13 @@ impl Decoder {
                     opts.limits.max_alloc
                 )));
             }
-            d.guard(|d| d.push(&block[..k], true).map(|_| ()))?;
+            d.guard(|d| {
+                d.push(&block[..k], true)
+                    .map(|_| ())
+                    .or_else(|e| d.earlier_error(e))
+            })?;
         }
-        d.guard(|d| d.end_input(true))?;
+        d.guard(|d| d.end_input(true).or_else(|e| d.earlier_error(e)))?;
         Ok(d)
     }
 
@@ -351,7 +363,15 @@ impl Decoder {
         }
         let mut pos = 0;
         let mut result = Ok(());
-        while let Some(c) = chunk_at(&self.buf, pos, self.base)? {
+        loop {
+            let c = match chunk_at(&self.buf, pos, self.base) {
+                Ok(Some(c)) => c,
+                Ok(None) => break,
+                Err(e) => {
+                    result = Err(e.into());
+                    break;
+                }
+            };
             if self.rules.ended() {
                 result = Err(FormatError::TrailingData.into());
                 break;
@@ -382,8 +402,17 @@ impl Decoder {
         }
         self.buf.drain(..pos);
         self.base += pos;
-        result?;
+        if let Err(e) = result {
+            // Errors are reported in file order: a segment accepted before the bad chunk may be bad itself.
+            if !defer {
+                self.drain()?;
+            }
+            return Err(e);
+        }
         if self.rules.ended() && !self.buf.is_empty() {
+            if !defer {
+                self.drain()?;
+            }
             return Err(FormatError::TrailingData.into());
         }
         let decoded = !self.queue.is_empty();
