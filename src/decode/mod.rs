@@ -364,6 +364,13 @@ impl Decoder {
         let mut pos = 0;
         let mut result = Ok(());
         loop {
+            // After `END` any byte is trailing data, whatever it would parse as.
+            if self.rules.ended() {
+                if pos < self.buf.len() {
+                    result = Err(FormatError::TrailingData.into());
+                }
+                break;
+            }
             let c = match chunk_at(&self.buf, pos, self.base) {
                 Ok(Some(c)) => c,
                 Ok(None) => break,
@@ -372,10 +379,6 @@ impl Decoder {
                     break;
                 }
             };
-            if self.rules.ended() {
-                result = Err(FormatError::TrailingData.into());
-                break;
-            }
             if !c.complete {
                 break;
             }
