@@ -297,7 +297,12 @@ fn keeps_metadata(rate: Rate, meta_flag: bool) -> bool {
     meta_flag || matches!(rate, Rate::Lossless | Rate::Full)
 }
 
-fn read_source(path: &Path, mesh_opts: &MeshArgs) -> Result<(Source, Option<usize>)> {
+/// Reads what `encode` codes; a .gim's normal map is decoded only when `normal_map` says it will be coded.
+fn read_source(
+    path: &Path,
+    mesh_opts: &MeshArgs,
+    normal_map: bool,
+) -> Result<(Source, Option<usize>)> {
     if is_mesh(path) {
         let (src, vertices) = convert_mesh(path, mesh_opts)?;
         return Ok((src, Some(vertices)));
@@ -315,8 +320,14 @@ fn read_source(path: &Path, mesh_opts: &MeshArgs) -> Result<(Source, Option<usiz
         };
         return Ok((src, None));
     }
-    let d = decode(&bytes, &DecodeOptions::default())
-        .with_context(|| format!("decoding {}", path.display()))?;
+    let d = decode(
+        &bytes,
+        &DecodeOptions {
+            normal_map,
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("decoding {}", path.display()))?;
     if d.truncated {
         eprintln!(
             "gimcodec: warning: {} is cut short; re-encoding what it holds",
@@ -345,7 +356,13 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
     if a.mesh_opts.size == "auto" {
         return encode_best_size(&a);
     }
-    let (src, vertices) = read_source(&a.input, &a.mesh_opts)?;
+    // A budget with no share for the normal map leaves it out, so it need not be decoded.
+    let budgeted = a.rate.bytes.is_some() || a.rate.bpp.is_some() || a.rate.bpv.is_some();
+    let (src, vertices) = read_source(
+        &a.input,
+        &a.mesh_opts,
+        !(budgeted && a.normal_share == 0.0),
+    )?;
     let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless, a.rate.bpv) {
         (Some(b), ..) => Rate::Bytes(b),
         (_, Some(r), ..) => Rate::Bpp(r),
