@@ -358,11 +358,8 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
     }
     // A budget with no share for the normal map leaves it out, so it need not be decoded.
     let budgeted = a.rate.bytes.is_some() || a.rate.bpp.is_some() || a.rate.bpv.is_some();
-    let (src, vertices) = read_source(
-        &a.input,
-        &a.mesh_opts,
-        !(budgeted && a.normal_share == 0.0),
-    )?;
+    let (src, vertices) =
+        read_source(&a.input, &a.mesh_opts, !(budgeted && a.normal_share == 0.0))?;
     let rate = match (a.rate.bytes, a.rate.bpp, a.rate.lossless, a.rate.bpv) {
         (Some(b), ..) => Rate::Bytes(b),
         (_, Some(r), ..) => Rate::Bpp(r),
