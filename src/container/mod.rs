@@ -14,7 +14,7 @@ pub use header::GeometryHeader;
 ///
 /// They also bound time: decoding does at most about 2·3·n²·planes binary decisions (planes ≤ 32), whatever the
 /// file claims, so `max_n` caps the work a hostile file can cause. `cargo bench --bench hostile` measures the
-/// worst case (a zero payload claiming every decision): about 2.7 s at n = 1025 on a 2-core development machine,
+/// worst case (a zero payload claiming every decision): about 1.6 s at n = 1025 on a 2-core development machine,
 /// growing with n²; an engine should set `max_n` to the largest grid it renders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
