@@ -1,4 +1,4 @@
-/// An adaptive probability that the next bit is 1: the mean of a fast estimate (rate 1/16, for local statistics)
+/// An adaptive probability that the next bit is 1: the mean of a fast estimate (rate 1/8, for local statistics)
 /// and a slow one (rate 1/128, for precision), both starting with count-based rates so that the first decisions of
 /// a context learn quickly. The 31-bit states let long runs of zeros in sparse bit planes reach probabilities near
 /// the coder's 1/65536 floor instead of stalling at 2^r/2^16 as a 16-bit state would.
