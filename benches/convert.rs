@@ -1,6 +1,6 @@
 //! Conversion of the real corpus, end to end, once per mesh and method: prints seconds per stage, peak memory,
 //! cut-paths, stretch efficiency and the lossless 257² PSNR (10^6 samples each way), stretch vs Floater.
-//! `cargo bench --bench convert [-- MESH...]`; skips with a notice when ../shared/corpus is absent.
+//! `cargo bench --bench convert [-- MESH...]` on corpus/meshes.
 
 use gimcodec::convert::{convert, ConvertOptions, ParamMethod};
 use gimcodec::mesh::{clean, load, validate};
@@ -23,11 +23,8 @@ fn peak_rss_mb() -> f64 {
 }
 
 fn main() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus");
-    if !dir.is_dir() {
-        eprintln!("notice: ../shared/corpus is absent; nothing to benchmark");
-        return;
-    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
+    assert!(dir.is_dir(), "{} is missing", dir.display());
     let wanted: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with('-'))

@@ -1,4 +1,4 @@
-//! Conversion stages on a real mesh (../shared/corpus/spot.obj; skipped with a notice when absent): import and
+//! Conversion stages on a real mesh (corpus/meshes/spot.obj): import and
 //! validation, the whole conversion at 257², and the paper's PSNR metric.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -7,11 +7,8 @@ use gimcodec::mesh::{clean, load, validate};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/spot.obj");
-    if !path.exists() {
-        eprintln!("notice: ../shared/corpus is absent; skipping the conversion-stage benches");
-        return;
-    }
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/spot.obj");
+    assert!(path.exists(), "{} is missing", path.display());
     let mut g = c.benchmark_group("stages");
     g.sample_size(10);
     g.bench_function("spot.import+validate", |b| {

@@ -222,16 +222,13 @@ fn check_reports_topology_and_refuses_non_manifold_meshes() {
         text.contains("4 faces") && text.contains("genus 0") && text.contains("0 boundary loops"),
         "{text}"
     );
-    let cow = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/bad/cow.obj");
-    if cow.exists() {
-        let e = fails_cleanly(&gim(&["check", s(&cow)]));
-        assert!(
-            e.contains("vertex-manifold") && e.contains("first: vertex"),
-            "{e}"
-        );
-    } else {
-        eprintln!("notice: ../shared/corpus is absent; skipping the cow check");
-    }
+    let cow = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/bad/cow.obj");
+    assert!(cow.exists(), "{} is missing", cow.display());
+    let e = fails_cleanly(&gim(&["check", s(&cow)]));
+    assert!(
+        e.contains("vertex-manifold") && e.contains("first: vertex"),
+        "{e}"
+    );
     let broken = tmp("broken.ply");
     std::fs::write(
         &broken,

@@ -1,5 +1,5 @@
-//! The converter on small generated meshes of every topology, and on the real corpus when ../shared/corpus is
-//! present: the cut opens to a disk, mates are equal and sampled bit-identically, cut-nodes sit on the coarse grid, no
+//! The converter on small generated meshes of every topology, and on the real corpus (corpus/meshes): the cut
+//! opens to a disk, mates are equal and sampled bit-identically, cut-nodes sit on the coarse grid, no
 //! parametric triangle flips, stretch ≥ 1, and the decoded mesh is watertight with the original genus (or keeps its
 //! boundary loops).
 
@@ -205,21 +205,17 @@ fn stretch_beats_floater_on_the_double_torus() {
     assert!(s_l2 < f_l2 && s_psnr > f_psnr);
 }
 
-fn corpus() -> Option<std::path::PathBuf> {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("notice: ../shared/corpus is absent; skipping the real-mesh conversions");
-        None
-    }
+fn corpus() -> std::path::PathBuf {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
+    assert!(p.is_dir(), "{} is missing", p.display());
+    p
 }
 
 /// The quality bar on the real corpus (igea, the largest, is left to `cargo bench --bench convert`):
 /// lossless 257² PSNR ≥ 70 dB on spot, bunny and horse, ≥ 65 dB on rocker-arm, and stretch beats Floater everywhere.
 #[test]
 fn corpus_meshes_convert_above_the_quality_bar() {
-    let Some(dir) = corpus() else { return };
+    let dir = corpus();
     for (name, floor) in [
         ("spot.obj", 70.0),
         ("fertility.obj", 60.0),

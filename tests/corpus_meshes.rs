@@ -1,26 +1,22 @@
-//! The real test meshes of ../shared/corpus: each imports, cleans and validates with the topology its README
-//! states; the non-manifold cow is refused with an error naming the pinched vertex. Skips with a notice when the
-//! corpus is absent (CI always has it).
+//! The real test meshes of corpus/meshes (copied from the project's shared corpus with its README): each imports,
+//! cleans and validates with the topology its README states; the non-manifold cow is refused with an error naming
+//! the pinched vertex. A missing file is a failure.
 
 #![cfg(feature = "convert")]
 
 use gimcodec::mesh::{clean, load, validate, MeshError};
 use std::path::{Path, PathBuf};
 
-fn corpus() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("notice: ../shared/corpus is absent; skipping the real-mesh tests");
-        None
-    }
+fn corpus() -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
+    assert!(p.is_dir(), "{} is missing", p.display());
+    p
 }
 
 #[test]
 fn corpus_meshes_validate_with_their_stated_topology() {
-    let Some(dir) = corpus() else { return };
-    // file, faces, vertices, genus, boundary loops (from ../shared/corpus/README.md)
+    let dir = corpus();
+    // file, faces, vertices, genus, boundary loops (from corpus/meshes/README.md)
     let table = [
         ("spot.obj", 5856, 2930, 0, 0),
         ("fertility.obj", 9000, 4494, 4, 0),
@@ -53,7 +49,7 @@ fn corpus_meshes_validate_with_their_stated_topology() {
 
 #[test]
 fn the_non_manifold_cow_is_refused_by_name() {
-    let Some(dir) = corpus() else { return };
+    let dir = corpus();
     let (mesh, _) = clean(&load(&dir.join("bad/cow.obj")).unwrap());
     match validate(&mesh, false) {
         Err(e @ MeshError::NonManifoldVertex { count: 1, .. }) => eprintln!("cow: {e}"),
