@@ -34,8 +34,8 @@ impl Default for Limits {
     }
 }
 
-/// Bytes the decoder allocates per sample of an n×n stream: coefficient state (flags, magnitude, last plane, neighbour counts and signs) and a
-/// transform plane for three channels, plus the output samples.
+/// Bytes the decoder allocates per sample of an n×n stream: coefficient state (flags, magnitude, last plane,
+/// neighbour counts and signs) and a transform plane for three channels, plus the output samples.
 const DECODE_BYTES_PER_SAMPLE: u64 = 3 * (1 + 4 + 1 + 2) + 8 + 6 + 24;
 
 impl Limits {

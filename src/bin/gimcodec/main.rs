@@ -453,10 +453,13 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
     if let Some(m) = a.max_bytes {
         bytes.truncate(m);
     }
+    // Only glTF output and --normal-map use the normal map; a mesh or picture need not pay for decoding it.
+    let wants_normal_map = matches!(ext.as_str(), "glb" | "gltf") || a.normal_map.is_some();
     let d = decode(
         &bytes,
         &DecodeOptions {
             strict: a.strict,
+            normal_map: wants_normal_map,
             ..Default::default()
         },
     )
