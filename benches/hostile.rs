@@ -23,6 +23,9 @@ fn hostile(n: usize, payload: usize) -> Vec<u8> {
             step: 1.0 / 16.0,
             recon_offset: 96,
             contexts: true,
+            // Frames on every level: each level's approximation is computed once.
+            frame_levels: gimcodec::wavelet::default_levels(n) as u8,
+            tangent_weight: 7,
         },
         frame: Frame {
             origin: [0.0; 3],

@@ -39,6 +39,46 @@ fn configs() -> Vec<(&'static str, CoderOptions)> {
             },
         ),
         (
+            "frames 6 w.5",
+            CoderOptions {
+                frame_levels: 6,
+                tangent_weight: 7,
+                ..d
+            },
+        ),
+        (
+            "frames 6 w.375",
+            CoderOptions {
+                frame_levels: 6,
+                tangent_weight: 5,
+                ..d
+            },
+        ),
+        (
+            "frames 6 w.4375",
+            CoderOptions {
+                frame_levels: 6,
+                tangent_weight: 6,
+                ..d
+            },
+        ),
+        (
+            "frames 5 w.5",
+            CoderOptions {
+                frame_levels: 5,
+                tangent_weight: 7,
+                ..d
+            },
+        ),
+        (
+            "frames 4 w.5",
+            CoderOptions {
+                frame_levels: 4,
+                tangent_weight: 7,
+                ..d
+            },
+        ),
+        (
             "contexts off",
             CoderOptions {
                 contexts: false,

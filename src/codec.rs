@@ -227,10 +227,23 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         },
         recon_offset: copts.recon_offset,
         contexts: copts.contexts,
+        frame_levels: 0,
+        tangent_weight: copts.tangent_weight.min(15),
     };
     let header = GeometryHeader {
         version: container::header::FORMAT_VERSION,
-        stream: provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth),
+        stream: StreamParams {
+            frame_levels: if copts.filter == Filter::Cdf97 {
+                copts.frame_levels.min(
+                    copts
+                        .levels
+                        .unwrap_or_else(|| crate::wavelet::default_levels(n)),
+                ) as u8
+            } else {
+                0
+            },
+            ..provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth)
+        },
         frame: input.image.frame,
         sideband: input.sideband.cloned(),
     };
@@ -267,6 +280,8 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         Some(nm) => {
             let mut nopts = copts;
             nopts.levels = None;
+            // Normals are not a surface: no local frames.
+            nopts.frame_levels = 0;
             Some(coder::encode_grid(nm, &nopts, normal_budget)?)
         }
         None => None,

@@ -14,6 +14,7 @@ pub struct ContextLayout {
     pub sign_base: usize,
     pub r_base: usize,
     pub b_base: usize,
+    pub f_base: usize,
     pub total: usize,
 }
 
@@ -36,7 +37,8 @@ impl ContextLayout {
         let sign_base = s_base + s_len;
         let r_base = sign_base + sign_len;
         let b_base = r_base + r_len;
-        let total = b_base + b_len;
+        let f_base = b_base + b_len;
+        let total = f_base + levels + 1;
         ContextLayout {
             contexts,
             nbands,
@@ -47,8 +49,15 @@ impl ContextLayout {
             sign_base,
             r_base,
             b_base,
+            f_base,
             total,
         }
+    }
+
+    /// The frame flag of a level (§6.8), in both modes.
+    #[inline]
+    pub fn frame(&self, level: usize) -> usize {
+        self.f_base + level
     }
 
     /// A block activation flag (§7.3): level, channel, active neighbour blocks (0–2), parent block, earlier

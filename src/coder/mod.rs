@@ -4,6 +4,7 @@
 
 pub mod bands;
 pub mod context;
+mod frames;
 
 use crate::entropy::{BitModel, RangeDecoder, RangeEncoder};
 use crate::error::{param, Error, FormatError, Result};
@@ -11,6 +12,7 @@ use crate::image::{max_sample, SampleGrid};
 use crate::wavelet;
 use bands::{band_layout, Band};
 use context::{ContextLayout, Neighbourhood};
+use frames::{Frames, LevelFrames};
 
 /// The wavelet filter of a stream (the `filter` stream field of `HEAD`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,7 +53,14 @@ pub struct StreamParams {
     /// δ·256: where inside a quantizer bin a coefficient is reconstructed.
     pub recon_offset: u8,
     pub contexts: bool,
+    /// How many of the finest levels are coded in local frames (§6.8); 0 with the 5/3 filter.
+    pub frame_levels: u8,
+    /// k: the tangential components of framed levels are weighted by w = (k + 1)/16 (0 ≤ k ≤ 15).
+    pub tangent_weight: u8,
 }
+
+/// The most levels a stream can have, so "every level" for `CoderOptions::frame_levels`.
+pub const MAX_FRAME_LEVELS: usize = 31;
 
 /// The largest number of bit planes a stream may have.
 pub const MAX_PLANES: u8 = 32;
@@ -88,6 +97,21 @@ impl StreamParams {
         if self.filter == Filter::LeGall53 && self.step != 1.0 {
             return Err(format!("the 5/3 filter needs step 1, not {}", self.step));
         }
+        if usize::from(self.frame_levels) > self.levels {
+            return Err(format!(
+                "{} framed levels is more than the {} levels",
+                self.frame_levels, self.levels
+            ));
+        }
+        if self.filter == Filter::LeGall53 && self.frame_levels != 0 {
+            return Err("the 5/3 filter has no local frames".into());
+        }
+        if self.tangent_weight > 15 {
+            return Err(format!(
+                "tangent weight {} is above 15",
+                self.tangent_weight
+            ));
+        }
         Ok(())
     }
 }
@@ -102,6 +126,10 @@ pub struct CoderOptions {
     pub step: f64,
     pub recon_offset: u8,
     pub contexts: bool,
+    /// Finest levels coded in local frames (§6.8; clamped to the level count, ignored by 5/3).
+    pub frame_levels: usize,
+    /// Tangential weight (k + 1)/16 of framed levels.
+    pub tangent_weight: u8,
     /// Target payload bytes of one segment; segments are cut at decision boundaries once this is reached.
     pub segment_bytes: usize,
 }
@@ -118,6 +146,10 @@ impl Default for CoderOptions {
             // (`examples/coder_ablation`).
             recon_offset: 160,
             contexts: true,
+            // Every level in local frames, tangents at half weight: +0.9 dB of mesh PSNR on the corpus at 0.05 to
+            // 1 bit per sample (`examples/coder_ablation`).
+            frame_levels: MAX_FRAME_LEVELS,
+            tangent_weight: 7,
             segment_bytes: 8192,
         }
     }
@@ -226,6 +258,54 @@ struct Truth {
     band_max: Vec<[u32; 3]>,
     /// Largest q of each block (indexed like `ScanState::block_active`), per channel.
     block_max: [Vec<u32>; 3],
+    /// The transformed coefficients over Δ (framed levels only: they are rotated again at each framing).
+    coef: [Vec<f64>; 3],
+    /// Per level: ⌊largest |c|/Δ of its detail vectors⌋, which bounds every rotated q.
+    norm_q: Vec<u32>,
+}
+
+impl Truth {
+    /// Rotates the coefficients of every band of `level` into `lf` and recomputes their maxima.
+    fn frame_level(
+        &mut self,
+        params: &StreamParams,
+        bands: &[Band],
+        block_start: &[usize],
+        level: usize,
+        lf: &LevelFrames,
+    ) {
+        let n = params.n;
+        let w = frames::tangent_weight(params);
+        for (bi, b) in bands.iter().enumerate() {
+            if b.level != level || b.orient == bands::Orientation::LL {
+                continue;
+            }
+            let bw = b.w.div_ceil(BLOCK);
+            let nblocks = bw * b.h.div_ceil(BLOCK);
+            for c in 0..3 {
+                self.band_max[bi][c] = 0;
+                self.block_max[c][block_start[bi]..block_start[bi] + nblocks].fill(0);
+            }
+            for y in 0..b.h {
+                for x in 0..b.w {
+                    let i = (b.y0 + y) * n + b.x0 + x;
+                    let r = frames::rotate(
+                        &lf.at(x, y),
+                        w,
+                        [self.coef[0][i], self.coef[1][i], self.coef[2][i]],
+                    );
+                    let slot = block_start[bi] + (y / BLOCK) * bw + x / BLOCK;
+                    for c in 0..3 {
+                        let q = r[c].abs().floor() as u32;
+                        self.q[c][i] = q;
+                        self.neg[c][i] = r[c] < 0.0;
+                        self.band_max[bi][c] = self.band_max[bi][c].max(q);
+                        self.block_max[c][slot] = self.block_max[c][slot].max(q);
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// A source or sink of binary decisions. `None` ends the scan: the budget is spent or the data ran out.
@@ -263,10 +343,12 @@ struct ScanState {
     /// `block_start[b]`.
     block_active: Vec<u8>,
     block_start: Vec<usize>,
+    /// The frames of the framed levels, fixed when a level's first band becomes active.
+    frames: Frames,
 }
 
 impl ScanState {
-    fn new(planes: u8, bands: &[Band]) -> Self {
+    fn new(planes: u8, bands: &[Band], levels: usize) -> Self {
         let mut block_start = Vec::with_capacity(bands.len() + 1);
         let mut total = 0;
         for b in bands {
@@ -287,6 +369,7 @@ impl ScanState {
             active: vec![[false; 3]; bands.len()],
             block_active: vec![0; total],
             block_start,
+            frames: Frames::new(levels),
         }
     }
 
@@ -344,15 +427,17 @@ fn block_context(
 /// `None` leaves `state` at the decision that could not be coded.
 #[allow(clippy::too_many_arguments)]
 fn scan<D: Decisions>(
-    n: usize,
+    params: &StreamParams,
     bands: &[Band],
     layout: &ContextLayout,
     models: &mut [BitModel],
     coefs: &mut [Coefs; 3],
-    truth: Option<&Truth>,
+    mut truth: Option<&mut Truth>,
     io: &mut D,
     state: &mut ScanState,
 ) -> Option<()> {
+    let n = params.n;
+    let framed_levels = usize::from(params.frame_levels);
     while state.planes_left > 0 {
         let plane = state.planes_left - 1;
         let bit_of = |v: u32| (v >> plane) & 1 == 1;
@@ -363,13 +448,33 @@ fn scan<D: Decisions>(
                 state.band += 1;
                 continue;
             }
+            let level = band.level;
+            if level > 0 && level <= framed_levels && !state.frames.is_framed(level) {
+                // The frame flag F, once per plane at the level's first band: 1 when some detail vector of the
+                // level has |c|/Δ ≥ 2^p. Until then every band of the level is all zero; from then on its
+                // coefficients are coded in frames fixed now, and each rotated q is below 2^(p+1).
+                let first = bands[..bi].iter().all(|b| b.level != level || b.is_empty());
+                let on = first
+                    && io.code(&mut models[layout.frame(level)], || {
+                        truth.as_deref().unwrap().norm_q[level] >> plane != 0
+                    })?;
+                if !on {
+                    state.band += 1;
+                    continue;
+                }
+                let lf = frames::level_frames(params, bands, coefs, &state.frames, level);
+                if let Some(t) = truth.as_deref_mut() {
+                    t.frame_level(params, bands, &state.block_start, level, &lf);
+                }
+                state.frames.by_level[level] = Some(lf);
+            }
             while state.activation < 3 {
                 let c = state.activation;
                 if !state.active[bi][c] {
                     let coarser = band.coarser.is_some_and(|cb| state.active[cb][c]);
                     let ctx = layout.activation(bi, c, coarser);
                     state.active[bi][c] = io.code(&mut models[ctx], || {
-                        truth.unwrap().band_max[bi][c] >> plane != 0
+                        truth.as_deref().unwrap().band_max[bi][c] >> plane != 0
                     })?;
                 }
                 state.activation += 1;
@@ -398,7 +503,7 @@ fn scan<D: Decisions>(
                                 layout.block_plain(bi, c, plane)
                             };
                             let on = io.code(&mut models[ctx], || {
-                                truth.unwrap().block_max[c][bslot] >> plane != 0
+                                truth.as_deref().unwrap().block_max[c][bslot] >> plane != 0
                             })?;
                             state.block_active[bslot] |= u8::from(on) << c;
                             state.searching |= u8::from(on) << c;
@@ -448,7 +553,7 @@ fn scan<D: Decisions>(
                                         }
                                         let ctx = layout.significance(&nb, searching, bi, c, plane);
                                         match io.code(&mut models[ctx], || {
-                                            bit_of(truth.unwrap().q[c][idx])
+                                            bit_of(truth.as_deref().unwrap().q[c][idx])
                                         }) {
                                             Some(s) => s,
                                             None => pause!(c, false),
@@ -460,9 +565,9 @@ fn scan<D: Decisions>(
                                             signs(&mut nb, coefs, c, idx);
                                         }
                                         let ctx = layout.sign(&nb, bi, c, plane);
-                                        let Some(neg) = io
-                                            .code(&mut models[ctx], || truth.unwrap().neg[c][idx])
-                                        else {
+                                        let Some(neg) = io.code(&mut models[ctx], || {
+                                            truth.as_deref().unwrap().neg[c][idx]
+                                        }) else {
                                             pause!(c, true)
                                         };
                                         let st = &mut coefs[c];
@@ -477,7 +582,7 @@ fn scan<D: Decisions>(
                                     let ctx =
                                         layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
                                     let Some(r) = io.code(&mut models[ctx], || {
-                                        bit_of(truth.unwrap().q[c][idx])
+                                        bit_of(truth.as_deref().unwrap().q[c][idx])
                                     }) else {
                                         pause!(c, false)
                                     };
@@ -646,8 +751,14 @@ pub fn encode_grid(
     }
     let len = n * n;
     let centre = 1i32 << (grid.bit_depth - 1);
+    let frame_levels = if opts.filter == Filter::Cdf97 {
+        opts.frame_levels.min(levels)
+    } else {
+        0
+    };
     let mut q: [Vec<u32>; 3] = Default::default();
     let mut neg: [Vec<bool>; 3] = Default::default();
+    let mut coef: [Vec<f64>; 3] = Default::default();
     for c in 0..3 {
         let (qc, nc): (Vec<u32>, Vec<bool>) = match opts.filter {
             Filter::LeGall53 => {
@@ -666,6 +777,9 @@ pub fn encode_grid(
                     .map(|s| f64::from(s[c]) - f64::from(centre))
                     .collect();
                 wavelet::forward_97(&mut plane, n, levels);
+                if frame_levels > 0 {
+                    coef[c] = plane.iter().map(|v| v / step).collect();
+                }
                 let mut out = Vec::with_capacity(len);
                 for &v in &plane {
                     let m = (v.abs() / step).floor();
@@ -695,7 +809,33 @@ pub fn encode_grid(
             m
         })
         .collect();
-    let max_q = band_max.iter().flatten().copied().max().unwrap_or(0);
+    // A rotated component can exceed every x, y, z magnitude, never the vector's length.
+    let mut norm_max = vec![0f64; levels + 1];
+    if frame_levels > 0 {
+        for b in bands
+            .iter()
+            .filter(|b| b.level > 0 && b.level <= frame_levels)
+        {
+            for y in b.y0..b.y0 + b.h {
+                for x in b.x0..b.x0 + b.w {
+                    let i = y * n + x;
+                    let v = (coef[0][i].powi(2) + coef[1][i].powi(2) + coef[2][i].powi(2)).sqrt();
+                    norm_max[b.level] = norm_max[b.level].max(v);
+                }
+            }
+        }
+    }
+    let max_norm = norm_max.iter().copied().fold(0.0, f64::max);
+    if max_norm >= f64::from(u32::MAX) {
+        return param(format!("quantizer step {step} is too fine for this image"));
+    }
+    let max_q = band_max
+        .iter()
+        .flatten()
+        .copied()
+        .max()
+        .unwrap_or(0)
+        .max(max_norm.floor() as u32);
     let planes = (32 - max_q.leading_zeros()) as u8;
     let params = StreamParams {
         n,
@@ -706,11 +846,17 @@ pub fn encode_grid(
         step,
         recon_offset: opts.recon_offset,
         contexts: opts.contexts,
+        frame_levels: frame_levels as u8,
+        tangent_weight: if frame_levels > 0 {
+            opts.tangent_weight.min(15)
+        } else {
+            0
+        },
     };
     let layout = ContextLayout::new(opts.contexts, levels, planes as usize);
     let mut models = vec![BitModel::default(); layout.total];
     let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
-    let mut state = ScanState::new(planes, &bands);
+    let mut state = ScanState::new(planes, &bands, levels);
     let mut block_max: [Vec<u32>; 3] = Default::default();
     for (c, bm) in block_max.iter_mut().enumerate() {
         *bm = vec![0; state.block_active.len()];
@@ -724,11 +870,13 @@ pub fn encode_grid(
             }
         }
     }
-    let truth = Truth {
+    let mut truth = Truth {
         q,
         neg,
         band_max,
         block_max,
+        coef,
+        norm_q: norm_max.iter().map(|v| v.floor() as u32).collect(),
     };
     let mut sink = EncoderSink {
         enc: RangeEncoder::new(),
@@ -739,12 +887,12 @@ pub fn encode_grid(
         segment_bytes: opts.segment_bytes.max(64),
     };
     scan(
-        n,
+        &params,
         &bands,
         &layout,
         &mut models,
         &mut coefs,
-        Some(&truth),
+        Some(&mut truth),
         &mut sink,
         &mut state,
     );
@@ -799,7 +947,7 @@ impl StreamDecoder {
         Ok(StreamDecoder {
             params: *params,
             models: vec![BitModel::default(); layout.total],
-            state: ScanState::new(params.planes, &bands),
+            state: ScanState::new(params.planes, &bands, params.levels),
             bands,
             layout,
             coefs: [Coefs::new(len), Coefs::new(len), Coefs::new(len)],
@@ -837,7 +985,7 @@ impl StreamDecoder {
             overrun: false,
         };
         let finished = scan(
-            self.params.n,
+            &self.params,
             &self.bands,
             &self.layout,
             &mut self.models,
@@ -879,7 +1027,7 @@ impl StreamDecoder {
 
     /// The samples the decoded coefficients give.
     pub fn grid(&self) -> Result<SampleGrid> {
-        reconstruct(&self.params, &self.coefs)
+        reconstruct(&self.params, &self.bands, &self.coefs, &self.state.frames)
     }
 
     /// The samples after also decoding a cut segment, without changing `self` (the rest of that segment may still
@@ -891,16 +1039,35 @@ impl StreamDecoder {
     }
 }
 
-fn reconstruct(params: &StreamParams, coefs: &[Coefs; 3]) -> Result<SampleGrid> {
+/// A 9/7 coefficient as the decoder reconstructs it (§6.5).
+#[inline]
+fn dequantize_97(st: &Coefs, i: usize, delta: f64, step: f64) -> f64 {
+    if st.flags[i] & SIG == 0 {
+        return 0.0;
+    }
+    let m = (f64::from(st.mag[i]) + delta * 2f64.powi(i32::from(st.lsb[i]))) * step;
+    if st.flags[i] & NEG != 0 {
+        -m
+    } else {
+        m
+    }
+}
+
+fn reconstruct(
+    params: &StreamParams,
+    bands: &[Band],
+    coefs: &[Coefs; 3],
+    frames: &Frames,
+) -> Result<SampleGrid> {
     let n = params.n;
     let len = n * n;
     let centre = 1i64 << (params.bit_depth - 1);
     let max = i64::from(max_sample(params.bit_depth));
     let delta = f64::from(params.recon_offset) / 256.0;
     let mut samples = vec![[0u16; 3]; len];
-    for (c, st) in coefs.iter().enumerate() {
-        match params.filter {
-            Filter::LeGall53 => {
+    match params.filter {
+        Filter::LeGall53 => {
+            for (c, st) in coefs.iter().enumerate() {
                 let mut plane = vec![0i32; len];
                 for i in 0..len {
                     if st.flags[i] & SIG != 0 {
@@ -916,17 +1083,26 @@ fn reconstruct(params: &StreamParams, coefs: &[Coefs; 3]) -> Result<SampleGrid> 
                     s[c] = (i64::from(v) + centre).clamp(0, max) as u16;
                 }
             }
-            Filter::Cdf97 => {
-                let mut plane = vec![0f64; len];
-                for i in 0..len {
-                    if st.flags[i] & SIG != 0 {
-                        let lsb = i32::from(st.lsb[i]);
-                        let m = (f64::from(st.mag[i]) + delta * 2f64.powi(lsb)) * params.step;
-                        plane[i] = if st.flags[i] & NEG != 0 { -m } else { m };
-                    }
-                }
-                wavelet::inverse_97(&mut plane, n, params.levels);
-                for (s, &v) in samples.iter_mut().zip(&plane) {
+        }
+        Filter::Cdf97 => {
+            let mut planes: [Vec<f64>; 3] = Default::default();
+            for (plane, st) in planes.iter_mut().zip(coefs) {
+                *plane = (0..len)
+                    .map(|i| dequantize_97(st, i, delta, params.step))
+                    .collect();
+            }
+            if params.frame_levels > 0 {
+                frames::unrotate_planes(
+                    &mut planes,
+                    n,
+                    bands,
+                    frames,
+                    frames::tangent_weight(params),
+                );
+            }
+            for (c, plane) in planes.iter_mut().enumerate() {
+                wavelet::inverse_97(plane, n, params.levels);
+                for (s, &v) in samples.iter_mut().zip(plane.iter()) {
                     s[c] = (v + centre as f64).round().clamp(0.0, max as f64) as u16;
                 }
             }

@@ -113,6 +113,11 @@ fn write_stream_fields<W: BitWrite>(w: &mut W, s: &StreamParams) -> std::io::Res
                 w.write_var::<u32>(32, (s.step as f32).to_bits())?;
             }
         }
+        // Levels not in frames, usually none: one bit.
+        write_gamma(w, (s.levels - usize::from(s.frame_levels)) as u64 + 1)?;
+        if s.frame_levels > 0 {
+            w.write_var::<u8>(4, s.tangent_weight)?;
+        }
     }
     Ok(())
 }
@@ -162,6 +167,23 @@ fn read_stream_fields<R: BitRead>(
     } else {
         1.0
     };
+    let (frame_levels, tangent_weight) = if filter == Filter::Cdf97 {
+        let unframed = read_gamma(r).map_err(eof(what))? - 1;
+        if unframed > levels as u64 {
+            return Err(header_err(format!(
+                "{unframed} levels outside local frames is more than the {levels} levels"
+            )));
+        }
+        let l = (levels as u64 - unframed) as u8;
+        let w = if l > 0 {
+            r.read_var::<u8>(4).map_err(eof(what))?
+        } else {
+            0
+        };
+        (l, w)
+    } else {
+        (0, 0)
+    };
     let s = StreamParams {
         n,
         bit_depth,
@@ -171,6 +193,8 @@ fn read_stream_fields<R: BitRead>(
         step,
         recon_offset,
         contexts,
+        frame_levels,
+        tangent_weight,
     };
     s.validate().map_err(header_err)?;
     Ok(s)

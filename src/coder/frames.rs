@@ -1,0 +1,200 @@
+//! Local frames (`spec/gim.md` §6.8): the detail coefficients of the finest levels are coded as a normal and two
+//! tangential components instead of x, y, z. The frame of a level comes from the coarser approximation the decoder
+//! already holds when that level's first band becomes active, so it costs no bits.
+//!
+//! Why: the metric is distance to the surface, and a sample moved along the surface costs almost nothing. Detail
+//! coefficients of a smooth parametrization point mostly along the normal, so in a local frame their energy sits in
+//! one component, and the tangential components can be quantized more coarsely (weight w < 1) for the bits they
+//! would have cost.
+
+use super::bands::Band;
+use super::{dequantize_97, Coefs, StreamParams};
+use crate::wavelet;
+
+/// A frame at one position of a level's approximation: normal, first tangent, second tangent (rows).
+pub type Frame = [[f64; 3]; 3];
+
+/// The frames of every level that has been framed; `by_level[l]` for level l (1 = finest).
+#[derive(Debug, Clone, Default)]
+pub struct Frames {
+    pub by_level: Vec<Option<LevelFrames>>,
+}
+
+/// The frames of one level: one per position of its m×m approximation (f32: only reconstruction reads them).
+#[derive(Debug, Clone)]
+pub struct LevelFrames {
+    pub m: usize,
+    rows: Vec<[f32; 9]>,
+}
+
+impl Frames {
+    pub fn new(levels: usize) -> Self {
+        Frames {
+            by_level: vec![None; levels + 1],
+        }
+    }
+
+    pub fn is_framed(&self, level: usize) -> bool {
+        self.by_level.get(level).is_some_and(Option::is_some)
+    }
+}
+
+impl LevelFrames {
+    /// The frame that a coefficient at band coordinates (x, y) of a band of this level uses: the approximation
+    /// position it lies nearest to (clamped for the extra column or row of odd sizes).
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> Frame {
+        let r = &self.rows[y.min(self.m - 1) * self.m + x.min(self.m - 1)];
+        [
+            [f64::from(r[0]), f64::from(r[1]), f64::from(r[2])],
+            [f64::from(r[3]), f64::from(r[4]), f64::from(r[5])],
+            [f64::from(r[6]), f64::from(r[7]), f64::from(r[8])],
+        ]
+    }
+}
+
+/// The tangential weight w of `params` (§3: (k + 1)/16).
+pub fn tangent_weight(params: &StreamParams) -> f64 {
+    f64::from(params.tangent_weight + 1) / 16.0
+}
+
+/// (x, y, z) → (normal, w·tangent, w·tangent).
+#[inline]
+pub fn rotate(f: &Frame, w: f64, c: [f64; 3]) -> [f64; 3] {
+    let dot = |r: &[f64; 3]| r[0] * c[0] + r[1] * c[1] + r[2] * c[2];
+    [dot(&f[0]), w * dot(&f[1]), w * dot(&f[2])]
+}
+
+/// The inverse of `rotate`.
+#[inline]
+pub fn unrotate(f: &Frame, w: f64, r: [f64; 3]) -> [f64; 3] {
+    let (a, b, c) = (r[0], r[1] / w, r[2] / w);
+    [
+        a * f[0][0] + b * f[1][0] + c * f[2][0],
+        a * f[0][1] + b * f[1][1] + c * f[2][1],
+        a * f[0][2] + b * f[1][2] + c * f[2][2],
+    ]
+}
+
+/// Turns the framed levels' coefficients in `planes` (stride `stride`, only positions inside it) back into x, y, z.
+pub fn unrotate_planes(
+    planes: &mut [Vec<f64>; 3],
+    stride: usize,
+    bands: &[Band],
+    frames: &Frames,
+    w: f64,
+) {
+    for band in bands {
+        let Some(Some(lf)) = frames.by_level.get(band.level).filter(|_| band.level > 0) else {
+            continue;
+        };
+        if band.x0 + band.w > stride || band.y0 + band.h > stride {
+            continue;
+        }
+        for y in 0..band.h {
+            for x in 0..band.w {
+                let i = (band.y0 + y) * stride + band.x0 + x;
+                let r = [planes[0][i], planes[1][i], planes[2][i]];
+                if r == [0.0; 3] {
+                    continue;
+                }
+                let c = unrotate(&lf.at(x, y), w, r);
+                for k in 0..3 {
+                    planes[k][i] = c[k];
+                }
+            }
+        }
+    }
+}
+
+/// The approximation of level `level` (m×m, m = w_level) from the decoded coefficients of every coarser band.
+fn approximation(
+    params: &StreamParams,
+    bands: &[Band],
+    coefs: &[Coefs; 3],
+    frames: &Frames,
+    level: usize,
+) -> ([Vec<f64>; 3], usize) {
+    let n = params.n;
+    let m = wavelet::low_size(n, level);
+    let delta = f64::from(params.recon_offset) / 256.0;
+    let mut planes: [Vec<f64>; 3] = Default::default();
+    for (c, plane) in planes.iter_mut().enumerate() {
+        plane.resize(m * m, 0.0);
+        for y in 0..m {
+            for x in 0..m {
+                plane[y * m + x] = dequantize_97(&coefs[c], y * n + x, delta, params.step);
+            }
+        }
+    }
+    // Band coordinates of the coarser levels are the same in an m-wide plane, the layout being nested.
+    unrotate_planes(&mut planes, m, bands, frames, tangent_weight(params));
+    for plane in planes.iter_mut() {
+        wavelet::inverse_97(plane, m, params.levels - level);
+    }
+    (planes, m)
+}
+
+/// The frames of `level` from what `coefs` hold now: at each approximation position the normal of the
+/// approximation surface (central differences, one-sided at the edges), the first tangent along the rows' direction
+/// made orthogonal to it, and their cross product. Where the surface is degenerate the frame is the identity with
+/// the normal along z, so every position has an orthonormal frame.
+pub(crate) fn level_frames(
+    params: &StreamParams,
+    bands: &[Band],
+    coefs: &[Coefs; 3],
+    frames: &Frames,
+    level: usize,
+) -> LevelFrames {
+    let (a, m) = approximation(params, bands, coefs, frames, level);
+    let p = |x: usize, y: usize| -> [f64; 3] {
+        let i = y * m + x;
+        [a[0][i], a[1][i], a[2][i]]
+    };
+    let sub = |u: [f64; 3], v: [f64; 3]| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
+    let cross = |u: [f64; 3], v: [f64; 3]| {
+        [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ]
+    };
+    let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let mut rows = Vec::with_capacity(m * m);
+    for y in 0..m {
+        for x in 0..m {
+            let du = sub(p((x + 1).min(m - 1), y), p(x.saturating_sub(1), y));
+            let dv = sub(p(x, (y + 1).min(m - 1)), p(x, y.saturating_sub(1)));
+            let nrm = cross(du, dv);
+            let ln = dot(nrm, nrm).sqrt();
+            let t = sub(du, {
+                let k = if ln > 0.0 {
+                    dot(du, nrm) / (ln * ln)
+                } else {
+                    0.0
+                };
+                [nrm[0] * k, nrm[1] * k, nrm[2] * k]
+            });
+            let lt = dot(t, t).sqrt();
+            let f: Frame = if ln > 1e-12 && lt > 1e-12 && ln.is_finite() {
+                let nn = [nrm[0] / ln, nrm[1] / ln, nrm[2] / ln];
+                let tt = [t[0] / lt, t[1] / lt, t[2] / lt];
+                [nn, tt, cross(nn, tt)]
+            } else {
+                [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+            };
+            rows.push([
+                f[0][0] as f32,
+                f[0][1] as f32,
+                f[0][2] as f32,
+                f[1][0] as f32,
+                f[1][1] as f32,
+                f[1][2] as f32,
+                f[2][0] as f32,
+                f[2][1] as f32,
+                f[2][2] as f32,
+            ]);
+        }
+    }
+    LevelFrames { m, rows }
+}
