@@ -9,8 +9,12 @@ pub fn fuse(n: usize, positions: &[[f64; 3]], sideband: &Sideband, diffuse: bool
     assert_eq!(positions.len(), n * n, "fuse needs n×n positions");
     assert_eq!(sideband.n(), n, "sideband is for another grid size");
     let mut out = positions.to_vec();
-    // Border displacement, indexed by grid index (zero for unfused points).
-    let mut disp = vec![[0.0f64; 3]; n * n];
+    // Border displacement, indexed by grid index (zero for unfused points); only diffusion reads it.
+    let mut disp = if diffuse {
+        vec![[0.0f64; 3]; n * n]
+    } else {
+        Vec::new()
+    };
     for class in sideband.classes() {
         let idx: Vec<usize> = class
             .iter()
@@ -27,7 +31,9 @@ pub fn fuse(n: usize, positions: &[[f64; 3]], sideband: &Sideband, diffuse: bool
         }
         let avg = sum.map(|s| s / idx.len() as f64);
         for &k in &idx {
-            disp[k] = [0, 1, 2].map(|a| avg[a] - positions[k][a]);
+            if diffuse {
+                disp[k] = [0, 1, 2].map(|a| avg[a] - positions[k][a]);
+            }
             out[k] = avg;
         }
     }

@@ -22,16 +22,25 @@ pub fn write_ply<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
         mesh.positions.len(),
         mesh.triangles.len()
     )?;
-    let mut buf = Vec::with_capacity(mesh.positions.len() * 24 + mesh.triangles.len() * 13);
+    // Records go out through a small staging buffer: no copy of the whole body in memory.
+    let mut buf = Vec::with_capacity(1 << 16);
     for p in &mesh.positions {
         for c in p {
             buf.extend_from_slice(&c.to_le_bytes());
+        }
+        if buf.len() > (1 << 16) - 64 {
+            w.write_all(&buf)?;
+            buf.clear();
         }
     }
     for t in &mesh.triangles {
         buf.push(3);
         for v in t {
             buf.extend_from_slice(&v.to_le_bytes());
+        }
+        if buf.len() > (1 << 16) - 64 {
+            w.write_all(&buf)?;
+            buf.clear();
         }
     }
     w.write_all(&buf)?;

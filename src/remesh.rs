@@ -31,7 +31,10 @@ pub fn weld(
     assert_eq!(positions.len(), n * n, "remesh needs n×n positions");
     let target = |k: usize| fuse_map.map_or(k, |m| m[k]);
     let mut vertex_of = vec![u32::MAX; n * n];
-    let mut mesh = Mesh::default();
+    let mut mesh = Mesh {
+        positions: Vec::with_capacity((0..n * n).filter(|&k| target(k) == k).count()),
+        ..Mesh::default()
+    };
     for k in 0..n * n {
         if target(k) == k {
             vertex_of[k] = mesh.positions.len() as u32;

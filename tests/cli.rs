@@ -82,6 +82,52 @@ fn session_generate_encode_decode_info() {
     ]));
     assert!(has_generator(&with_meta));
     assert!(has_generator(&src), "generate keeps the metadata");
+    // Local frames by default; --no-frames codes x, y, z; --tangent-weight sets the weight.
+    let info_json = |p: &Path| {
+        let o = gim(&["info", s(p), "--json"]);
+        ok(&o);
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let j = info_json(&small);
+    assert!(
+        j.contains("\"frame_levels\": 4") && j.contains("\"tangent_weight\": 0.5"),
+        "{j}"
+    );
+    let xyz = tmp("xyz.gim");
+    ok(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&xyz),
+        "--bytes",
+        "900",
+        "--no-frames",
+    ]));
+    assert!(info_json(&xyz).contains("\"frame_levels\": 0"));
+    let tw = tmp("tw.gim");
+    ok(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&tw),
+        "--bytes",
+        "900",
+        "--tangent-weight",
+        "0.25",
+    ]));
+    assert!(info_json(&tw).contains("\"tangent_weight\": 0.25"));
+    let e = fails_cleanly(&gim(&[
+        "encode",
+        s(&src),
+        "-o",
+        s(&tmp("tw2.gim")),
+        "--bytes",
+        "900",
+        "--tangent-weight",
+        "0.3",
+    ]));
+    assert!(e.contains("--tangent-weight 0.3"), "{e}");
+    assert!(!tmp("tw2.gim").exists());
     ok(&gim(&[
         "encode",
         s(&src),

@@ -73,6 +73,14 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             json_num(f64::from(s.recon_offset) / 256.0)
         );
         let _ = writeln!(o, "  \"contexts\": {},", s.contexts);
+        let _ = writeln!(o, "  \"frame_levels\": {},", s.frame_levels);
+        if s.frame_levels > 0 {
+            let _ = writeln!(
+                o,
+                "  \"tangent_weight\": {},",
+                json_num(f64::from(s.tangent_weight + 1) / 16.0)
+            );
+        }
         let _ = writeln!(
             o,
             "  \"frame\": {{\"origin\": [{}, {}, {}], \"scale\": {}}},",
@@ -172,6 +180,13 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             "plain per-layer models"
         }
     );
+    if s.frame_levels > 0 {
+        outln!(
+            "  local frames  {} finest levels as normal + tangents, tangent weight {}",
+            s.frame_levels,
+            f64::from(s.tangent_weight + 1) / 16.0
+        );
+    }
     outln!(
         "  frame         origin ({}, {}, {}), scale {} per step",
         h.frame.origin[0],

@@ -175,6 +175,13 @@ struct EncodeArgs {
     /// Reconstruction point inside a quantizer bin, 0…1 (0.5 = midpoint).
     #[arg(long, default_value_t = 0.625)]
     recon_offset: f64,
+    /// Code detail coefficients as x, y, z instead of in local frames (normal and two tangents).
+    #[arg(long)]
+    no_frames: bool,
+    /// Weight of the tangential components in local frames, a multiple of 1/16 in (0, 1]: lower spends fewer bits
+    /// on moving samples along the surface.
+    #[arg(long, default_value_t = 0.5)]
+    tangent_weight: f64,
     /// Share of a byte budget given to the normal map, if the input has one.
     #[arg(long, default_value_t = 0.25)]
     normal_share: f64,
@@ -184,6 +191,34 @@ struct EncodeArgs {
     meta: bool,
     #[command(flatten)]
     mesh_opts: MeshArgs,
+}
+
+impl EncodeArgs {
+    /// The coder options the flags ask for, or what is wrong with them.
+    fn coder(&self) -> Result<CoderOptions> {
+        if !(0.0..1.0).contains(&self.recon_offset) {
+            bail!("--recon-offset {} must be in [0, 1)", self.recon_offset);
+        }
+        let k = self.tangent_weight * 16.0 - 1.0;
+        if !(0.0..=15.0).contains(&k) || k.fract() != 0.0 {
+            bail!(
+                "--tangent-weight {} must be a multiple of 1/16 from 0.0625 to 1",
+                self.tangent_weight
+            );
+        }
+        Ok(CoderOptions {
+            levels: self.levels,
+            contexts: !self.no_contexts,
+            recon_offset: (self.recon_offset * 256.0).round() as u8,
+            frame_levels: if self.no_frames {
+                0
+            } else {
+                CoderOptions::default().frame_levels
+            },
+            tangent_weight: k as u8,
+            ..CoderOptions::default()
+        })
+    }
 }
 
 #[derive(Args)]
@@ -347,9 +382,7 @@ fn read_source(
 fn cmd_encode(a: EncodeArgs) -> Result<()> {
     extension(&a.output, &["gim"])?;
     refuse_overwriting_input(&a.output, &[&a.input])?;
-    if !(0.0..1.0).contains(&a.recon_offset) {
-        bail!("--recon-offset {} must be in [0, 1)", a.recon_offset);
-    }
+    a.coder()?;
     if let Some(db) = a.rate.psnr {
         return encode_to_psnr(&a, db);
     }
@@ -375,12 +408,7 @@ fn cmd_encode(a: EncodeArgs) -> Result<()> {
         }
         _ => Rate::Full,
     };
-    let coder = CoderOptions {
-        levels: a.levels,
-        contexts: !a.no_contexts,
-        recon_offset: (a.recon_offset * 256.0).round() as u8,
-        ..CoderOptions::default()
-    };
+    let coder = a.coder()?;
     let start = std::time::Instant::now();
     let bytes = src.encode_with(
         &EncodeOptions {
@@ -433,6 +461,14 @@ pub fn mesh_of(d: &Decoded, fuse_cut: bool) -> remesh::Mesh {
         .mesh()
 }
 
+/// Writes a mesh as .obj or .ply (by `ext`) to `path`, streamed and atomic.
+pub fn write_mesh(path: &std::path::Path, mesh: &remesh::Mesh, ext: &str) -> Result<()> {
+    output::write_atomic_with(path, |w| match ext {
+        "obj" => mesh_io::write_obj(mesh, w),
+        _ => mesh_io::write_ply(mesh, w),
+    })
+}
+
 pub fn mesh_bytes(mesh: &remesh::Mesh, ext: &str) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     match ext {
@@ -476,7 +512,7 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
     }
     let out = match ext.as_str() {
-        "glb" | "gltf" => {
+        "glb" | "gltf" => Some({
             let asset = Gltf::new(&level, d.normal_map.as_ref())?;
             eprintln!(
                 "glTF: {} vertices, {} triangles{}",
@@ -492,7 +528,7 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
             } else {
                 asset.to_gltf_json().into_bytes()
             }
-        }
+        }),
         "obj" | "ply" => {
             let mesh = level.mesh();
             if a.topology {
@@ -513,17 +549,20 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
                     mesh.triangles.len()
                 );
             }
-            mesh_bytes(&mesh, &ext)?
+            write_mesh(&a.output, &mesh, &ext)?;
+            None
         }
-        "exr" => pictures::write_exr(
+        "exr" => Some(pictures::write_exr(
             level.n(),
             level.positions(),
             &d.image.frame,
             level.sideband(),
-        )?,
-        _ => pictures::grid_png(&level.image().grid)?,
+        )?),
+        _ => Some(pictures::grid_png(&level.image().grid)?),
     };
-    write_atomic(&a.output, &out)?;
+    if let Some(out) = out {
+        write_atomic(&a.output, &out)?;
+    }
     if let Some(p) = &a.normal_map {
         match &d.normal_map {
             Some(nm) => write_atomic(p, &pictures::grid_png(nm)?)?,
@@ -858,13 +897,7 @@ fn cmd_render(input: &Path, output: &Path, size: &str, flat: bool) -> Result<()>
 fn original_and_coder(a: &EncodeArgs) -> Result<(remesh::Mesh, CoderOptions)> {
     let raw =
         gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
-    let coder = CoderOptions {
-        contexts: !a.no_contexts,
-        levels: a.levels,
-        recon_offset: (a.recon_offset * 256.0).round() as u8,
-        ..CoderOptions::default()
-    };
-    Ok((gimcodec::mesh::clean(&raw).0, coder))
+    Ok((gimcodec::mesh::clean(&raw).0, a.coder()?))
 }
 
 /// `encode MESH --bytes N|--bpv R --size auto`: converts at 129², 257² and 513², encodes each at the budget and
