@@ -76,24 +76,32 @@ fn separable<T: Copy + Default>(
 }
 
 pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
-    let mut scratch = Vec::new();
+    let mut tmp = Vec::new();
     let mut work = Vec::new();
     for l in 0..levels {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, false, &mut |x| {
-            forward_97_1d(x, &mut work)
-        });
+        if w < 2 {
+            continue;
+        }
+        for j in 0..w {
+            forward_97_1d(&mut plane[j * n..j * n + w], &mut work);
+        }
+        cdf97::forward_97_columns(plane, n, w, &mut tmp);
     }
 }
 
 pub fn inverse_97(plane: &mut [f64], n: usize, levels: usize) {
-    let mut scratch = Vec::new();
+    let mut tmp = Vec::new();
     let mut work = Vec::new();
     for l in (0..levels).rev() {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, true, &mut |x| {
-            inverse_97_1d(x, &mut work)
-        });
+        if w < 2 {
+            continue;
+        }
+        cdf97::inverse_97_columns(plane, n, w, &mut tmp);
+        for j in 0..w {
+            inverse_97_1d(&mut plane[j * n..j * n + w], &mut work);
+        }
     }
 }
 
