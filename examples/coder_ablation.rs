@@ -15,88 +15,44 @@ const RATES_BPS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
 
 fn configs() -> Vec<(&'static str, CoderOptions)> {
     let d = CoderOptions::default();
+    let with = |f: &dyn Fn(&mut CoderOptions)| {
+        let mut c = d;
+        f(&mut c);
+        c
+    };
     vec![
         ("default", d),
-        (
-            "recon 0.375",
-            CoderOptions {
-                recon_offset: 96,
-                ..d
-            },
-        ),
-        (
-            "recon 0.5",
-            CoderOptions {
-                recon_offset: 128,
-                ..d
-            },
-        ),
-        (
-            "levels 5",
-            CoderOptions {
-                levels: Some(5),
-                ..d
-            },
-        ),
-        (
-            "frames 6 w.5",
-            CoderOptions {
-                frame_levels: 6,
-                tangent_weight: 7,
-                ..d
-            },
-        ),
-        (
-            "frames 6 w.375",
-            CoderOptions {
-                frame_levels: 6,
-                tangent_weight: 5,
-                ..d
-            },
-        ),
-        (
-            "frames 6 w.4375",
-            CoderOptions {
-                frame_levels: 6,
-                tangent_weight: 6,
-                ..d
-            },
-        ),
-        (
-            "frames 5 w.5",
-            CoderOptions {
-                frame_levels: 5,
-                tangent_weight: 7,
-                ..d
-            },
-        ),
-        (
-            "frames 4 w.5",
-            CoderOptions {
-                frame_levels: 4,
-                tangent_weight: 7,
-                ..d
-            },
-        ),
-        (
-            "contexts off",
-            CoderOptions {
-                contexts: false,
-                ..d
-            },
-        ),
+        ("x y z", with(&|c| c.frame_levels = 0)),
+        ("frames 3", with(&|c| c.frame_levels = 3)),
+        ("tangent .375", with(&|c| c.tangent_weight = 5)),
+        ("tangent .75", with(&|c| c.tangent_weight = 11)),
+        ("recon 0.375", with(&|c| c.recon_offset = 96)),
+        ("recon 0.5", with(&|c| c.recon_offset = 128)),
+        ("levels 5", with(&|c| c.levels = Some(5))),
+        ("contexts off", with(&|c| c.contexts = false)),
     ]
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let samples = 200_000;
     let mut configs = configs();
-    // `--default-only`: just the default configuration (to compare builds of the coder).
-    if std::env::args().any(|a| a == "--default-only") {
-        configs.truncate(1);
+    // `--default-only`: just the default configuration (to compare builds of the coder); `--only NAME,NAME`: the
+    // default and those.
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut meshes = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--default-only" => configs.truncate(1),
+            "--only" => {
+                let names: Vec<&str> = it.next().ok_or("--only NAME,NAME")?.split(',').collect();
+                configs.retain(|(n, _)| *n == "default" || names.contains(n));
+            }
+            _ => meshes.push(a.clone()),
+        }
     }
     let mut gains = vec![Vec::new(); configs.len()];
-    for arg in std::env::args().skip(1).filter(|a| a != "--default-only") {
+    for arg in &meshes {
         let (mesh, gim) = arg.split_once('=').ok_or("MESH=LOSSLESS.gim")?;
         let original = gimcodec::mesh::clean(&gimcodec::mesh::load(std::path::Path::new(mesh))?).0;
         let src = decode(&std::fs::read(gim)?, &DecodeOptions::default())?;

@@ -4,25 +4,18 @@
 
 use crate::sideband::Sideband;
 
-/// World positions of the fused image (raster order). With `diffuse = false` only the border classes are averaged.
-pub fn fuse(n: usize, positions: &[[f64; 3]], sideband: &Sideband, diffuse: bool) -> Vec<[f64; 3]> {
+/// Sets every class of mates in `positions` (n×n, raster order) to its average, in place: the fusing of §9 without
+/// diffusion.
+pub fn average_mates(n: usize, positions: &mut [[f64; 3]], sideband: &Sideband) {
     assert_eq!(positions.len(), n * n, "fuse needs n×n positions");
     assert_eq!(sideband.n(), n, "sideband is for another grid size");
-    let mut out = positions.to_vec();
-    // Border displacement, indexed by grid index (zero for unfused points); only diffusion reads it.
-    let mut disp = if diffuse {
-        vec![[0.0f64; 3]; n * n]
-    } else {
-        Vec::new()
-    };
+    let mut idx = Vec::new();
     for class in sideband.classes() {
-        let idx: Vec<usize> = class
-            .iter()
-            .map(|&t| {
-                let (i, j) = sideband.border_point(t);
-                j * n + i
-            })
-            .collect();
+        idx.clear();
+        idx.extend(class.iter().map(|&t| {
+            let (i, j) = sideband.border_point(t);
+            j * n + i
+        }));
         let mut sum = [0.0f64; 3];
         for &k in &idx {
             for a in 0..3 {
@@ -31,13 +24,24 @@ pub fn fuse(n: usize, positions: &[[f64; 3]], sideband: &Sideband, diffuse: bool
         }
         let avg = sum.map(|s| s / idx.len() as f64);
         for &k in &idx {
-            if diffuse {
-                disp[k] = [0, 1, 2].map(|a| avg[a] - positions[k][a]);
-            }
-            out[k] = avg;
+            positions[k] = avg;
         }
     }
+}
+
+/// World positions of the fused image (raster order). With `diffuse = false` only the border classes are averaged.
+pub fn fuse(n: usize, positions: &[[f64; 3]], sideband: &Sideband, diffuse: bool) -> Vec<[f64; 3]> {
+    let mut out = positions.to_vec();
+    average_mates(n, &mut out, sideband);
     if diffuse && n > 4 {
+        // Border displacement, indexed by grid index (zero off the border, where averaging moves nothing).
+        let mut disp = vec![[0.0f64; 3]; n * n];
+        for (k, d) in disp.iter_mut().enumerate() {
+            let (i, j) = (k % n, k / n);
+            if i == 0 || j == 0 || i == n - 1 || j == n - 1 {
+                *d = [0, 1, 2].map(|a| out[k][a] - positions[k][a]);
+            }
+        }
         let e = diffuse_inward(n, &disp);
         for (k, d) in e.iter().enumerate() {
             let (i, j) = (k % n, k / n);

@@ -28,27 +28,39 @@ pub fn weld(
     fuse_map: Option<&[usize]>,
     triangles: &[[u32; 3]],
 ) -> Mesh {
+    weld_owned(n, positions.to_vec(), fuse_map, triangles.to_vec())
+}
+
+/// `weld` reusing the caller's buffers: the kept positions are compacted and the triangles renumbered in place.
+pub fn weld_owned(
+    n: usize,
+    mut positions: Vec<[f64; 3]>,
+    fuse_map: Option<&[usize]>,
+    mut triangles: Vec<[u32; 3]>,
+) -> Mesh {
     assert_eq!(positions.len(), n * n, "remesh needs n×n positions");
     let target = |k: usize| fuse_map.map_or(k, |m| m[k]);
     let mut vertex_of = vec![u32::MAX; n * n];
-    let mut mesh = Mesh {
-        positions: Vec::with_capacity((0..n * n).filter(|&k| target(k) == k).count()),
-        ..Mesh::default()
-    };
+    let mut kept = 0;
     for k in 0..n * n {
         if target(k) == k {
-            vertex_of[k] = mesh.positions.len() as u32;
-            mesh.positions.push(positions[k]);
+            vertex_of[k] = kept as u32;
+            // kept ≤ k: the compaction never overwrites a position still to be read.
+            positions[kept] = positions[k];
+            kept += 1;
         }
     }
+    positions.truncate(kept);
     for k in 0..n * n {
         vertex_of[k] = vertex_of[target(k)];
     }
-    mesh.triangles = triangles
-        .iter()
-        .map(|t| t.map(|k| vertex_of[k as usize]))
-        .collect();
-    mesh
+    for t in &mut triangles {
+        *t = t.map(|k| vertex_of[k as usize]);
+    }
+    Mesh {
+        positions,
+        triangles,
+    }
 }
 
 /// The triangles of `remesh`, as indices of grid samples (j·n + i) rather than of fused vertices: what a renderer
@@ -92,12 +104,23 @@ pub fn grid_triangles(
                 (j + 1) * n + i,
                 (j + 1) * n + i + 1,
             );
+            let shorter_main = |p: &[[f64; 3]]| dist2(p[k00], p[k11]) <= dist2(p[k10], p[k01]);
+            // Fusing and folds touch border samples only: a quad off the border needs neither check.
+            if i > 0 && j > 0 && i + 2 < n && j + 2 < n {
+                let tris = if shorter_main(positions) {
+                    [[k00, k10, k11], [k00, k11, k01]]
+                } else {
+                    [[k00, k10, k01], [k10, k11, k01]]
+                };
+                out.extend(tris.map(|t| t.map(|k| k as u32)));
+                continue;
+            }
             let main_diagonal = if fold[k00] || fold[k11] {
                 true
             } else if fold[k10] || fold[k01] {
                 false
             } else {
-                dist2(positions[k00], positions[k11]) <= dist2(positions[k10], positions[k01])
+                shorter_main(positions)
             };
             let tris = if main_diagonal {
                 [[k00, k10, k11], [k00, k11, k01]]

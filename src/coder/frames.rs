@@ -54,6 +54,8 @@ impl LevelFrames {
 }
 
 /// The tangential weight w of `params` (§3: (k + 1)/16).
+/// One weight for every level: growing it or shrinking it by 15–20 % per level toward the coarse ones both cost
+/// 0.2–0.5 dB on the corpus (`examples/coder_ablation`).
 pub fn tangent_weight(params: &StreamParams) -> f64 {
     f64::from(params.tangent_weight + 1) / 16.0
 }
@@ -82,7 +84,7 @@ pub fn unrotate_planes(
     stride: usize,
     bands: &[Band],
     frames: &Frames,
-    w: f64,
+    params: &StreamParams,
 ) {
     for band in bands {
         let Some(Some(lf)) = frames.by_level.get(band.level).filter(|_| band.level > 0) else {
@@ -91,6 +93,7 @@ pub fn unrotate_planes(
         if band.x0 + band.w > stride || band.y0 + band.h > stride {
             continue;
         }
+        let w = tangent_weight(params);
         for y in 0..band.h {
             for x in 0..band.w {
                 let i = (band.y0 + y) * stride + band.x0 + x;
@@ -128,7 +131,7 @@ fn approximation(
         }
     }
     // Band coordinates of the coarser levels are the same in an m-wide plane, the layout being nested.
-    unrotate_planes(&mut planes, m, bands, frames, tangent_weight(params));
+    unrotate_planes(&mut planes, m, bands, frames, params);
     for plane in planes.iter_mut() {
         wavelet::inverse_97(plane, m, params.levels - level);
     }

@@ -258,14 +258,15 @@ struct Truth {
     band_max: Vec<[u32; 3]>,
     /// Largest q of each block (indexed like `ScanState::block_active`), per channel.
     block_max: [Vec<u32>; 3],
-    /// The transformed coefficients over Δ (framed levels only: they are rotated again at each framing).
+    /// The transformed coefficients over Δ, kept only when levels are framed (rotated when their frames are fixed).
     coef: [Vec<f64>; 3],
     /// Per level: ⌊largest |c|/Δ of its detail vectors⌋, which bounds every rotated q.
     norm_q: Vec<u32>,
 }
 
 impl Truth {
-    /// Rotates the coefficients of every band of `level` into `lf` and recomputes their maxima.
+    /// Rotates the coefficients of every band of `level` into its frames `lf`, once, when they are fixed, and
+    /// recomputes the bands' and blocks' maxima.
     fn frame_level(
         &mut self,
         params: &StreamParams,
@@ -343,7 +344,7 @@ struct ScanState {
     /// `block_start[b]`.
     block_active: Vec<u8>,
     block_start: Vec<usize>,
-    /// The frames of the framed levels, fixed when a level's first band becomes active.
+    /// The frames of the framed levels, fixed when a level's frame flag comes out 1.
     frames: Frames,
 }
 
@@ -1092,13 +1093,7 @@ fn reconstruct(
                     .collect();
             }
             if params.frame_levels > 0 {
-                frames::unrotate_planes(
-                    &mut planes,
-                    n,
-                    bands,
-                    frames,
-                    frames::tangent_weight(params),
-                );
+                frames::unrotate_planes(&mut planes, n, bands, frames, params);
             }
             for (c, plane) in planes.iter_mut().enumerate() {
                 wavelet::inverse_97(plane, n, params.levels);

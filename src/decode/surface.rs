@@ -4,7 +4,7 @@
 
 use crate::codec::Decoded;
 use crate::error::{param, Result};
-use crate::fuse::fuse;
+use crate::fuse::average_mates;
 use crate::image::{GeometryImage, SampleGrid};
 use crate::remesh::{grid_triangles, weld, Mesh};
 use crate::sideband::{CutPath, Sideband};
@@ -50,12 +50,15 @@ impl Surface {
         fuse_cut: bool,
     ) -> Surface {
         let n = image.n();
-        let raw = image.positions();
-        let (positions, fused) = match (&sideband, fuse_cut) {
-            // Averaging alone: diffusing the border corrections inward moves interior samples whose own errors are
-            // independent of the border's, and costs 0.3–0.6 dB of mesh PSNR (measured on the corpus).
-            (Some(sb), true) => (fuse(n, &raw, sb, false), true),
-            _ => (raw, false),
+        let mut positions = image.positions();
+        // Averaging alone: diffusing the border corrections inward moves interior samples whose own errors are
+        // independent of the border's, and costs 0.3–0.6 dB of mesh PSNR (measured on the corpus).
+        let fused = match (&sideband, fuse_cut) {
+            (Some(sb), true) => {
+                average_mates(n, &mut positions, sb);
+                true
+            }
+            _ => false,
         };
         Surface {
             image,
@@ -118,6 +121,27 @@ impl Surface {
             }
         }
         let grid = SampleGrid::new(nk, self.image.grid.bit_depth, samples)?;
+        self.finish_level(k, grid, positions)
+    }
+
+    /// Mip level k, giving the surface's own buffers to level 0 instead of copying them.
+    pub fn into_level(self, k: usize) -> Result<Level> {
+        if k != 0 {
+            return self.level(k);
+        }
+        let mut s = self;
+        let empty = SampleGrid {
+            n: 0,
+            bit_depth: s.image.grid.bit_depth,
+            samples: Vec::new(),
+        };
+        let grid = std::mem::replace(&mut s.image.grid, empty);
+        let positions = std::mem::take(&mut s.positions);
+        s.finish_level(0, grid, positions)
+    }
+
+    fn finish_level(&self, k: usize, grid: SampleGrid, positions: Vec<[f64; 3]>) -> Result<Level> {
+        let nk = grid.n;
         let sideband = self
             .sideband
             .as_ref()
@@ -239,6 +263,16 @@ impl Level {
     /// The sideband of this grid (path lengths and start divided by 2^k).
     pub fn sideband(&self) -> Option<&Sideband> {
         self.sideband.as_ref()
+    }
+
+    /// `mesh` without copying: the level's position and triangle buffers become the mesh's.
+    pub fn into_mesh(self) -> Mesh {
+        crate::remesh::weld_owned(
+            self.n(),
+            self.positions,
+            self.fuse_map.as_deref(),
+            self.triangles,
+        )
     }
 
     /// The welded mesh: mates are one vertex, so a closed input gives a watertight mesh.

@@ -506,8 +506,7 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
     if d.sideband.is_none() && !a.no_fuse {
         eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
     }
-    let surface = DecodedSurface::with_options(&d, !a.no_fuse);
-    let level = surface.level(a.level)?;
+    let level = DecodedSurface::with_options(&d, !a.no_fuse).into_level(a.level)?;
     if a.level > 0 {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
     }
@@ -530,7 +529,7 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
             }
         }),
         "obj" | "ply" => {
-            let mesh = level.mesh();
+            let mesh = level.into_mesh();
             if a.topology {
                 let t = mesh.topology();
                 eprintln!(
