@@ -25,18 +25,20 @@ pub struct Limits {
 }
 
 impl Default for Limits {
-    /// n ≤ 4097 (a 4097² image needs about 940 MB to decode) and at most 1 GiB in all.
+    /// n ≤ 4097 (a 4097² image needs about 1.6 GB to decode) and at most 2 GiB in all.
     fn default() -> Self {
         Limits {
             max_n: 4097,
-            max_alloc: 1 << 30,
+            max_alloc: 1 << 31,
         }
     }
 }
 
 /// Bytes the decoder allocates per sample of an n×n stream: coefficient state (flags, magnitude, last plane,
-/// neighbour counts and signs) and a transform plane for three channels, plus the output samples.
-const DECODE_BYTES_PER_SAMPLE: u64 = 3 * (1 + 4 + 1 + 2) + 8 + 6 + 24;
+/// neighbour counts and signs) and a transform plane for each of three channels, the output samples and world
+/// positions, and local frames (§6.8: nine f32 and three f64 approximation values per position of the finest
+/// level's ¼-size approximation, 15 bytes per sample).
+const DECODE_BYTES_PER_SAMPLE: u64 = 3 * (1 + 4 + 1 + 2) + 3 * 8 + 6 + 24 + 15;
 
 impl Limits {
     pub fn check(&self, n: usize, what: &str) -> Result<()> {
