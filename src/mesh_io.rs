@@ -17,16 +17,17 @@ pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
 pub fn write_ply<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
     write!(
         w,
-        "ply\nformat binary_little_endian 1.0\ncomment gimcodec {}\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        "ply\nformat binary_little_endian 1.0\ncomment gimcodec {}\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
         env!("CARGO_PKG_VERSION"),
         mesh.positions.len(),
         mesh.triangles.len()
     )?;
     // Records go out through a small staging buffer: no copy of the whole body in memory.
     let mut buf = Vec::with_capacity(1 << 16);
+    // binary32 like Draco's and most tools' PLY: 24 significant bits, far finer than the 12-bit samples.
     for p in &mesh.positions {
-        for c in p {
-            buf.extend_from_slice(&c.to_le_bytes());
+        for &c in p {
+            buf.extend_from_slice(&(c as f32).to_le_bytes());
         }
         if buf.len() > (1 << 16) - 64 {
             w.write_all(&buf)?;
