@@ -69,7 +69,10 @@ fn pipeline(c: &mut Criterion) {
         g.bench_function(format!("sphere257.decode_fuse_level0.{bps}bps"), |b| {
             b.iter(|| {
                 let d = decode(&file, &DecodeOptions::default()).unwrap();
-                DecodedSurface::from(d).into_level(0).unwrap().fill(&mut buffers);
+                DecodedSurface::from(d)
+                    .into_level(0)
+                    .unwrap()
+                    .fill(&mut buffers);
                 black_box(buffers.indices.len())
             })
         });

@@ -1,5 +1,5 @@
 //! Conversion of the real corpus, end to end, once per mesh and method: prints seconds per stage, peak memory,
-//! cut-paths, stretch efficiency and the lossless 257² PSNR (10^6 samples each way), stretch vs Floater.
+//! cut-paths, stretch efficiency, L∞ stretch, flipped parameter triangles, folded quads and the lossless 257² PSNR (10^6 samples each way), stretch vs Floater.
 //! `cargo bench --bench convert [-- MESH...]` on corpus/meshes.
 
 use gimcodec::convert::{convert, ConvertOptions, ParamMethod};
@@ -38,9 +38,9 @@ fn main() {
         "igea.obj",
     ];
     println!(
-        "| mesh | faces | genus | method | cut-paths | stretch eff. | PSNR dB | load s | cut s | param s | sample s | total s | peak MB |"
+        "| mesh | faces | genus | method | cut-paths | stretch eff. | L∞ stretch | flipped | folded quads | PSNR dB | load s | cut s | param s | sample s | total s | peak MB |"
     );
-    println!("|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for name in all
         .iter()
         .filter(|n| wanted.is_empty() || wanted.iter().any(|w| n.contains(w.as_str())))
@@ -66,12 +66,17 @@ fn main() {
             let m =
                 gimcodec::remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
             let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 1_000_000, 1).psnr();
+            let folds = gimcodec::metric::folded_quads(257, &c.image.positions());
             println!(
-                "| {name} | {} | {} | {label} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
+                "| {name} | {} | {} | {label} | {} | {:.3} | {:.1} | {} | {} ({:.2} %) | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
                 v.faces,
                 v.genus,
                 c.cut_paths,
                 c.stretch.efficiency,
+                c.stretch.linf,
+                c.stretch.flipped,
+                folds,
+                100.0 * folds as f64 / (256.0 * 256.0),
                 psnr,
                 load_s,
                 c.times.cut,

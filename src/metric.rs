@@ -47,6 +47,30 @@ fn cross(a: V3, b: V3) -> V3 {
     ]
 }
 
+/// Folded quads of an n×n grid of positions (raster order): cells where both diagonal splits give two triangles
+/// facing opposite ways, i.e. the sampled surface doubles back inside the cell whichever way it is triangulated.
+/// A degenerate triangle (zero normal) faces no way, so a split with one does not fold.
+pub fn folded_quads(n: usize, positions: &[[f64; 3]]) -> usize {
+    assert_eq!(positions.len(), n * n, "folded_quads needs n×n positions");
+    let normal = |a: V3, b: V3, c: V3| cross(sub(b, a), sub(c, a));
+    let opposed = |u: V3, v: V3| dot(u, v) < 0.0;
+    let mut folded = 0;
+    for j in 0..n.saturating_sub(1) {
+        for i in 0..n - 1 {
+            let p00 = positions[j * n + i];
+            let p10 = positions[j * n + i + 1];
+            let p01 = positions[(j + 1) * n + i];
+            let p11 = positions[(j + 1) * n + i + 1];
+            let main = opposed(normal(p00, p10, p11), normal(p00, p11, p01));
+            let anti = opposed(normal(p00, p10, p01), normal(p10, p11, p01));
+            if main && anti {
+                folded += 1;
+            }
+        }
+    }
+    folded
+}
+
 /// Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection §5.1.5).
 pub fn point_triangle_dist2(p: V3, a: V3, b: V3, c: V3) -> f64 {
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
@@ -348,6 +372,21 @@ mod tests {
             *p = d.map(|x| x / l * r);
         }
         crate::remesh::remesh(n, &pos, Some(&sb.fuse_map()))
+    }
+
+    #[test]
+    fn folded_quads_finds_a_cell_that_doubles_back() {
+        let n = 5;
+        let flat: Vec<V3> = (0..n * n)
+            .map(|k| [(k % n) as f64, (k / n) as f64, 0.0])
+            .collect();
+        assert_eq!(folded_quads(n, &flat), 0);
+        // Pull one interior sample across its neighbours: the cells around it fold.
+        let mut bent = flat.clone();
+        bent[2 * n + 2] = [4.5, 2.0, 0.3];
+        assert!(folded_quads(n, &bent) > 0);
+        let (image, _) = crate::analytic::Surface::Torus.geometry_image(65).unwrap();
+        assert_eq!(folded_quads(65, &image.positions()), 0);
     }
 
     #[test]

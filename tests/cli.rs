@@ -307,6 +307,18 @@ fn mesh_session_convert_encode_psnr() {
         log.contains("genus 1") && log.contains("cut-paths") && log.contains("stretch efficiency"),
         "{log}"
     );
+    // The fold metric and the parametrization's stretch, in the log and in the lossless file's metadata.
+    assert!(
+        log.contains("folded quads") && log.contains("L∞") && log.contains("0 flipped triangles"),
+        "{log}"
+    );
+    let info = gim(&["info", s(&conv)]);
+    ok(&info);
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        text.contains("remesh.folded_quads = ") && text.contains("param.stretch_linf = "),
+        "{text}"
+    );
     assert!(tmp("t33-65.normals.png").exists());
     let p = gim(&["psnr", s(&obj), s(&conv), "--samples", "20000", "--json"]);
     ok(&p);
@@ -402,11 +414,20 @@ fn rd_render_and_target_quality() {
     assert!(
         json.contains("\"schema_version\": 1") && json.matches("\"mesh_psnr_db\"").count() == 28
     );
+    // One conversion per parametrization, with its fold count and stretch.
+    let conv = std::fs::read_to_string(out.join("conversions.csv")).unwrap();
+    let lines: Vec<&str> = conv.lines().collect();
+    assert!(
+        lines[0].contains("folded_quads") && lines[0].contains("stretch_linf"),
+        "{conv}"
+    );
+    assert_eq!(lines.len(), 1 + 2, "{conv}");
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("| 400 |")
             && report.contains("65 stretch context")
             && report.contains("Prefix of one long encode")
+            && report.contains("folded quads")
     );
     for f in [
         "rd.svg",

@@ -724,6 +724,8 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
     let n = size;
     let recon = gimcodec::remesh::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
     let dist = gimcodec::metric::surface_distance(&v.mesh, &recon, 200_000, 1);
+    let folds = gimcodec::metric::folded_quads(n, &c.image.positions());
+    let fold_share = 100.0 * folds as f64 / ((n - 1) * (n - 1)) as f64;
     let mut metadata = Vec::new();
     let name = path
         .file_name()
@@ -741,11 +743,15 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
             "remesh.stretch_efficiency",
             format!("{:.4}", c.stretch.efficiency),
         ),
+        ("remesh.folded_quads", folds.to_string()),
+        ("param.stretch_l2", format!("{:.4}", c.stretch.l2)),
+        ("param.stretch_linf", format!("{:.4}", c.stretch.linf)),
+        ("param.flipped_triangles", c.stretch.flipped.to_string()),
     ] {
         metadata.push((k.to_string(), val));
     }
     eprintln!(
-        "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), stretch efficiency {:.3} (L2 {:.3}), remesh PSNR {:.2} dB, {:.2} s{}",
+        "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), stretch efficiency {:.3} (L2 {:.3}, L∞ {:.1}, {} flipped triangles), {} folded quads ({:.2} %), remesh PSNR {:.2} dB, {:.2} s{}",
         path.display(),
         v.faces,
         v.genus,
@@ -754,6 +760,10 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
         c.sideband.label_string(),
         c.stretch.efficiency,
         c.stretch.l2,
+        c.stretch.linf,
+        c.stretch.flipped,
+        folds,
+        fold_share,
         dist.psnr(),
         start.elapsed().as_secs_f64(),
         if report.welded + report.degenerate + report.duplicate + report.unreferenced > 0 {
