@@ -268,6 +268,18 @@ fn check_reports_topology_and_refuses_non_manifold_meshes() {
         text.contains("4 faces") && text.contains("genus 0") && text.contains("0 boundary loops"),
         "{text}"
     );
+    let spot = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/spot.obj");
+    let o = gim(&["check", s(&spot), "--convert", "65"]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("conversion at 65×65")
+            && text.contains("folded quads")
+            && text.contains("L∞"),
+        "{text}"
+    );
+    let e = fails_cleanly(&gim(&["check", s(&spot), "--convert", "100"]));
+    assert!(e.contains("2^k + 1"), "{e}");
     let cow = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/bad/cow.obj");
     assert!(cow.exists(), "{} is missing", cow.display());
     let e = fails_cleanly(&gim(&["check", s(&cow)]));

@@ -95,6 +95,10 @@ enum Command {
         /// Keep the largest connected component instead of failing on several.
         #[arg(long)]
         largest_component: bool,
+        /// Also convert at N×N (e.g. 257) and report the parametrization's stretch, flipped parameter triangles
+        /// and folded quads; nothing is written.
+        #[arg(long, value_name = "N")]
+        convert: Option<usize>,
     },
     /// Write a built-in analytic surface (torus, sphere, tube) as a lossless .gim, an .exr or a .png.
     Generate {
@@ -262,7 +266,8 @@ fn main() {
         Command::Check {
             mesh,
             largest_component,
-        } => cmd_check(&mesh, largest_component),
+            convert,
+        } => cmd_check(&mesh, largest_component, convert),
         Command::Convert(a) => cmd_convert(a),
         Command::Render {
             input,
@@ -628,7 +633,10 @@ fn cmd_generate(surface: &str, n: usize, output: &Path, normal_map: Option<usize
     Ok(())
 }
 
-fn cmd_check(path: &Path, largest_component: bool) -> Result<()> {
+fn cmd_check(path: &Path, largest_component: bool, convert_size: Option<usize>) -> Result<()> {
+    if let Some(n) = convert_size {
+        check_size(n)?;
+    }
     let start = std::time::Instant::now();
     let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
     let (mesh, r) = gimcodec::mesh::clean(&raw);
@@ -662,7 +670,46 @@ fn cmd_check(path: &Path, largest_component: bool) -> Result<()> {
         },
         start.elapsed().as_secs_f64()
     );
+    if let Some(size) = convert_size {
+        let start = std::time::Instant::now();
+        let opts = gimcodec::convert::ConvertOptions {
+            size,
+            normal_map: 64,
+            ..Default::default()
+        };
+        let c = gimcodec::convert::convert(&v, &opts, &mut |_, _| {})
+            .with_context(|| format!("converting {}", path.display()))?;
+        outln!(
+            "  conversion at {size}×{size}: {} cut-paths, {}; {:.2} s",
+            c.cut_paths,
+            conversion_quality(&c),
+            start.elapsed().as_secs_f64()
+        );
+    }
     Ok(())
+}
+
+/// A conversion size must be 2^k + 1 from 65 to 2049.
+fn check_size(size: usize) -> Result<()> {
+    if !(65..=2049).contains(&size) || !(size - 1).is_power_of_two() {
+        bail!("size {size}: use 2^k + 1 between 65 and 2049 (e.g. 257)");
+    }
+    Ok(())
+}
+
+/// Stretch, flipped parameter triangles and folded quads of a conversion, as `convert` and `check` print them.
+fn conversion_quality(c: &gimcodec::convert::Conversion) -> String {
+    let n = c.image.n();
+    let folds = gimcodec::metric::folded_quads(n, &c.image.positions());
+    format!(
+        "stretch efficiency {:.3} (L2 {:.3}, L∞ {:.1}, {} flipped triangles), {} folded quads ({:.2} %)",
+        c.stretch.efficiency,
+        c.stretch.l2,
+        c.stretch.linf,
+        c.stretch.flipped,
+        folds,
+        100.0 * folds as f64 / ((n - 1) * (n - 1)) as f64
+    )
 }
 
 pub fn param_method(name: &str) -> Result<gimcodec::convert::ParamMethod> {
@@ -699,12 +746,7 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
             }
         ),
     };
-    if !(65..=2049).contains(&size) || !(size - 1).is_power_of_two() {
-        bail!(
-            "--size {}: use 2^k + 1 between 65 and 2049 (e.g. 257)",
-            size
-        );
-    }
+    check_size(size)?;
     let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
     let (mesh, report) = gimcodec::mesh::clean(&raw);
     let v = gimcodec::mesh::validate(&mesh, o.largest_component)
@@ -725,7 +767,6 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
     let recon = gimcodec::remesh::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
     let dist = gimcodec::metric::surface_distance(&v.mesh, &recon, 200_000, 1);
     let folds = gimcodec::metric::folded_quads(n, &c.image.positions());
-    let fold_share = 100.0 * folds as f64 / ((n - 1) * (n - 1)) as f64;
     let mut metadata = Vec::new();
     let name = path
         .file_name()
@@ -751,19 +792,14 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
         metadata.push((k.to_string(), val));
     }
     eprintln!(
-        "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), stretch efficiency {:.3} (L2 {:.3}, L∞ {:.1}, {} flipped triangles), {} folded quads ({:.2} %), remesh PSNR {:.2} dB, {:.2} s{}",
+        "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
         path.display(),
         v.faces,
         v.genus,
         v.boundary_loops,
         c.cut_paths,
         c.sideband.label_string(),
-        c.stretch.efficiency,
-        c.stretch.l2,
-        c.stretch.linf,
-        c.stretch.flipped,
-        folds,
-        fold_share,
+        conversion_quality(&c),
         dist.psnr(),
         start.elapsed().as_secs_f64(),
         if report.welded + report.degenerate + report.duplicate + report.unreferenced > 0 {
