@@ -635,7 +635,7 @@ fn cmd_generate(surface: &str, n: usize, output: &Path, normal_map: Option<usize
 
 fn cmd_check(path: &Path, largest_component: bool, convert_size: Option<usize>) -> Result<()> {
     if let Some(n) = convert_size {
-        check_size(n)?;
+        check_size("--convert", n)?;
     }
     let start = std::time::Instant::now();
     let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
@@ -689,10 +689,10 @@ fn cmd_check(path: &Path, largest_component: bool, convert_size: Option<usize>) 
     Ok(())
 }
 
-/// A conversion size must be 2^k + 1 from 65 to 2049.
-fn check_size(size: usize) -> Result<()> {
+/// A conversion size (given with `flag`) must be 2^k + 1 from 65 to 2049.
+fn check_size(flag: &str, size: usize) -> Result<()> {
     if !(65..=2049).contains(&size) || !(size - 1).is_power_of_two() {
-        bail!("size {size}: use 2^k + 1 between 65 and 2049 (e.g. 257)");
+        bail!("{flag} {size}: use 2^k + 1 between 65 and 2049 (e.g. 257)");
     }
     Ok(())
 }
@@ -746,7 +746,7 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
             }
         ),
     };
-    check_size(size)?;
+    check_size("--size", size)?;
     let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
     let (mesh, report) = gimcodec::mesh::clean(&raw);
     let v = gimcodec::mesh::validate(&mesh, o.largest_component)
