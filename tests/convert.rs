@@ -259,3 +259,43 @@ fn corpus_meshes_convert_above_the_quality_bar() {
         );
     }
 }
+
+/// `stretch-linf` on the bunny: the map that bounds the worst-direction stretch is kept there, with fewer folded
+/// quads, no flipped parameter triangle and a lossless PSNR at least the stretch map's; on spot it keeps the stretch
+/// map itself.
+#[test]
+fn bounding_the_worst_stretch_removes_folds_where_it_is_kept() {
+    use gimcodec::metric::{folded_quads, surface_distance};
+    let dir = corpus();
+    for (name, kept) in [("stanford-bunny.obj", true), ("spot.obj", false)] {
+        let (mesh, _) = gimcodec::mesh::clean(&gimcodec::mesh::load(&dir.join(name)).unwrap());
+        let v = validate(&mesh, false).unwrap();
+        let run = |param| {
+            let opts = ConvertOptions {
+                param,
+                normal_map: 64,
+                ..Default::default()
+            };
+            let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(c.stretch.flipped, 0, "{name}");
+            let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+            (
+                folded_quads(257, &c.image.positions()),
+                surface_distance(&v.mesh, &m, 200_000, 1).psnr(),
+                c.image,
+            )
+        };
+        let (f0, p0, i0) = run(ParamMethod::Stretch);
+        let (f1, p1, i1) = run(ParamMethod::StretchLinf);
+        eprintln!("{name}: folded quads {f0} → {f1}, lossless PSNR {p0:.2} → {p1:.2} dB");
+        if kept {
+            assert!(f1 * 10 <= f0 * 9, "{name}: {f0} → {f1} folded quads");
+            assert!(p1 >= p0, "{name}: {p0:.2} → {p1:.2} dB");
+        } else {
+            assert_eq!(
+                i0.grid, i1.grid,
+                "{name}: the stretch map should have been kept"
+            );
+        }
+    }
+}

@@ -24,6 +24,12 @@ use topo::Topo;
 pub enum ParamMethod {
     /// Geometric-stretch minimizing (Yoshizawa reweighting of mean-value weights).
     Stretch,
+    /// `Stretch`, then also a map reweighted by each triangle's worst-direction (L∞) stretch, kept when it removes at
+    /// least a tenth of the folded quads (and 0.1 % of all quads). On the corpus at 257²: horse folds 1,333 → 824
+    /// and lossless PSNR 74.7 → 77.2 dB, bunny 1,262 → 1,084 and 77.4 → 77.9 dB, the others keep the stretch map;
+    /// but the bounded map samples less evenly (horse L2 stretch 1.76 → 1.79), so coded files lose up to 0.7 dB at
+    /// 0.05–0.5 bit/sample on the horse, which is why it is not the default.
+    StretchLinf,
     /// The plain Floater mean-value map, the paper's baseline.
     Floater,
 }
@@ -64,7 +70,7 @@ impl Default for ConvertOptions {
 pub struct StageTimes {
     /// Initial cut and the augmentation loop (with its trial parametrizations).
     pub cut: f64,
-    /// The final boundary map and parametrization.
+    /// The final boundary map and parametrization (both reweightings, each sampled to count its folds).
     pub param: f64,
     pub sample: f64,
 }
@@ -114,7 +120,7 @@ fn circle_param(disk: &Disk, iterations: usize) -> Result<(Vec<[f64; 2]>, Stretc
     } else {
         ParamMethod::Floater
     };
-    let s = parametrize(disk, &mut uv, method, iterations)?;
+    let s = parametrize(disk, &mut uv, method, iterations, param::Reweight::L2)?;
     Ok((uv, s))
 }
 
@@ -125,19 +131,21 @@ fn parametrize(
     uv: &mut Vec<[f64; 2]>,
     method: ParamMethod,
     iterations: usize,
+    reweight: param::Reweight,
 ) -> Result<Stretch> {
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
     let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
     solver.solve(&w, uv).map_err(crate::Error::Parameter)?;
     match method {
         ParamMethod::Floater => Ok(param::stretch(&disk.positions, &disk.faces, uv)),
-        ParamMethod::Stretch => param::minimize_stretch(
+        ParamMethod::Stretch | ParamMethod::StretchLinf => param::minimize_stretch(
             &mut solver,
             &disk.positions,
             &disk.faces,
             &mut w,
             uv,
             iterations,
+            reweight,
         )
         .map_err(crate::Error::Parameter),
     }
@@ -248,6 +256,8 @@ fn split_flat(disk: &mut Disk, uv: &mut Vec<[f64; 2]>, normals: &mut Vec<[f64; 3
 struct SquareMap {
     disk: Disk,
     uv: Vec<[f64; 2]>,
+    /// The boundary on the square with the interior unsolved: where another parametrization of the same disk starts.
+    start: Vec<[f64; 2]>,
     normals: Vec<[f64; 3]>,
     boundary: square::SquareBoundary,
     stretch: Stretch,
@@ -281,10 +291,12 @@ fn square_map(
         uv[v as usize] = boundary.uv[q];
     }
     split_flat(&mut disk, &mut uv, &mut normals);
-    let stretch = parametrize(&disk, &mut uv, method, iterations)?;
+    let start = uv.clone();
+    let stretch = parametrize(&disk, &mut uv, method, iterations, param::Reweight::L2)?;
     Ok(SquareMap {
         disk,
         uv,
+        start,
         normals,
         boundary,
         stretch,
@@ -432,7 +444,33 @@ pub fn convert(
     times.cut = t0.elapsed().as_secs_f64();
     progress("parametrize", 0.0);
     let t2 = Instant::now();
-    let map = square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?;
+    let mut map = square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?;
+    let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
+    if opts.param == ParamMethod::StretchLinf {
+        // Reweighting by the worst direction's stretch bounds anisotropy, which removes folded quads where the
+        // mean-stretch map leaves long thin cells over a bend, but on other meshes it adds folds and costs PSNR
+        // (fertility 723 → 2,526 folds): keep it where it removes a meaningful number of folds.
+        let mut uv = map.start.clone();
+        let s = parametrize(
+            &map.disk,
+            &mut uv,
+            ParamMethod::Stretch,
+            opts.stretch_iterations,
+            param::Reweight::Worst,
+        )?;
+        if s.flipped == 0 {
+            let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
+            let (before, after) = (
+                crate::metric::folded_quads(n, &positions),
+                crate::metric::folded_quads(n, &other),
+            );
+            if after + after / 9 < before && before - after >= (n - 1) * (n - 1) / 1000 {
+                map.uv = uv;
+                map.stretch = s;
+                positions = other;
+            }
+        }
+    }
     if map.stretch.flipped > 0 {
         return Err(crate::Error::Parameter(format!(
             "the parametrization has {} flipped triangles",
@@ -442,7 +480,6 @@ pub fn convert(
     times.param = t2.elapsed().as_secs_f64();
     progress("sample", 0.0);
     let t3 = Instant::now();
-    let positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
     let image = GeometryImage::from_positions(n, &positions, 12)?;
     let normal_map = sample::sample_normals(&map.disk, &map.uv, &map.normals, opts.normal_map);
     times.sample = t3.elapsed().as_secs_f64();

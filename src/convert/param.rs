@@ -217,6 +217,15 @@ pub fn mean_value_weights(
 }
 
 /// Reweights toward lower stretch until it stops improving: w_ij ← w_ij / ((σ_i + σ_j)/2)^η, keeping the best map.
+/// Which stretch of the triangles around a vertex reweights its edges in `minimize_stretch`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reweight {
+    /// The L2 stretch (Yoshizawa et al.): the mean over directions.
+    L2,
+    /// The worst direction's stretch (L∞): pushes against anisotropy, where a grid cell spans a fold of the surface.
+    Worst,
+}
+
 pub fn minimize_stretch(
     solver: &mut Solver,
     positions: &[[f64; 3]],
@@ -224,6 +233,7 @@ pub fn minimize_stretch(
     weights: &mut Vec<f64>,
     uv: &mut Vec<[f64; 2]>,
     max_iterations: usize,
+    reweight: Reweight,
 ) -> Result<Stretch, String> {
     let mut best = stretch(positions, faces, uv);
     let mut best_uv = uv.clone();
@@ -232,8 +242,12 @@ pub fn minimize_stretch(
         let nv = positions.len();
         let (mut num, mut den) = (vec![0.0; nv], vec![0.0; nv]);
         for f in faces {
-            let (a3, _, l2sq, _) =
+            let (a3, _, l2sq, linfsq) =
                 triangle_stretch(f.map(|v| positions[v as usize]), f.map(|v| uv[v as usize]));
+            let l2sq = match reweight {
+                Reweight::L2 => l2sq,
+                Reweight::Worst => linfsq,
+            };
             let l2sq = if l2sq.is_finite() { l2sq } else { 1e6 };
             for &v in f {
                 num[v as usize] += a3 * l2sq;

@@ -142,7 +142,7 @@ struct MeshArgs {
     /// that budget (129, 257 or 513).
     #[arg(long, default_value = "257")]
     size: String,
-    /// Interior parametrization: stretch (geometric-stretch minimizing) or floater (the paper's baseline).
+    /// Interior parametrization: stretch (geometric-stretch minimizing), stretch-linf (also tries a map that bounds the worst-direction stretch and keeps it where it removes folded quads) or floater (the paper's baseline).
     #[arg(long, default_value = "stretch")]
     param: String,
     /// Keep the largest connected component instead of failing on several.
@@ -716,7 +716,8 @@ pub fn param_method(name: &str) -> Result<gimcodec::convert::ParamMethod> {
     match name {
         "stretch" => Ok(gimcodec::convert::ParamMethod::Stretch),
         "floater" => Ok(gimcodec::convert::ParamMethod::Floater),
-        _ => bail!("--param {name:?}: use stretch or floater"),
+        "stretch-linf" => Ok(gimcodec::convert::ParamMethod::StretchLinf),
+        _ => bail!("--param {name:?}: use stretch, stretch-linf or floater"),
     }
 }
 

@@ -27,7 +27,7 @@ pub struct RdArgs {
     /// Geometry image sizes.
     #[arg(long, default_value = "257", value_delimiter = ',')]
     sizes: Vec<usize>,
-    /// Parametrizations: stretch, floater.
+    /// Parametrizations: stretch, stretch-linf, floater.
     #[arg(long, default_value = "stretch", value_delimiter = ',')]
     params: Vec<String>,
     /// Coders: context, plain.
