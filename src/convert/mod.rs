@@ -22,13 +22,15 @@ use topo::Topo;
 /// Interior parametrization method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ParamMethod {
-    /// Geometric-stretch minimizing (Yoshizawa reweighting of mean-value weights).
+    /// Geometric-stretch minimizing (Yoshizawa reweighting of mean-value weights by each triangle's L2 stretch),
+    /// then also a map reweighted by the geometric mean of its L2 and L∞ stretch, kept when it removes at least a
+    /// tenth of the folded quads (and 0.1 % of all quads). On the corpus at 257² only the horse takes it: folds
+    /// 1,333 → 1,047, lossless 74.7 → 76.4 dB, L2 stretch 1.757 → 1.747, coded files within ±0.4 dB at 0.05–1
+    /// bit/sample (mean +0.0).
     Stretch,
-    /// `Stretch`, then also a map reweighted by each triangle's worst-direction (L∞) stretch, kept when it removes at
-    /// least a tenth of the folded quads (and 0.1 % of all quads). On the corpus at 257²: horse folds 1,333 → 824
-    /// and lossless PSNR 74.7 → 77.2 dB, bunny 1,262 → 1,084 and 77.4 → 77.9 dB, the others keep the stretch map;
-    /// but the bounded map samples less evenly (horse L2 stretch 1.76 → 1.79), so coded files lose up to 0.7 dB at
-    /// 0.05–0.5 bit/sample on the horse, which is why it is not the default.
+    /// As `Stretch`, with the second map reweighted by the worst-direction (L∞) stretch alone: more folds removed
+    /// where it is kept (horse 1,333 → 824 and 77.2 dB lossless; bunny 1,262 → 1,084 and 77.9 dB), but it samples
+    /// less evenly (horse L2 stretch 1.79), so coded files lose up to 0.7 dB at 0.05–0.5 bit/sample on the horse.
     StretchLinf,
     /// The plain Floater mean-value map, the paper's baseline.
     Floater,
@@ -446,17 +448,23 @@ pub fn convert(
     let t2 = Instant::now();
     let mut map = square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?;
     let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
-    if opts.param == ParamMethod::StretchLinf {
-        // Reweighting by the worst direction's stretch bounds anisotropy, which removes folded quads where the
-        // mean-stretch map leaves long thin cells over a bend, but on other meshes it adds folds and costs PSNR
-        // (fertility 723 → 2,526 folds): keep it where it removes a meaningful number of folds.
+    let bounded = match opts.param {
+        ParamMethod::Stretch => Some(param::Reweight::Mixed),
+        ParamMethod::StretchLinf => Some(param::Reweight::Worst),
+        ParamMethod::Floater => None,
+    };
+    if let Some(reweight) = bounded {
+        // Reweighting that also counts the worst direction's stretch bounds anisotropy, which removes folded quads
+        // where the mean-stretch map leaves long thin cells over a bend; elsewhere it can add folds and cost PSNR
+        // (fertility with the L∞ weights: 723 → 2,526 folds), so it is kept only where it removes a meaningful
+        // number of folds.
         let mut uv = map.start.clone();
         let s = parametrize(
             &map.disk,
             &mut uv,
             ParamMethod::Stretch,
             opts.stretch_iterations,
-            param::Reweight::Worst,
+            reweight,
         )?;
         if s.flipped == 0 {
             let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);

@@ -222,6 +222,8 @@ pub fn mean_value_weights(
 pub enum Reweight {
     /// The L2 stretch (Yoshizawa et al.): the mean over directions.
     L2,
+    /// The geometric mean of the L2 and L∞ stretch: some push against anisotropy at no cost in L2 on the corpus.
+    Mixed,
     /// The worst direction's stretch (L∞): pushes against anisotropy, where a grid cell spans a fold of the surface.
     Worst,
 }
@@ -246,6 +248,7 @@ pub fn minimize_stretch(
                 triangle_stretch(f.map(|v| positions[v as usize]), f.map(|v| uv[v as usize]));
             let l2sq = match reweight {
                 Reweight::L2 => l2sq,
+                Reweight::Mixed => (l2sq * linfsq).sqrt(),
                 Reweight::Worst => linfsq,
             };
             let l2sq = if l2sq.is_finite() { l2sq } else { 1e6 };
