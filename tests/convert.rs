@@ -211,6 +211,27 @@ fn corpus() -> std::path::PathBuf {
     p
 }
 
+fn corpus_mesh(dir: &std::path::Path, name: &str) -> gimcodec::mesh::Validated {
+    let (mesh, _) = gimcodec::mesh::clean(&gimcodec::mesh::load(&dir.join(name)).unwrap());
+    validate(&mesh, false).unwrap()
+}
+
+/// A 257² conversion (64² normal map) that must succeed with no flipped parameter triangle.
+fn convert_at_257(
+    v: &gimcodec::mesh::Validated,
+    name: &str,
+    param: ParamMethod,
+) -> gimcodec::convert::Conversion {
+    let opts = ConvertOptions {
+        param,
+        normal_map: 64,
+        ..Default::default()
+    };
+    let c = convert(v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(c.stretch.flipped, 0, "{name}: flipped parameter triangles");
+    c
+}
+
 /// The quality bar on the real corpus (igea, the largest, is left to `cargo bench --bench convert`):
 /// lossless 257² PSNR ≥ 70 dB on spot, bunny and horse, ≥ 65 dB on rocker-arm, and stretch beats Floater everywhere.
 #[test]
@@ -223,16 +244,9 @@ fn corpus_meshes_convert_above_the_quality_bar() {
         ("stanford-bunny.obj", 70.0),
         ("horse.ply", 70.0),
     ] {
-        let (mesh, _) = gimcodec::mesh::clean(&gimcodec::mesh::load(&dir.join(name)).unwrap());
-        let v = validate(&mesh, false).unwrap();
+        let v = corpus_mesh(&dir, name);
         let run = |param| {
-            let opts = ConvertOptions {
-                param,
-                normal_map: 64,
-                ..Default::default()
-            };
-            let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!(c.stretch.flipped, 0);
+            let c = convert_at_257(&v, name, param);
             assert_levels_keep_topology(name, &c.image, &c.sideband, &v);
             let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
             let t = m.topology();
@@ -268,16 +282,9 @@ fn bounding_the_worst_stretch_removes_folds_where_it_is_kept() {
     use gimcodec::metric::{folded_quads, surface_distance};
     let dir = corpus();
     for (name, kept) in [("stanford-bunny.obj", true), ("spot.obj", false)] {
-        let (mesh, _) = gimcodec::mesh::clean(&gimcodec::mesh::load(&dir.join(name)).unwrap());
-        let v = validate(&mesh, false).unwrap();
+        let v = corpus_mesh(&dir, name);
         let run = |param| {
-            let opts = ConvertOptions {
-                param,
-                normal_map: 64,
-                ..Default::default()
-            };
-            let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!(c.stretch.flipped, 0, "{name}");
+            let c = convert_at_257(&v, name, param);
             let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
             (
                 folded_quads(257, &c.image.positions()),

@@ -122,35 +122,49 @@ fn circle_param(disk: &Disk, iterations: usize) -> Result<(Vec<[f64; 2]>, Stretc
     } else {
         ParamMethod::Floater
     };
-    let s = parametrize(disk, &mut uv, method, iterations, param::Reweight::L2)?;
+    let (s, _) = parametrize(disk, &mut uv, method, iterations, None)?;
     Ok((uv, s))
 }
 
 /// Solves the interior of `uv` (boundary already placed) with mean-value weights, then, for `Stretch`, reweights
-/// toward minimal stretch for up to `iterations` solves.
+/// toward minimal stretch for up to `iterations` solves. With `alternative`, a second stretch map reweighted that way
+/// is also made from the same mean-value solution and factorization pattern, and returned beside the first.
+#[allow(clippy::type_complexity)]
 fn parametrize(
     disk: &Disk,
     uv: &mut Vec<[f64; 2]>,
     method: ParamMethod,
     iterations: usize,
-    reweight: param::Reweight,
-) -> Result<Stretch> {
+    alternative: Option<param::Reweight>,
+) -> Result<(Stretch, Option<(Vec<[f64; 2]>, Stretch)>)> {
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
     let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
     solver.solve(&w, uv).map_err(crate::Error::Parameter)?;
-    match method {
-        ParamMethod::Floater => Ok(param::stretch(&disk.positions, &disk.faces, uv)),
-        ParamMethod::Stretch | ParamMethod::StretchLinf => param::minimize_stretch(
+    if method == ParamMethod::Floater {
+        return Ok((param::stretch(&disk.positions, &disk.faces, uv), None));
+    }
+    let start = alternative.map(|r| (r, w.clone(), uv.clone()));
+    let mut minimize = |w: &mut Vec<f64>, uv: &mut Vec<[f64; 2]>, reweight| {
+        param::minimize_stretch(
             &mut solver,
             &disk.positions,
             &disk.faces,
-            &mut w,
+            w,
             uv,
             iterations,
             reweight,
         )
-        .map_err(crate::Error::Parameter),
-    }
+        .map_err(crate::Error::Parameter)
+    };
+    let main = minimize(&mut w, uv, param::Reweight::L2)?;
+    let other = match start {
+        Some((reweight, mut w, mut uv)) => {
+            let s = minimize(&mut w, &mut uv, reweight)?;
+            Some((uv, s))
+        }
+        None => None,
+    };
+    Ok((main, other))
 }
 
 /// The vertex (original index) of the triangle with the largest L2 stretch under `uv`.
@@ -258,8 +272,8 @@ fn split_flat(disk: &mut Disk, uv: &mut Vec<[f64; 2]>, normals: &mut Vec<[f64; 3
 struct SquareMap {
     disk: Disk,
     uv: Vec<[f64; 2]>,
-    /// The boundary on the square with the interior unsolved: where another parametrization of the same disk starts.
-    start: Vec<[f64; 2]>,
+    /// The map reweighted another way (`square_map`'s `alternative`), if one was asked for.
+    alternative: Option<(Vec<[f64; 2]>, Stretch)>,
     normals: Vec<[f64; 3]>,
     boundary: square::SquareBoundary,
     stretch: Stretch,
@@ -271,6 +285,7 @@ fn square_map(
     opts: &ConvertOptions,
     method: ParamMethod,
     iterations: usize,
+    alternative: Option<param::Reweight>,
 ) -> Result<SquareMap> {
     let mut disk = disk.clone();
     let mut normals: Vec<[f64; 3]> = disk
@@ -293,12 +308,11 @@ fn square_map(
         uv[v as usize] = boundary.uv[q];
     }
     split_flat(&mut disk, &mut uv, &mut normals);
-    let start = uv.clone();
-    let stretch = parametrize(&disk, &mut uv, method, iterations, param::Reweight::L2)?;
+    let (stretch, alternative) = parametrize(&disk, &mut uv, method, iterations, alternative)?;
     Ok(SquareMap {
         disk,
         uv,
-        start,
+        alternative,
         normals,
         boundary,
         stretch,
@@ -326,9 +340,16 @@ fn augmented_cut(
     const TRIAL_ITERATIONS: usize = 8;
     const PATIENCE: usize = 3;
     let (mut uv_c, _) = circle_param(&disk, 0)?;
-    let mut current = square_map(&disk, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS)
-        .map(|m| m.stretch.l2)
-        .unwrap_or(f64::INFINITY);
+    let mut current = square_map(
+        &disk,
+        vn,
+        opts,
+        ParamMethod::Stretch,
+        TRIAL_ITERATIONS,
+        None,
+    )
+    .map(|m| m.stretch.l2)
+    .unwrap_or(f64::INFINITY);
     let mut steps = 0usize;
     let mut best = (current, disk.clone(), 0usize);
     let mut since_best = 0;
@@ -357,9 +378,16 @@ fn augmented_cut(
         let Ok(next) = cut::open(topo, &candidate) else {
             break;
         };
-        let trial = square_map(&next, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS)
-            .map(|m| m.stretch.l2)
-            .unwrap_or(f64::INFINITY);
+        let trial = square_map(
+            &next,
+            vn,
+            opts,
+            ParamMethod::Stretch,
+            TRIAL_ITERATIONS,
+            None,
+        )
+        .map(|m| m.stretch.l2)
+        .unwrap_or(f64::INFINITY);
         // An infinite trial (a map that collapsed numerically, as long protrusions do behind a short cut) is just the
         // worst score: the next path usually opens the protrusion up.
         let (uv_next, _) = circle_param(&next, 0)?;
@@ -446,37 +474,33 @@ pub fn convert(
     times.cut = t0.elapsed().as_secs_f64();
     progress("parametrize", 0.0);
     let t2 = Instant::now();
-    let mut map = square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?;
-    let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
+    // Reweighting that also counts the worst direction's stretch bounds anisotropy, which removes folded quads where
+    // the mean-stretch map leaves long thin cells over a bend; elsewhere it can add folds and cost PSNR (fertility
+    // with the L∞ weights: 723 → 2,526 folds), so it is kept only where it removes a meaningful number of folds.
     let bounded = match opts.param {
         ParamMethod::Stretch => Some(param::Reweight::Mixed),
         ParamMethod::StretchLinf => Some(param::Reweight::Worst),
         ParamMethod::Floater => None,
     };
-    if let Some(reweight) = bounded {
-        // Reweighting that also counts the worst direction's stretch bounds anisotropy, which removes folded quads
-        // where the mean-stretch map leaves long thin cells over a bend; elsewhere it can add folds and cost PSNR
-        // (fertility with the L∞ weights: 723 → 2,526 folds), so it is kept only where it removes a meaningful
-        // number of folds.
-        let mut uv = map.start.clone();
-        let s = parametrize(
-            &map.disk,
-            &mut uv,
-            ParamMethod::Stretch,
-            opts.stretch_iterations,
-            reweight,
-        )?;
-        if s.flipped == 0 {
-            let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
-            let (before, after) = (
-                crate::metric::folded_quads(n, &positions),
-                crate::metric::folded_quads(n, &other),
-            );
-            if after + after / 9 < before && before - after >= (n - 1) * (n - 1) / 1000 {
-                map.uv = uv;
-                map.stretch = s;
-                positions = other;
-            }
+    let mut map = square_map(
+        &disk,
+        &vn,
+        opts,
+        opts.param,
+        opts.stretch_iterations,
+        bounded,
+    )?;
+    let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
+    if let Some((uv, s)) = map.alternative.take().filter(|(_, s)| s.flipped == 0) {
+        let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
+        let (before, after) = (
+            crate::metric::folded_quads(n, &positions),
+            crate::metric::folded_quads(n, &other),
+        );
+        if after + after / 9 < before && before - after >= (n - 1) * (n - 1) / 1000 {
+            map.uv = uv;
+            map.stretch = s;
+            positions = other;
         }
     }
     if map.stretch.flipped > 0 {

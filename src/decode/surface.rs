@@ -125,19 +125,18 @@ impl Surface {
     }
 
     /// Mip level k, giving the surface's own buffers to level 0 instead of copying them.
-    pub fn into_level(self, k: usize) -> Result<Level> {
+    pub fn into_level(mut self, k: usize) -> Result<Level> {
         if k != 0 {
             return self.level(k);
         }
-        let mut s = self;
         let empty = SampleGrid {
             n: 0,
-            bit_depth: s.image.grid.bit_depth,
+            bit_depth: self.image.grid.bit_depth,
             samples: Vec::new(),
         };
-        let grid = std::mem::replace(&mut s.image.grid, empty);
-        let positions = std::mem::take(&mut s.positions);
-        s.finish_level(0, grid, positions)
+        let grid = std::mem::replace(&mut self.image.grid, empty);
+        let positions = std::mem::take(&mut self.positions);
+        self.finish_level(0, grid, positions)
     }
 
     fn finish_level(&self, k: usize, grid: SampleGrid, positions: Vec<[f64; 3]>) -> Result<Level> {
