@@ -8,7 +8,7 @@
 //! would have cost.
 
 use super::bands::Band;
-use super::{dequantize_97, Coefs, StreamParams};
+use super::{Coefs, Dequantizer, StreamParams};
 use crate::wavelet;
 
 /// A frame at one position of a level's approximation: normal, first tangent, second tangent (rows).
@@ -40,6 +40,12 @@ impl Frames {
 }
 
 impl LevelFrames {
+    /// `at`'s frame as stored: normal, tangent, tangent, row by row.
+    #[inline]
+    fn row(&self, x: usize, y: usize) -> &[f32; 9] {
+        &self.rows[y.min(self.m - 1) * self.m + x.min(self.m - 1)]
+    }
+
     /// The frame that a coefficient at band coordinates (x, y) of a band of this level uses: the approximation
     /// position it lies nearest to (clamped for the extra column or row of odd sizes).
     #[inline]
@@ -110,6 +116,39 @@ pub fn unrotate_planes(
     }
 }
 
+/// Component `k` of `unrotate_planes`, into the dequantized channel k alone (`plane`, n-wide): the rotated values
+/// come from all three channels' coefficients, so the caller needs only one plane.
+pub(super) fn unrotate_channel(
+    plane: &mut [f64],
+    k: usize,
+    n: usize,
+    bands: &[Band],
+    frames: &Frames,
+    params: &StreamParams,
+    coefs: &[Coefs; 3],
+) {
+    let deq = Dequantizer::new(params);
+    let w = tangent_weight(params);
+    for band in bands {
+        let Some(Some(lf)) = frames.by_level.get(band.level).filter(|_| band.level > 0) else {
+            continue;
+        };
+        for y in 0..band.h {
+            for x in 0..band.w {
+                let i = (band.y0 + y) * n + band.x0 + x;
+                if !coefs.iter().any(|c| c.is_significant(i)) {
+                    continue;
+                }
+                let r = [deq.at(&coefs[0], i), deq.at(&coefs[1], i), deq.at(&coefs[2], i)];
+                let f = lf.row(x, y);
+                let (a, b, c) = (r[0], r[1] / w, r[2] / w);
+                // `unrotate`'s component k, the same operations in the same order.
+                plane[i] = a * f64::from(f[k]) + b * f64::from(f[3 + k]) + c * f64::from(f[6 + k]);
+            }
+        }
+    }
+}
+
 /// The approximation of level `level` (m×m, m = w_level) from the decoded coefficients of every coarser band.
 fn approximation(
     params: &StreamParams,
@@ -120,20 +159,19 @@ fn approximation(
 ) -> ([Vec<f64>; 3], usize) {
     let n = params.n;
     let m = wavelet::low_size(n, level);
-    let delta = f64::from(params.recon_offset) / 256.0;
-    let mut planes: [Vec<f64>; 3] = Default::default();
-    for (c, plane) in planes.iter_mut().enumerate() {
-        plane.resize(m * m, 0.0);
+    let deq = Dequantizer::new(params);
+    let mut planes: [Vec<f64>; 3] = std::array::from_fn(|c| {
+        let mut plane = Vec::with_capacity(m * m);
         for y in 0..m {
-            for x in 0..m {
-                plane[y * m + x] = dequantize_97(&coefs[c], y * n + x, delta, params.step);
-            }
+            plane.extend((0..m).map(|x| deq.at(&coefs[c], y * n + x)));
         }
-    }
+        plane
+    });
     // Band coordinates of the coarser levels are the same in an m-wide plane, the layout being nested.
     unrotate_planes(&mut planes, m, bands, frames, params);
+    let mut scratch = wavelet::Scratch::for_size(m);
     for plane in planes.iter_mut() {
-        wavelet::inverse_97(plane, m, params.levels - level);
+        wavelet::inverse_97_with(plane, m, params.levels - level, &mut scratch);
     }
     (planes, m)
 }

@@ -206,6 +206,11 @@ impl Coefs {
         }
     }
 
+    #[inline]
+    fn is_significant(&self, i: usize) -> bool {
+        self.flags[i] & SIG != 0
+    }
+
     /// The coefficient at (x, y) of `band` (file index `idx`) has just become significant: its neighbours inside
     /// the band learn it.
     #[inline]
@@ -1040,18 +1045,51 @@ impl StreamDecoder {
     }
 }
 
-/// A 9/7 coefficient as the decoder reconstructs it (§6.5).
+/// Reconstruction values of §6.5 for a 9/7 stream: `(m + δ·2^lsb)·Δ` with the δ·2^lsb term from a table (2^lsb
+/// is exact, so the table gives the same bits as computing it).
+struct Dequantizer {
+    offset: [f64; 33],
+    step: f64,
+}
+
+impl Dequantizer {
+    fn new(params: &StreamParams) -> Self {
+        let delta = f64::from(params.recon_offset) / 256.0;
+        Dequantizer {
+            offset: std::array::from_fn(|k| delta * 2f64.powi(k as i32)),
+            step: params.step,
+        }
+    }
+
+    #[inline]
+    fn at(&self, st: &Coefs, i: usize) -> f64 {
+        let f = st.flags[i];
+        if f & SIG == 0 {
+            return 0.0;
+        }
+        let m = (f64::from(st.mag[i]) + self.offset[usize::from(st.lsb[i])]) * self.step;
+        if f & NEG != 0 {
+            -m
+        } else {
+            m
+        }
+    }
+}
+
+/// `x.round().clamp(0, max) as u16` (round half away from zero) without the libm call that `round` is on the
+/// baseline x86-64 target: below 0 clamps to 0 either way, NaN gives 0 either way, and for 0 ≤ x < 2^16 the
+/// truncation and the fraction are exact.
 #[inline]
-fn dequantize_97(st: &Coefs, i: usize, delta: f64, step: f64) -> f64 {
-    if st.flags[i] & SIG == 0 {
-        return 0.0;
+fn round_sample(x: f64, max: u16) -> u16 {
+    if !(x > 0.0) {
+        return 0;
     }
-    let m = (f64::from(st.mag[i]) + delta * 2f64.powi(i32::from(st.lsb[i]))) * step;
-    if st.flags[i] & NEG != 0 {
-        -m
-    } else {
-        m
+    if x >= f64::from(max) {
+        return max;
     }
+    let t = x as u32;
+    let r = t + u32::from(x - f64::from(t) >= 0.5);
+    r.min(u32::from(max)) as u16
 }
 
 fn reconstruct(
@@ -1086,19 +1124,21 @@ fn reconstruct(
             }
         }
         Filter::Cdf97 => {
-            let mut planes: [Vec<f64>; 3] = Default::default();
-            for (plane, st) in planes.iter_mut().zip(coefs) {
-                *plane = (0..len)
-                    .map(|i| dequantize_97(st, i, delta, params.step))
-                    .collect();
-            }
-            if params.frame_levels > 0 {
-                frames::unrotate_planes(&mut planes, n, bands, frames, params);
-            }
-            for (c, plane) in planes.iter_mut().enumerate() {
-                wavelet::inverse_97(plane, n, params.levels);
-                for (s, &v) in samples.iter_mut().zip(plane.iter()) {
-                    s[c] = (v + centre as f64).round().clamp(0.0, max as f64) as u16;
+            // One channel at a time through one plane: the framed coefficients of channel c are recomputed from
+            // all three channels' values where needed, so that the decoder never holds three f64 planes.
+            let deq = Dequantizer::new(params);
+            let max = max as u16;
+            let mut plane = Vec::with_capacity(len);
+            let mut scratch = wavelet::Scratch::for_size(n);
+            for c in 0..3 {
+                plane.clear();
+                plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
+                if params.frame_levels > 0 {
+                    frames::unrotate_channel(&mut plane, c, n, bands, frames, params, coefs);
+                }
+                wavelet::inverse_97_with(&mut plane, n, params.levels, &mut scratch);
+                for (s, &v) in samples.iter_mut().zip(&plane) {
+                    s[c] = round_sample(v + centre as f64, max);
                 }
             }
         }

@@ -91,16 +91,36 @@ pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
 }
 
 pub fn inverse_97(plane: &mut [f64], n: usize, levels: usize) {
-    let mut tmp = Vec::new();
-    let mut work = Vec::new();
+    inverse_97_with(plane, n, levels, &mut Scratch::default());
+}
+
+/// Working memory of the 9/7 transforms, kept by callers that transform many planes so that it is allocated once.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    rows: Vec<f64>,
+    line: Vec<f64>,
+}
+
+impl Scratch {
+    /// Scratch for planes of side up to n, allocated now (on this thread).
+    pub fn for_size(n: usize) -> Self {
+        Scratch {
+            rows: Vec::with_capacity(n.div_ceil(2) * n),
+            line: Vec::with_capacity(n),
+        }
+    }
+}
+
+/// `inverse_97` with the caller's scratch.
+pub fn inverse_97_with(plane: &mut [f64], n: usize, levels: usize, scratch: &mut Scratch) {
     for l in (0..levels).rev() {
         let w = low_size(n, l);
         if w < 2 {
             continue;
         }
-        cdf97::inverse_97_columns(plane, n, w, &mut tmp);
+        cdf97::inverse_97_columns(plane, n, w, &mut scratch.rows);
         for j in 0..w {
-            inverse_97_1d(&mut plane[j * n..j * n + w], &mut work);
+            inverse_97_1d(&mut plane[j * n..j * n + w], &mut scratch.line);
         }
     }
 }
@@ -142,13 +162,14 @@ fn deinterleave<T: Copy + Default>(x: &mut [T], work: &mut Vec<T>) {
 fn interleave<T: Copy + Default>(x: &mut [T], work: &mut Vec<T>) {
     let w = x.len();
     let ns = w.div_ceil(2);
+    let (s, d) = x.split_at(ns);
     work.clear();
-    work.resize(w, T::default());
-    for i in 0..ns {
-        work[2 * i] = x[i];
+    for (&a, &b) in s.iter().zip(d) {
+        work.push(a);
+        work.push(b);
     }
-    for i in 0..w / 2 {
-        work[2 * i + 1] = x[ns + i];
+    if ns > d.len() {
+        work.push(s[ns - 1]);
     }
     x.copy_from_slice(work);
 }
