@@ -87,7 +87,10 @@ pub fn chunked_decode(data: &[u8]) {
             fed = Err(e);
             break;
         }
-        if k % 7 == (b as usize) % 7 {
+        // Snapshots at pieces 1, 2, 4, 8, … shifted by b: each one reconstructs the whole image, and one per
+        // piece made small pieces of big files cost seconds (280 inputs a second); a logarithmic number still
+        // checks that asking in the middle of a segment changes nothing.
+        if (k + usize::from(b % 4)).is_power_of_two() {
             if let Ok(Some(s)) = d.snapshot() {
                 assert!(s.image.n() >= 2);
             }

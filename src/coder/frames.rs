@@ -139,7 +139,11 @@ pub(super) fn unrotate_channel(
                 if !coefs.iter().any(|c| c.is_significant(i)) {
                     continue;
                 }
-                let r = [deq.at(&coefs[0], i), deq.at(&coefs[1], i), deq.at(&coefs[2], i)];
+                let r = [
+                    deq.at(&coefs[0], i),
+                    deq.at(&coefs[1], i),
+                    deq.at(&coefs[2], i),
+                ];
                 let f = lf.row(x, y);
                 let (a, b, c) = (r[0], r[1] / w, r[2] / w);
                 // `unrotate`'s component k, the same operations in the same order.

@@ -1081,7 +1081,7 @@ impl Dequantizer {
 /// truncation and the fraction are exact.
 #[inline]
 fn round_sample(x: f64, max: u16) -> u16 {
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         return 0;
     }
     if x >= f64::from(max) {

@@ -1,22 +1,20 @@
 //! LeGall 5/3 reversible integer lifting (`spec/gim.md` §6.3).
 
-use super::{deinterleave, interleave};
+use super::{
+    deinterleave, interleave, lift_rows, predict_step, rows_from_mallat, rows_to_mallat,
+    update_step,
+};
 
+/// d_i −= sign·⌊(s_i + s_{i+1})/2⌋, with s past the end mirrored.
+#[inline]
 fn predict(s: &[i32], d: &mut [i32], sign: i32) {
-    let ns = s.len();
-    for (i, di) in d.iter_mut().enumerate() {
-        let right = if i + 1 < ns { s[i + 1] } else { s[ns - 1] };
-        *di -= sign * ((s[i] + right) >> 1);
-    }
+    predict_step(s, d, |x, a, b| *x -= sign * ((a + b) >> 1));
 }
 
+/// s_i += sign·⌊(d_{i−1} + d_i + 2)/4⌋, with d mirrored at both ends.
+#[inline]
 fn update(s: &mut [i32], d: &[i32], sign: i32) {
-    let nd = d.len();
-    for (i, si) in s.iter_mut().enumerate() {
-        let left = if i == 0 { d[0] } else { d[i - 1] };
-        let right = if i < nd { d[i] } else { d[nd - 1] };
-        *si += sign * ((left + right + 2) >> 2);
-    }
+    update_step(s, d, |x, a, b| *x += sign * ((a + b + 2) >> 2));
 }
 
 pub fn forward_53_1d(x: &mut [i32], work: &mut Vec<i32>) {
@@ -41,4 +39,20 @@ pub fn inverse_53_1d(x: &mut [i32], work: &mut Vec<i32>) {
         predict(s, d, -1);
     }
     interleave(x, work);
+}
+
+/// The 1-D forward transform of every column of the w×w region (w ≥ 2), row by row in place, through `tmp`.
+pub fn forward_53_columns(plane: &mut [i32], n: usize, w: usize, tmp: &mut Vec<i32>) {
+    let ns = w.div_ceil(2);
+    rows_to_mallat(plane, n, w, tmp);
+    lift_rows(plane, n, w, ns, true, |x, a, b| *x -= (a + b) >> 1);
+    lift_rows(plane, n, w, ns, false, |x, a, b| *x += (a + b + 2) >> 2);
+}
+
+/// The inverse of `forward_53_columns`.
+pub fn inverse_53_columns(plane: &mut [i32], n: usize, w: usize, tmp: &mut Vec<i32>) {
+    let ns = w.div_ceil(2);
+    lift_rows(plane, n, w, ns, false, |x, a, b| *x -= (a + b + 2) >> 2);
+    lift_rows(plane, n, w, ns, true, |x, a, b| *x += (a + b) >> 1);
+    rows_from_mallat(plane, n, w, tmp);
 }

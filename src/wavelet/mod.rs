@@ -39,42 +39,6 @@ pub fn default_levels(n: usize) -> usize {
     l
 }
 
-/// Applies `f` to every row and every column of the top-left w×w region of an n-wide plane: rows first for the
-/// forward transform, columns first for the inverse (which undoes them in reverse order).
-fn separable<T: Copy + Default>(
-    plane: &mut [T],
-    n: usize,
-    w: usize,
-    scratch: &mut Vec<T>,
-    columns_first: bool,
-    f: &mut impl FnMut(&mut [T]),
-) {
-    scratch.resize(w, T::default());
-    let rows = |plane: &mut [T], f: &mut dyn FnMut(&mut [T])| {
-        for j in 0..w {
-            f(&mut plane[j * n..j * n + w]);
-        }
-    };
-    let columns = |plane: &mut [T], scratch: &mut Vec<T>, f: &mut dyn FnMut(&mut [T])| {
-        for i in 0..w {
-            for j in 0..w {
-                scratch[j] = plane[j * n + i];
-            }
-            f(&mut scratch[..w]);
-            for j in 0..w {
-                plane[j * n + i] = scratch[j];
-            }
-        }
-    };
-    if columns_first {
-        columns(plane, scratch, f);
-        rows(plane, f);
-    } else {
-        rows(plane, f);
-        columns(plane, scratch, f);
-    }
-}
-
 pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
     let mut tmp = Vec::new();
     let mut work = Vec::new();
@@ -126,40 +90,136 @@ pub fn inverse_97_with(plane: &mut [f64], n: usize, levels: usize, scratch: &mut
 }
 
 pub fn forward_53(plane: &mut [i32], n: usize, levels: usize) {
-    let mut scratch = Vec::new();
-    let mut work = Vec::new();
+    let (mut rows, mut line) = (Vec::new(), Vec::new());
     for l in 0..levels {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, false, &mut |x| {
-            forward_53_1d(x, &mut work)
-        });
+        if w < 2 {
+            continue;
+        }
+        for j in 0..w {
+            forward_53_1d(&mut plane[j * n..j * n + w], &mut line);
+        }
+        legall53::forward_53_columns(plane, n, w, &mut rows);
     }
 }
 
 pub fn inverse_53(plane: &mut [i32], n: usize, levels: usize) {
-    let mut scratch = Vec::new();
-    let mut work = Vec::new();
+    let (mut rows, mut line) = (Vec::new(), Vec::new());
     for l in (0..levels).rev() {
         let w = low_size(n, l);
-        separable(plane, n, w, &mut scratch, true, &mut |x| {
-            inverse_53_1d(x, &mut work)
-        });
+        if w < 2 {
+            continue;
+        }
+        legall53::inverse_53_columns(plane, n, w, &mut rows);
+        for j in 0..w {
+            inverse_53_1d(&mut plane[j * n..j * n + w], &mut line);
+        }
+    }
+}
+
+/// One predict step, `op(d_i, s_i, s_{i+1})` for every i, with s past the end mirrored (s_{ns} = s_{ns−1} when the
+/// length is even). The interior is a branch-free zip so that it vectorizes.
+#[inline]
+fn predict_step<T: Copy>(s: &[T], d: &mut [T], op: impl Fn(&mut T, T, T)) {
+    let ns = s.len();
+    let inner = d.len().min(ns - 1);
+    let (body, tail) = d.split_at_mut(inner);
+    for ((di, &a), &b) in body.iter_mut().zip(&s[..inner]).zip(&s[1..]) {
+        op(di, a, b);
+    }
+    if let Some(dl) = tail.first_mut() {
+        op(dl, s[inner], s[ns - 1]);
+    }
+}
+
+/// One update step, `op(s_i, d_{i−1}, d_i)` for every i, with d_{−1} = d_0 and d past the end mirrored
+/// (d_{nd} = d_{nd−1} when the length is odd).
+#[inline]
+fn update_step<T: Copy>(s: &mut [T], d: &[T], op: impl Fn(&mut T, T, T)) {
+    let nd = d.len();
+    op(&mut s[0], d[0], d[0]);
+    for ((si, &a), &b) in s[1..nd].iter_mut().zip(d).zip(&d[1..]) {
+        op(si, a, b);
+    }
+    if s.len() > nd {
+        op(&mut s[nd], d[nd - 1], d[nd - 1]);
+    }
+}
+
+/// A vertical lifting step on the w×w region of an n-wide plane whose rows are in Mallat order (ns low rows, then
+/// nd high rows): a predict step if `predict`, else an update step, applied to whole rows at once (contiguous,
+/// vectorizable), with the same operations on each column as the 1-D step, so the results are identical.
+fn lift_rows<T: Copy>(
+    plane: &mut [T],
+    n: usize,
+    w: usize,
+    ns: usize,
+    predict: bool,
+    op: impl Fn(&mut T, T, T),
+) {
+    let nd = w - ns;
+    let (s, d) = plane.split_at_mut(ns * n);
+    let row = |i: usize| i * n..i * n + w;
+    let lift = |dst: &mut [T], a: &[T], b: &[T]| {
+        for ((x, &l), &r) in dst.iter_mut().zip(a).zip(b) {
+            op(x, l, r);
+        }
+    };
+    if predict {
+        for i in 0..nd {
+            let right = if i + 1 < ns { i + 1 } else { ns - 1 };
+            lift(&mut d[row(i)], &s[row(i)], &s[row(right)]);
+        }
+    } else {
+        for i in 0..ns {
+            let left = if i == 0 { 0 } else { i - 1 };
+            let right = if i < nd { i } else { nd - 1 };
+            lift(&mut s[row(i)], &d[row(left)], &d[row(right)]);
+        }
+    }
+}
+
+/// Permutes the rows of the w×w region into Mallat order (even rows, then odd rows), through `tmp`.
+fn rows_to_mallat<T: Copy>(plane: &mut [T], n: usize, w: usize, tmp: &mut Vec<T>) {
+    let (ns, nd) = (w.div_ceil(2), w / 2);
+    tmp.clear();
+    for i in 0..nd {
+        tmp.extend_from_slice(&plane[(2 * i + 1) * n..(2 * i + 1) * n + w]);
+    }
+    // Even row 2i goes to row i ≤ 2i: ascending, it only lands on rows already moved or kept in `tmp`.
+    for i in 1..ns {
+        plane.copy_within(2 * i * n..2 * i * n + w, i * n);
+    }
+    for i in 0..nd {
+        plane[(ns + i) * n..(ns + i) * n + w].copy_from_slice(&tmp[i * w..i * w + w]);
+    }
+}
+
+/// The inverse of `rows_to_mallat`.
+fn rows_from_mallat<T: Copy>(plane: &mut [T], n: usize, w: usize, tmp: &mut Vec<T>) {
+    let (ns, nd) = (w.div_ceil(2), w / 2);
+    tmp.clear();
+    for r in 0..ns {
+        tmp.extend_from_slice(&plane[r * n..r * n + w]);
+    }
+    // High row i goes to row 2i + 1 ≤ ns + i: ascending, it never lands on a high row not yet moved.
+    for i in 0..nd {
+        plane.copy_within((ns + i) * n..(ns + i) * n + w, (2 * i + 1) * n);
+    }
+    for i in 0..ns {
+        plane[2 * i * n..2 * i * n + w].copy_from_slice(&tmp[i * w..i * w + w]);
     }
 }
 
 /// Splits x into its even and odd samples (even first) through `work`.
-fn deinterleave<T: Copy + Default>(x: &mut [T], work: &mut Vec<T>) {
-    let w = x.len();
-    let ns = w.div_ceil(2);
+fn deinterleave<T: Copy>(x: &mut [T], work: &mut Vec<T>) {
     work.clear();
     work.extend(x.iter().step_by(2));
     work.extend(x.iter().skip(1).step_by(2));
-    x.copy_from_slice(&work[..w]);
-    debug_assert_eq!(work.len(), w);
-    let _ = ns;
+    x.copy_from_slice(work);
 }
 
-fn interleave<T: Copy + Default>(x: &mut [T], work: &mut Vec<T>) {
+fn interleave<T: Copy>(x: &mut [T], work: &mut Vec<T>) {
     let w = x.len();
     let ns = w.div_ceil(2);
     let (s, d) = x.split_at(ns);
