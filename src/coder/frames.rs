@@ -116,40 +116,52 @@ pub fn unrotate_planes(
     }
 }
 
-/// Component `k` of `unrotate_planes`, into the dequantized channel k alone (`plane`, n-wide): the rotated values
-/// come from all three channels' coefficients, so the caller needs only one plane.
-pub(super) fn unrotate_channel(
-    plane: &mut [f64],
-    k: usize,
+/// The positions of framed levels where some channel's coefficient is significant, with their frames: the only
+/// places where unrotating changes anything (an all-zero vector stays zero).
+pub(super) fn significant_framed<'a>(
     n: usize,
     bands: &[Band],
-    frames: &Frames,
-    params: &StreamParams,
+    frames: &'a Frames,
     coefs: &[Coefs; 3],
-) {
-    let deq = Dequantizer::new(params);
-    let w = tangent_weight(params);
+) -> Vec<(usize, &'a [f32; 9])> {
+    let mut out = Vec::new();
     for band in bands {
         let Some(Some(lf)) = frames.by_level.get(band.level).filter(|_| band.level > 0) else {
             continue;
         };
         for y in 0..band.h {
+            let row = (band.y0 + y) * n + band.x0;
             for x in 0..band.w {
-                let i = (band.y0 + y) * n + band.x0 + x;
-                if !coefs.iter().any(|c| c.is_significant(i)) {
-                    continue;
+                if coefs.iter().any(|c| c.is_significant(row + x)) {
+                    out.push((row + x, lf.row(x, y)));
                 }
-                let r = [
-                    deq.at(&coefs[0], i),
-                    deq.at(&coefs[1], i),
-                    deq.at(&coefs[2], i),
-                ];
-                let f = lf.row(x, y);
-                let (a, b, c) = (r[0], r[1] / w, r[2] / w);
-                // `unrotate`'s component k, the same operations in the same order.
-                plane[i] = a * f64::from(f[k]) + b * f64::from(f[3 + k]) + c * f64::from(f[6 + k]);
             }
         }
+    }
+    out
+}
+
+/// Component `k` of `unrotate_planes`, into the dequantized channel k alone (`plane`, n-wide) at the positions of
+/// `significant_framed`: the rotated values come from all three channels' coefficients, so the caller needs only
+/// one plane.
+pub(super) fn unrotate_channel(
+    plane: &mut [f64],
+    k: usize,
+    at: &[(usize, &[f32; 9])],
+    params: &StreamParams,
+    coefs: &[Coefs; 3],
+) {
+    let deq = Dequantizer::new(params);
+    let w = tangent_weight(params);
+    for &(i, f) in at {
+        let r = [
+            deq.at(&coefs[0], i),
+            deq.at(&coefs[1], i),
+            deq.at(&coefs[2], i),
+        ];
+        let (a, b, c) = (r[0], r[1] / w, r[2] / w);
+        // `unrotate`'s component k, the same operations in the same order.
+        plane[i] = a * f64::from(f[k]) + b * f64::from(f[3 + k]) + c * f64::from(f[6 + k]);
     }
 }
 

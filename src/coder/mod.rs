@@ -528,8 +528,10 @@ fn scan<D: Decisions>(
                                 return None;
                             }};
                         }
+                        // Block coordinates kept as counters: a division per position was a tenth of the scan.
+                        let (mut bx_in, mut by_in) = (pos % w, pos / w);
                         while pos < w * h {
-                            let (x, y) = (x0 + pos % w, y0 + pos / w);
+                            let (x, y) = (x0 + bx_in, y0 + by_in);
                             let idx = (band.y0 + y) * n + band.x0 + x;
                             let pidx = parent_band.map(|pb| {
                                 (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
@@ -602,6 +604,10 @@ fn scan<D: Decisions>(
                             }
                             c0 = 0;
                             pos += 1;
+                            bx_in += 1;
+                            if bx_in == w {
+                                (bx_in, by_in) = (0, by_in + 1);
+                            }
                         }
                     }
                     (state.pos, state.c, state.sign_pending) = (0, 0, false);
@@ -1130,12 +1136,15 @@ fn reconstruct(
             let max = max as u16;
             let mut plane = Vec::with_capacity(len);
             let mut scratch = wavelet::Scratch::for_size(n);
+            let framed = if params.frame_levels > 0 {
+                frames::significant_framed(n, bands, frames, coefs)
+            } else {
+                Vec::new()
+            };
             for c in 0..3 {
                 plane.clear();
                 plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
-                if params.frame_levels > 0 {
-                    frames::unrotate_channel(&mut plane, c, n, bands, frames, params, coefs);
-                }
+                frames::unrotate_channel(&mut plane, c, &framed, params, coefs);
                 wavelet::inverse_97_with(&mut plane, n, params.levels, &mut scratch);
                 for (s, &v) in samples.iter_mut().zip(&plane) {
                     s[c] = round_sample(v + centre as f64, max);

@@ -36,10 +36,10 @@ impl Default for Limits {
 
 /// Bytes the decoder allocates per sample of an n×n stream: coefficient state (flags, magnitude, last plane,
 /// neighbour counts and signs) of three channels, one f64 transform plane (the channels are reconstructed one
-/// after the other) and its half-size scratch, the output samples and world positions, and local frames (§6.8:
-/// nine f32 and three f64 approximation values per position of the finest level's ¼-size approximation, 15 bytes
-/// per sample).
-const DECODE_BYTES_PER_SAMPLE: u64 = 3 * (1 + 4 + 1 + 2) + 8 + 4 + 6 + 24 + 15;
+/// after the other) and its half-size scratch, the list of framed positions to unrotate (16 bytes each, at most one
+/// per sample), the output samples and world positions, and local frames (§6.8: nine f32 and three f64
+/// approximation values per position of the finest level's ¼-size approximation, 15 bytes per sample).
+const DECODE_BYTES_PER_SAMPLE: u64 = 3 * (1 + 4 + 1 + 2) + 8 + 4 + 16 + 6 + 24 + 15;
 
 impl Limits {
     pub fn check(&self, n: usize, what: &str) -> Result<()> {
