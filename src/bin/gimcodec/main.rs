@@ -19,6 +19,7 @@ use gimcodec::codec::{
     decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Encoder, Rate,
 };
 use gimcodec::coder::CoderOptions;
+use gimcodec::container::Limits;
 use gimcodec::decode::gltf::Gltf;
 use gimcodec::decode::Surface as DecodedSurface;
 use gimcodec::image::GeometryImage;
@@ -248,6 +249,13 @@ struct DecodeArgs {
     /// Also check the decoded mesh's topology (edges, boundary loops, Euler characteristic, genus) and print it.
     #[arg(long)]
     topology: bool,
+    /// Refuse files whose decode would need more than this many MiB (geometry, normal map, mesh and export
+    /// together, counted from the header before anything is allocated). A 1025² file needs about 200.
+    #[arg(long, default_value_t = Limits::default().max_alloc >> 20)]
+    max_memory: u64,
+    /// Refuse geometry images or normal maps larger than N×N.
+    #[arg(long, default_value_t = Limits::default().max_n)]
+    max_n: usize,
 }
 
 fn main() {
@@ -501,7 +509,10 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
         &DecodeOptions {
             strict: a.strict,
             normal_map: wants_normal_map,
-            ..Default::default()
+            limits: Limits {
+                max_n: a.max_n,
+                max_alloc: a.max_memory.saturating_mul(1 << 20),
+            },
         },
     )
     .with_context(|| format!("decoding {}", a.input.display()))?;

@@ -1,0 +1,129 @@
+//! `Limits::max_alloc` is a promise about the whole decode: a file decoded to a mesh and written out never needs
+//! more than what the limits count from its header, and a small file claiming a huge grid is refused before
+//! anything is allocated for it. A global allocator tracks this thread's peak heap.
+
+use gimcodec::analytic::Surface as Analytic;
+use gimcodec::codec::Rate;
+use gimcodec::container::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
+use gimcodec::image::{Frame, GeometryImage};
+use gimcodec::{
+    decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Error, SampleGrid, Surface,
+};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+mod common;
+
+struct Tracking;
+
+thread_local! {
+    static LIVE: Cell<usize> = const { Cell::new(0) };
+    static PEAK: Cell<usize> = const { Cell::new(0) };
+}
+
+fn grew(bytes: usize) {
+    let live = LIVE.with(|l| {
+        l.set(l.get() + bytes);
+        l.get()
+    });
+    PEAK.with(|p| p.set(p.get().max(live)));
+}
+
+fn shrank(bytes: usize) {
+    LIVE.with(|l| l.set(l.get().saturating_sub(bytes)));
+}
+
+unsafe impl GlobalAlloc for Tracking {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        grew(layout.size());
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        grew(layout.size());
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        shrank(layout.size());
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        grew(new_size);
+        shrank(layout.size());
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Tracking = Tracking;
+
+/// Peak heap growth of this thread while `f` runs, above what was live before.
+fn peak_during<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let before = LIVE.with(Cell::get);
+    PEAK.with(|p| p.set(before));
+    let r = f();
+    (r, PEAK.with(Cell::get) - before)
+}
+
+#[test]
+fn decoding_to_a_mesh_needs_no_more_than_the_limits_count() {
+    for (n, rate) in [(129, Rate::Bpp(4.0)), (257, Rate::Bpp(1.0))] {
+        let file = common::coded(Analytic::Torus, n, rate);
+        let (ply, peak) = peak_during(|| {
+            let d = decode(&file, &DecodeOptions::default()).unwrap();
+            let m = d.normal_map.as_ref().map_or(0, |g| g.n);
+            let mesh = Surface::from(d).into_level(0).unwrap().into_mesh();
+            let mut ply = Vec::new();
+            gimcodec::mesh_io::write_ply(&mesh, &mut ply).unwrap();
+            (ply.len(), m)
+        });
+        let (ply_bytes, m) = ply;
+        assert!(ply_bytes > 0);
+        let counted =
+            (n * n) as u64 * GEOMETRY_BYTES_PER_SAMPLE + (m * m) as u64 * NORMAL_BYTES_PER_SAMPLE;
+        assert!(
+            peak as u64 <= counted,
+            "{n}²: the decode peaked at {peak} bytes, the limits count {counted}"
+        );
+    }
+}
+
+#[test]
+fn a_small_file_claiming_a_huge_grid_is_refused_before_it_allocates() {
+    let n = 2049;
+    let image = GeometryImage {
+        grid: SampleGrid::new(n, 12, vec![[2048; 3]; n * n]).unwrap(),
+        frame: Frame {
+            origin: [0.0; 3],
+            scale: 1.0,
+        },
+    };
+    let file = encode(
+        &EncodeInput::new(&image),
+        &EncodeOptions::at(Rate::Bytes(600)),
+    )
+    .unwrap();
+    drop(image);
+    assert!(file.len() <= 600);
+    let (r, peak) = peak_during(|| decode(&file, &DecodeOptions::default()));
+    match r {
+        Err(Error::LimitsExceeded(msg)) => assert!(msg.contains("2049"), "{msg}"),
+        other => panic!(
+            "a 2049² file decoded under the default limits: {:?}",
+            other.map(|_| ())
+        ),
+    }
+    assert!(peak < 1 << 20, "refusing it allocated {peak} bytes");
+    // Raised limits let the same file through.
+    let limits = Limits {
+        max_alloc: 1 << 30,
+        ..Limits::default()
+    };
+    assert!(decode(
+        &file,
+        &DecodeOptions {
+            limits,
+            ..Default::default()
+        }
+    )
+    .is_ok());
+}
