@@ -598,3 +598,33 @@ fn damaged_meshes_fail_cleanly() {
         }
     }
 }
+
+#[test]
+fn decode_limits_refuse_big_grids_in_one_line() {
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance/torus-33-normals.gim");
+    let out = tmp("limits.ply");
+    // A 33² file needs about 200 KB: one MiB passes, a 17-sample grid limit does not.
+    ok(&gim(&[
+        "decode",
+        s(&file),
+        "-o",
+        s(&out),
+        "--max-memory",
+        "1",
+    ]));
+    assert!(out.exists());
+    std::fs::remove_file(&out).unwrap();
+    let e = fails_cleanly(&gim(&["decode", s(&file), "-o", s(&out), "--max-n", "17"]));
+    assert!(e.contains("over the limit of 17"), "{e}");
+    let e = fails_cleanly(&gim(&[
+        "decode",
+        s(&file),
+        "-o",
+        s(&out),
+        "--max-memory",
+        "0",
+    ]));
+    assert!(e.contains("max_alloc"), "{e}");
+    assert!(!out.exists(), "a refused decode left {}", out.display());
+}
