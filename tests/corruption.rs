@@ -6,48 +6,14 @@
 use gimcodec::codec::{decode, DecodeOptions, Decoded};
 use gimcodec::container::Limits;
 use gimcodec::decode::Decoder;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-struct Tracking;
-
-thread_local! {
-    static LIVE: Cell<usize> = const { Cell::new(0) };
-    static PEAK: Cell<usize> = const { Cell::new(0) };
-}
-
-fn grow(by: usize) {
-    LIVE.with(|l| {
-        let v = l.get() + by;
-        l.set(v);
-        PEAK.with(|p| p.set(p.get().max(v)));
-    });
-}
-
-fn shrink(by: usize) {
-    LIVE.with(|l| l.set(l.get().saturating_sub(by)));
-}
-
-unsafe impl GlobalAlloc for Tracking {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        grow(layout.size());
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        shrink(layout.size());
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        grow(new_size);
-        shrink(layout.size());
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
+use common::peak::{self, peak_during};
 
 #[global_allocator]
-static GLOBAL: Tracking = Tracking;
+static GLOBAL: peak::Tracking = peak::Tracking;
 
 fn files() -> Vec<(String, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance");
@@ -93,12 +59,9 @@ impl Tally {
     /// Decodes `bytes` under a panic guard, measuring time and this thread's peak live heap.
     fn decode(&mut self, what: &str, bytes: &[u8]) -> Option<gimcodec::Result<Decoded>> {
         self.tried += 1;
-        let base = LIVE.with(Cell::get);
-        PEAK.with(|p| p.set(base));
         let start = Instant::now();
-        let r = std::panic::catch_unwind(|| decode(bytes, &opts()));
+        let (r, peak) = peak_during(|| std::panic::catch_unwind(|| decode(bytes, &opts())));
         self.slowest = self.slowest.max(start.elapsed());
-        let peak = PEAK.with(Cell::get) - base;
         self.peak = self.peak.max(peak);
         assert!(
             peak as u64 <= MAX_ALLOC + 16 * bytes.len() as u64,
@@ -232,18 +195,17 @@ fn headers_claiming_enormous_sizes_are_refused_before_allocating() {
     .unwrap();
     let mut t = Tally::default();
     for limits in [Limits::default(), opts().limits] {
-        let base = LIVE.with(Cell::get);
-        PEAK.with(|p| p.set(base));
-        let e = decode(
-            &bytes,
-            &DecodeOptions {
-                limits,
-                ..Default::default()
-            },
-        )
-        .unwrap_err();
+        let (r, peak) = peak_during(|| {
+            decode(
+                &bytes,
+                &DecodeOptions {
+                    limits,
+                    ..Default::default()
+                },
+            )
+        });
+        let e = r.unwrap_err();
         assert!(matches!(e, gimcodec::Error::LimitsExceeded(_)), "{e}");
-        let peak = PEAK.with(Cell::get) - base;
         assert!(peak < 1 << 20, "{peak} bytes allocated before refusing");
         t.tried += 1;
         t.errors += 1;

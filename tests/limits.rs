@@ -9,60 +9,12 @@ use gimcodec::image::{Frame, GeometryImage};
 use gimcodec::{
     decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Error, SampleGrid, Surface,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 mod common;
-
-struct Tracking;
-
-thread_local! {
-    static LIVE: Cell<usize> = const { Cell::new(0) };
-    static PEAK: Cell<usize> = const { Cell::new(0) };
-}
-
-fn grew(bytes: usize) {
-    let live = LIVE.with(|l| {
-        l.set(l.get() + bytes);
-        l.get()
-    });
-    PEAK.with(|p| p.set(p.get().max(live)));
-}
-
-fn shrank(bytes: usize) {
-    LIVE.with(|l| l.set(l.get().saturating_sub(bytes)));
-}
-
-unsafe impl GlobalAlloc for Tracking {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        grew(layout.size());
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        grew(layout.size());
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        shrank(layout.size());
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        grew(new_size);
-        shrank(layout.size());
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use common::peak::{self, peak_during};
 
 #[global_allocator]
-static GLOBAL: Tracking = Tracking;
-
-/// Peak heap growth of this thread while `f` runs, above what was live before.
-fn peak_during<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let before = LIVE.with(Cell::get);
-    PEAK.with(|p| p.set(before));
-    let r = f();
-    (r, PEAK.with(Cell::get) - before)
-}
+static GLOBAL: peak::Tracking = peak::Tracking;
 
 #[test]
 fn decoding_to_a_mesh_needs_no_more_than_the_limits_count() {

@@ -1,6 +1,8 @@
 //! Shared by several test binaries: an analytic surface coded at a rate, and its decoded surface.
 #![allow(dead_code)] // each test binary uses part of it
 
+pub mod peak;
+
 use gimcodec::analytic::Surface as Analytic;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate, Surface};
 
