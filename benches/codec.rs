@@ -3,16 +3,16 @@
 //! time, as a streaming client does.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use gimcodec::analytic::Surface;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
-use gimcodec::decode::{Decoder, MeshBuffers, Surface as DecodedSurface};
+use gimcodec::analytic::Shape;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::{Decoder, MeshBuffers, Surface};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("codec");
     g.sample_size(10);
     for n in [257usize, 513, 1025] {
-        let (image, sideband) = Surface::Sphere.geometry_image(n).unwrap();
+        let (image, sideband) = Shape::Sphere.geometry_image(n).unwrap();
         let input = EncodeInput {
             sideband: Some(&sideband),
             ..EncodeInput::new(&image)
@@ -58,7 +58,7 @@ fn pipeline(c: &mut Criterion) {
     let mut g = c.benchmark_group("pipeline");
     g.sample_size(20);
     let n = 257;
-    let (image, sideband) = Surface::Sphere.geometry_image(n).unwrap();
+    let (image, sideband) = Shape::Sphere.geometry_image(n).unwrap();
     let input = EncodeInput {
         sideband: Some(&sideband),
         ..EncodeInput::new(&image)
@@ -69,10 +69,7 @@ fn pipeline(c: &mut Criterion) {
         g.bench_function(format!("sphere257.decode_fuse_level0.{bps}bps"), |b| {
             b.iter(|| {
                 let d = decode(&file, &DecodeOptions::default()).unwrap();
-                DecodedSurface::from(d)
-                    .into_level(0)
-                    .unwrap()
-                    .fill(&mut buffers);
+                Surface::from(d).into_level(0).unwrap().fill(&mut buffers);
                 black_box(buffers.indices.len())
             })
         });

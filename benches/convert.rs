@@ -63,8 +63,11 @@ fn main() {
             )
             .expect("converts");
             let total = t0.elapsed().as_secs_f64();
-            let m =
-                gimcodec::remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+            let m = gimcodec::reconstruct::remesh(
+                257,
+                &c.image.positions(),
+                Some(&c.sideband.fuse_map()),
+            );
             let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 1_000_000, 1).psnr();
             let folds = gimcodec::metric::folded_quads(257, &c.image.positions());
             println!(

@@ -5,9 +5,9 @@
 //!
 //! `cargo bench --bench hostile`
 
-use gimcodec::coder::{Filter, Segment, StreamParams};
 use gimcodec::container::{write_file, FileParts, GeometryHeader};
 use gimcodec::image::Frame;
+use gimcodec::stream::{Filter, Segment, StreamParams};
 use gimcodec::{decode, DecodeOptions};
 use std::time::Instant;
 

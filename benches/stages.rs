@@ -23,7 +23,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(convert(&v, &ConvertOptions::default(), &mut |_, _| {}).unwrap()))
     });
     let conv = convert(&v, &ConvertOptions::default(), &mut |_, _| {}).unwrap();
-    let recon = gimcodec::remesh::remesh(
+    let recon = gimcodec::reconstruct::remesh(
         257,
         &conv.image.positions(),
         Some(&conv.sideband.fuse_map()),

@@ -7,12 +7,12 @@
 //! binary whose whole-process decode is timed). Prints one table per mesh: PSNR at 0.05…2 bits per sample, the bytes
 //! gimcodec needs to reach Draco's qp8/qp10 PSNR, and whole-process decode times as ratios.
 
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
-use gimcodec::decode::Surface;
 use gimcodec::image::GeometryImage;
 use gimcodec::metric::surface_distance;
-use gimcodec::remesh::{remesh, Mesh};
+use gimcodec::reconstruct::remesh;
+use gimcodec::Mesh;
 use gimcodec::Sideband;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -67,8 +67,8 @@ fn gim_at(ctx: &Ctx, image: &GeometryImage, sb: &Sideband, budget: usize) -> Res
     };
     let bytes = encode(&input, &EncodeOptions::at(Rate::Bytes(budget)))?;
     let d = decode(&bytes, &DecodeOptions::default())?;
-    let fused = Surface::with_options(&d, true).level(0)?.mesh();
-    let unfused = Surface::with_options(&d, false).level(0)?.mesh();
+    let fused = d.surface(true).level(0)?.mesh();
+    let unfused = d.surface(false).level(0)?.mesh();
     let file = ctx.dir.join(format!("g{budget}.gim"));
     std::fs::write(&file, &bytes)?;
     Ok(Gim {
@@ -140,7 +140,7 @@ fn draco_at(ctx: &Ctx, qp: u32) -> Res<(usize, f64, PathBuf)> {
     let ply = ctx.dir.join("orig.obj");
     if !ply.exists() {
         let mut f = std::fs::File::create(&ply)?;
-        gimcodec::mesh_io::write_obj(&ctx.original, &mut f)?;
+        gimcodec::export::write_obj(&ctx.original, &mut f)?;
     }
     let drc = ctx.dir.join(format!("d{qp}.drc"));
     run(Command::new("draco_encoder")

@@ -6,10 +6,9 @@
 //! configuration and rate, and each configuration's mean difference from the default. `--default-only` runs just
 //! the default, to compare two builds of the coder.
 
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::coder::CoderOptions;
-use gimcodec::decode::Surface;
 use gimcodec::metric::surface_distance;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 const RATES_BPS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
 
@@ -78,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 let bytes = encode(&input, &opts)?;
                 let d = decode(&bytes, &DecodeOptions::default())?;
-                let m = Surface::with_options(&d, true).level(0)?.mesh();
+                let m = d.surface(true).level(0)?.mesh();
                 let db = surface_distance(&original, &m, samples, 3).psnr();
                 if k == 0 {
                     base.push(db);

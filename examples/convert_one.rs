@@ -37,8 +37,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t.elapsed().as_secs_f64()
     );
     let pos = c.image.positions();
-    let fused = gimcodec::fuse::fuse(n, &pos, &c.sideband, false);
-    let m = gimcodec::remesh::remesh(n, &fused, Some(&c.sideband.fuse_map()));
+    let fused = gimcodec::reconstruct::fuse(n, &pos, &c.sideband, false);
+    let m = gimcodec::reconstruct::remesh(n, &fused, Some(&c.sideband.fuse_map()));
     println!(
         "decoded topology: {:?}, genus {:?}",
         m.topology(),
@@ -46,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     if let Some(out) = args.get(4) {
         let mut f = std::fs::File::create(out)?;
-        gimcodec::mesh_io::write_ply(&m, &mut f)?;
+        gimcodec::export::write_ply(&m, &mut f)?;
     }
     Ok(())
 }

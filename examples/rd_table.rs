@@ -1,10 +1,10 @@
 //! Rate-distortion table of the analytic surfaces: file bytes against image-domain PSNR, contexts on and off.
 //! `cargo run --release --example rd_table [n]`
 
-use gimcodec::analytic::Surface;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::analytic::Shape;
 use gimcodec::coder::CoderOptions;
 use gimcodec::image::image_psnr;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 fn main() -> gimcodec::Result<()> {
     let n: usize = std::env::args()
@@ -15,7 +15,7 @@ fn main() -> gimcodec::Result<()> {
         "{:<7} {:>6} {:>8} {:>14} {:>14} {:>8}",
         "surface", "n", "bytes", "PSNR contexts", "PSNR plain", "gain"
     );
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         let (image, sideband) = s.geometry_image(n)?;
         let input = EncodeInput {
             sideband: Some(&sideband),
@@ -65,7 +65,7 @@ fn main() -> gimcodec::Result<()> {
         );
     }
     // How close `--bytes` lands to its budget, over a sweep of budgets on the sphere.
-    let (image, sideband) = Surface::Sphere.geometry_image(n)?;
+    let (image, sideband) = Shape::Sphere.geometry_image(n)?;
     let input = EncodeInput {
         sideband: Some(&sideband),
         ..EncodeInput::new(&image)

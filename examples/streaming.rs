@@ -6,22 +6,23 @@
 //! `cargo run --release --example streaming [FILE.gim] [PIECE_BYTES]` — without a file it streams a 257² octahedral sphere
 //! coded at 12 KB in 512-byte segments. The engine's vertex and index buffers are allocated once and refilled.
 
-use gimcodec::analytic::Surface as Analytic;
-use gimcodec::codec::{EncodeInput, EncodeOptions, Encoder, Rate};
-use gimcodec::decode::{Decoder, MeshBuffers, Status, Surface};
+use gimcodec::analytic::Shape;
 use gimcodec::metric::surface_distance;
-use gimcodec::remesh::{remesh, Mesh};
+use gimcodec::reconstruct::remesh;
+use gimcodec::Mesh;
+use gimcodec::{Decoder, MeshBuffers, Status, Surface};
+use gimcodec::{EncodeInput, EncodeOptions, Encoder, Rate};
 
 fn main() -> gimcodec::Result<()> {
     let mut args = std::env::args().skip(1);
     let (file, reference, against): (Vec<u8>, Mesh, &str) = match args.next() {
         Some(path) => {
             let file = std::fs::read(&path)?;
-            let whole = Surface::new(&Decoder::from_bytes(&file, Default::default())?.decode()?);
+            let whole = Surface::from(Decoder::from_bytes(&file, Default::default())?.decode()?);
             (file, whole.level(0)?.mesh(), "the complete decode")
         }
         None => {
-            let (image, sideband) = Analytic::Sphere.geometry_image(257)?;
+            let (image, sideband) = Shape::Sphere.geometry_image(257)?;
             let mut opts = EncodeOptions::at(Rate::Bytes(12_000));
             opts.coder.segment_bytes = 512;
             let input = EncodeInput {

@@ -3,14 +3,12 @@
 //! A check returns normally or panics; any panic is a finding.
 #![allow(dead_code)] // each fuzz target uses one check
 
-use gimcodec::codec::{
-    decode as decode_file, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate,
-};
-use gimcodec::container::{parse as parse_file, Limits};
-use gimcodec::decode::{Decoder, Surface};
+use gimcodec::container::parse as parse_file;
 use gimcodec::image::{Frame, GeometryImage, SampleGrid};
 use gimcodec::mesh::{clean, read_mesh, validate, MeshFormat};
 use gimcodec::Sideband;
+use gimcodec::{decode as decode_file, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::{Decoder, Limits};
 
 /// Small limits keep every input fast (decode time grows with n²) and refuse huge allocations.
 fn opts(strict: bool) -> DecodeOptions {
@@ -48,7 +46,7 @@ pub fn decode(data: &[u8]) {
     if d.image.n() > 65 {
         return;
     }
-    let surface = Surface::new(&d);
+    let surface = d.surface(true);
     let levels = surface.level_count();
     for k in 0..levels {
         let level = surface.level(k).expect("level below level_count");

@@ -8,7 +8,7 @@ use crate::sideband::Sideband;
 use std::f64::consts::PI;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Surface {
+pub enum Shape {
     /// Genus 1, closed: R = 1, r = 0.4; opposite sides of the square identified (`a b ā b̄`).
     Torus,
     /// Genus 0, closed: an ellipsoid (1, 0.8, 0.6) through the octahedral flattening (`a ā b b̄ c c̄ d d̄`).
@@ -17,55 +17,55 @@ pub enum Surface {
     Tube,
 }
 
-impl Surface {
-    pub const ALL: [Surface; 3] = [Surface::Torus, Surface::Sphere, Surface::Tube];
+impl Shape {
+    pub const ALL: [Shape; 3] = [Shape::Torus, Shape::Sphere, Shape::Tube];
 
     pub fn name(self) -> &'static str {
         match self {
-            Surface::Torus => "torus",
-            Surface::Sphere => "sphere",
-            Surface::Tube => "tube",
+            Shape::Torus => "torus",
+            Shape::Sphere => "sphere",
+            Shape::Tube => "tube",
         }
     }
 
-    pub fn from_name(s: &str) -> Option<Surface> {
-        Surface::ALL.into_iter().find(|x| x.name() == s)
+    pub fn from_name(s: &str) -> Option<Shape> {
+        Shape::ALL.into_iter().find(|x| x.name() == s)
     }
 
     /// Genus and number of boundary loops of the surface.
     pub fn topology(self) -> (u32, u32) {
         match self {
-            Surface::Torus => (1, 0),
-            Surface::Sphere => (0, 0),
-            Surface::Tube => (0, 2),
+            Shape::Torus => (1, 0),
+            Shape::Sphere => (0, 0),
+            Shape::Tube => (0, 2),
         }
     }
 
     pub fn sideband(self, n: usize) -> Result<Sideband> {
         match self {
-            Surface::Torus => Sideband::torus(n),
-            Surface::Sphere => Sideband::octahedral(n),
-            Surface::Tube => Sideband::tube(n),
+            Shape::Torus => Sideband::torus(n),
+            Shape::Sphere => Sideband::octahedral(n),
+            Shape::Tube => Sideband::tube(n),
         }
     }
 
     /// Position and unit normal at parameter (s, t) ∈ [0, 1]².
     pub fn eval(self, s: f64, t: f64) -> ([f64; 3], [f64; 3]) {
         match self {
-            Surface::Torus => {
+            Shape::Torus => {
                 let (u, v) = (2.0 * PI * s, 2.0 * PI * t);
                 let (r0, r1) = (1.0, 0.4);
                 let ring = r0 + r1 * v.cos();
                 let p = [ring * u.cos(), ring * u.sin(), r1 * v.sin()];
                 (p, [v.cos() * u.cos(), v.cos() * u.sin(), v.sin()])
             }
-            Surface::Sphere => {
+            Shape::Sphere => {
                 let d = octahedral_direction(2.0 * s - 1.0, 2.0 * t - 1.0);
                 let axes = [1.0, 0.8, 0.6];
                 let p = [0, 1, 2].map(|a| axes[a] * d[a]);
                 (p, normalize([0, 1, 2].map(|a| d[a] / axes[a])))
             }
-            Surface::Tube => {
+            Shape::Tube => {
                 let u = 2.0 * PI * s;
                 let z = 2.0 * t;
                 let r = 0.5 + 0.15 * (PI * z).sin();

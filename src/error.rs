@@ -10,8 +10,9 @@ use std::fmt;
 pub enum FormatError {
     /// The first bytes are not the `.gim` signature.
     Signature,
-    /// A `.gim` file of another format version (version 1 was written by gimcodec 0.1).
-    Version(u8),
+    /// A `.gim` file of another format version (version 1 was written by gimcodec 0.1) than the one this decoder
+    /// reads.
+    Version { found: u8, supported: u8 },
     /// The file ends before something that must be complete.
     Truncated { what: &'static str },
     /// A chunk's stored CRC-32 does not match its contents.
@@ -36,16 +37,17 @@ impl fmt::Display for FormatError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             FormatError::Signature => write!(f, "not a .gim file (bad signature)"),
-            FormatError::Version(1) => write!(
+            FormatError::Version {
+                found: 1,
+                supported,
+            } => write!(
                 f,
-                "a .gim file of format version 1 (gimcodec 0.1); this decoder reads version {}: decode it with \
-                 gimcodec 0.1 (to .exr, which keeps the sideband) and encode that again",
-                crate::container::header::FORMAT_VERSION
+                "a .gim file of format version 1 (gimcodec 0.1); this decoder reads version {supported}: decode \
+                 it with gimcodec 0.1 (to .exr, which keeps the sideband) and encode that again",
             ),
-            FormatError::Version(v) => write!(
+            FormatError::Version { found, supported } => write!(
                 f,
-                "a .gim file of format version {v}; this decoder reads version {}",
-                crate::container::header::FORMAT_VERSION
+                "a .gim file of format version {found}; this decoder reads version {supported}",
             ),
             FormatError::Truncated { what } => {
                 write!(f, "file is truncated: it ends inside {what}")
@@ -89,8 +91,7 @@ pub enum Error {
     /// The input is valid but larger than the configured limits allow.
     LimitsExceeded(String),
     /// An input mesh is malformed or not a connected orientable 2-manifold.
-    #[cfg(feature = "convert")]
-    Mesh(crate::mesh::MeshError),
+    Mesh(MeshError),
 }
 
 /// A copy, for callers that keep an error (a sticky decoder): an I/O error is copied as its kind and message.
@@ -101,7 +102,6 @@ impl Clone for Error {
             Error::Format(e) => Error::Format(e.clone()),
             Error::Parameter(s) => Error::Parameter(s.clone()),
             Error::LimitsExceeded(s) => Error::LimitsExceeded(s.clone()),
-            #[cfg(feature = "convert")]
             Error::Mesh(e) => Error::Mesh(e.clone()),
         }
     }
@@ -114,7 +114,6 @@ impl fmt::Display for Error {
             Error::Format(e) => e.fmt(f),
             Error::Parameter(s) => write!(f, "invalid parameter: {s}"),
             Error::LimitsExceeded(s) => write!(f, "limit exceeded: {s}"),
-            #[cfg(feature = "convert")]
             Error::Mesh(e) => e.fmt(f),
         }
     }
@@ -145,4 +144,73 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 pub(crate) fn param<T>(msg: impl Into<String>) -> Result<T> {
     Err(Error::Parameter(msg.into()))
+}
+
+/// What is wrong with an input mesh. Each variant names the problem, how many elements have it and the first one,
+/// so the user can find it in a mesh editor.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum MeshError {
+    /// The file cannot be parsed; `at` says where (line or byte offset).
+    Parse {
+        format: &'static str,
+        at: String,
+        msg: String,
+    },
+    /// The file is larger than the limits allow (counts in a header, or the data itself).
+    TooLarge(String),
+    /// No triangles are left after cleaning.
+    Empty,
+    /// A vertex has a NaN or infinite coordinate.
+    NonFinite { count: usize, first_vertex: usize },
+    /// Edges shared by more than two triangles.
+    NonManifoldEdge {
+        count: usize,
+        first_edge: (u32, u32),
+    },
+    /// Vertices whose triangles form more than one fan (a pinch, like two cones touching at their tips).
+    NonManifoldVertex { count: usize, first_vertex: u32 },
+    /// No consistent orientation exists (a Möbius strip or Klein bottle).
+    NonOrientable { first_face: usize },
+    /// More than one connected component (use `largest_component` to keep the largest).
+    Components { count: usize, sizes: Vec<usize> },
+}
+
+impl fmt::Display for MeshError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MeshError::Parse { format, at, msg } => write!(f, "cannot parse {format} at {at}: {msg}"),
+            MeshError::TooLarge(s) => write!(f, "mesh too large: {s}"),
+            MeshError::Empty => write!(f, "the mesh has no triangles left after dropping degenerate faces"),
+            MeshError::NonFinite { count, first_vertex } => {
+                write!(f, "{count} vertices have NaN or infinite coordinates (first: vertex {first_vertex})")
+            }
+            MeshError::NonManifoldEdge { count, first_edge } => write!(
+                f,
+                "not edge-manifold: {count} edges are shared by more than two triangles (first: edge {}–{})",
+                first_edge.0, first_edge.1
+            ),
+            MeshError::NonManifoldVertex { count, first_vertex } => write!(
+                f,
+                "not vertex-manifold: {count} {} where separate fans of triangles meet (first: vertex {first_vertex})",
+                if *count == 1 { "vertex is a pinch point" } else { "vertices are pinch points" }
+            ),
+            MeshError::NonOrientable { first_face } => {
+                write!(f, "not orientable: no consistent winding exists (the conflict shows at triangle {first_face})")
+            }
+            MeshError::Components { count, sizes } => write!(
+                f,
+                "{count} connected components (triangles: {}); a geometry image holds one: pass --largest-component to keep the largest",
+                sizes.iter().take(8).map(|s| s.to_string()).collect::<Vec<_>>().join(", ")
+            ),
+        }
+    }
+}
+
+impl std::error::Error for MeshError {}
+
+impl From<MeshError> for Error {
+    fn from(e: MeshError) -> Self {
+        Error::Mesh(e)
+    }
 }

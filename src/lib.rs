@@ -4,25 +4,29 @@
 //! [x, y, z] samples, coded with an embedded CDF 9/7 wavelet coder into a `.gim` file, with the *topological
 //! sideband* that lets a decoder fuse the cut so the mesh comes back crack-free.
 //!
-//! The pipeline, as the modules are laid out:
+//! The pipeline, as the modules are laid out (data flows along the arrows; which module may import which is the
+//! layer table of the README, which `tests/layers.rs` checks — no circles, nothing imports upward):
 //!
-//! - `convert` (feature `convert`): a triangle mesh of any genus → cut → square parametrization → geometry image;
-//! - [`image`]: 12-bit sample grids and the world frame;
-//! - [`wavelet`] → [`coder`] (bit-plane quantization and context modelling) → [`entropy`] (range coder);
-//! - [`sideband`]: cut-path labels and lengths; [`container`]: chunks, headers and CRCs;
-//! - [`codec`]: whole files, [`encode`], [`Encoder`] and [`decode()`];
-//! - [`decode`](mod@decode): the incremental [`Decoder`], [`Surface`] with mip levels and engine buffers, glTF;
-//! - [`fuse`] and [`remesh`]: crack-free reconstruction; [`mesh_io`]: OBJ and PLY output;
-//! - [`metric`]: the paper's PSNR; [`analytic`]: built-in test surfaces with exact sidebands.
+//! - on the way in: [`mesh`] (the [`Mesh`] type; reading and checking meshes with feature `convert`) →
+//!   `convert` (cut → square parametrization → geometry image) → [`image`] (12-bit sample grids, the world frame)
+//!   → [`wavelet`] → [`coder`] (bit-plane quantization, context modelling) → [`entropy`] (range coder) →
+//!   [`container`] (chunks, headers, CRCs); [`encode`](mod@encode) drives it: [`Encoder`], [`encode()`];
+//! - on the way out: [`container`] → [`decode`](mod@decode) (the incremental [`Decoder`], [`decode()`]) →
+//!   [`reconstruct`] (fusing, remeshing, [`Surface`] with mip levels and engine buffers) → [`export`] (OBJ, PLY,
+//!   glTF);
+//! - foundations both ways use: [`stream`] (what a coded stream is), [`sideband`] (cut-path labels and lengths),
+//!   [`limits`], [`error`];
+//! - beside the pipeline: [`metric`] (the paper's PSNR), [`render`], [`analytic`] (built-in test surfaces with exact
+//!   sidebands).
 //!
 //! A streaming client: the file arrives in packets, each complete segment gives a better surface, and the engine
 //! buffers are refilled without allocating.
 //!
 //! ```
-//! use gimcodec::analytic::Surface as Analytic;
+//! use gimcodec::analytic::Shape;
 //! use gimcodec::{Decoder, EncodeInput, EncodeOptions, Encoder, MeshBuffers, Rate, Status};
 //!
-//! let (image, sideband) = Analytic::Sphere.geometry_image(129)?;
+//! let (image, sideband) = Shape::Sphere.geometry_image(129)?;
 //! let mut opts = EncodeOptions::at(Rate::Bytes(6000));
 //! opts.coder.segment_bytes = 1024; // a better image every KB
 //! let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
@@ -50,17 +54,17 @@
 //! All at once, from any prefix of a file:
 //!
 //! ```
-//! use gimcodec::analytic::Surface as Analytic;
+//! use gimcodec::analytic::Shape;
 //! use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 //!
-//! let (image, sideband) = Analytic::Torus.geometry_image(65)?;
+//! let (image, sideband) = Shape::Torus.geometry_image(65)?;
 //! let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
 //! let bytes = encode(&input, &EncodeOptions::at(Rate::Bytes(2000)))?;
 //! assert!(bytes.len() <= 2000 && bytes.len() >= 1980);
 //!
 //! let decoded = decode(&bytes[..1500], &DecodeOptions::default())?;
 //! assert!(decoded.truncated);
-//! let mesh = gimcodec::Surface::new(&decoded).level(0)?.mesh();
+//! let mesh = decoded.surface(true).level(0)?.mesh();
 //! let topo = mesh.topology();
 //! assert!(topo.is_watertight());
 //! assert_eq!(topo.genus(), Some(1));
@@ -69,29 +73,30 @@
 #![forbid(unsafe_code)]
 
 pub mod analytic;
-pub mod codec;
 pub mod coder;
 pub mod container;
 #[cfg(feature = "convert")]
 pub mod convert;
 pub mod decode;
+pub mod encode;
 pub mod entropy;
 pub mod error;
-pub mod fuse;
+pub mod export;
 pub mod image;
-#[cfg(feature = "convert")]
+pub mod limits;
 pub mod mesh;
-pub mod mesh_io;
 pub mod metric;
-pub mod remesh;
+pub mod reconstruct;
 pub mod render;
 pub mod sideband;
+pub mod stream;
 pub mod wavelet;
 
-pub use codec::{
-    decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Encoder, Rate,
-};
-pub use decode::{Decoder, Level, MeshBuffers, Status, Surface};
+pub use decode::{decode, DecodeOptions, Decoded, Decoder, Status};
+pub use encode::{encode, EncodeInput, EncodeOptions, Encoder, Rate};
 pub use error::{Error, FormatError, Result};
 pub use image::{Frame, GeometryImage, SampleGrid};
+pub use limits::Limits;
+pub use mesh::Mesh;
+pub use reconstruct::{Level, MeshBuffers, Surface};
 pub use sideband::Sideband;

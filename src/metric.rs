@@ -2,7 +2,7 @@
 //! distance — the larger of the two one-sided rms distances, each measured from dense area-uniform samples of one
 //! surface to the other with exact point-to-triangle distances through a bounding-volume hierarchy.
 
-use crate::remesh::Mesh;
+use crate::mesh::Mesh;
 
 /// Distances between two surfaces.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -362,7 +362,7 @@ mod tests {
     use super::*;
 
     fn sphere(r: f64, n: usize) -> Mesh {
-        let (image, sb) = crate::analytic::Surface::Sphere.geometry_image(n).unwrap();
+        let (image, sb) = crate::analytic::Shape::Sphere.geometry_image(n).unwrap();
         let mut pos = image.positions();
         // Project onto an exact sphere of radius r.
         for p in pos.iter_mut() {
@@ -371,7 +371,7 @@ mod tests {
             let l = dot(d, d).sqrt();
             *p = d.map(|x| x / l * r);
         }
-        crate::remesh::remesh(n, &pos, Some(&sb.fuse_map()))
+        crate::reconstruct::remesh(n, &pos, Some(&sb.fuse_map()))
     }
 
     #[test]
@@ -385,7 +385,7 @@ mod tests {
         let mut bent = flat.clone();
         bent[2 * n + 2] = [4.5, 2.0, 0.3];
         assert!(folded_quads(n, &bent) > 0);
-        let (image, _) = crate::analytic::Surface::Torus.geometry_image(65).unwrap();
+        let (image, _) = crate::analytic::Shape::Torus.geometry_image(65).unwrap();
         assert_eq!(folded_quads(65, &image.positions()), 0);
     }
 

@@ -1,7 +1,7 @@
 //! A small software renderer for thumbnails: z-buffer, flat or Gouraud shading, a fixed three-quarter view, no GPU.
 //! Front faces are shaded warm, back faces (seen through holes or cracks) dark red, so defects stay visible.
 
-use crate::remesh::Mesh;
+use crate::mesh::Mesh;
 
 /// Shading of a render.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,9 +1,9 @@
 //! Property tests of the coder on arbitrary small images of any size n ≥ 2 (not only 2^k + 1): lossless is exact,
 //! a budget is never exceeded, and a prefix never decodes to more than the whole.
 
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::coder::CoderOptions;
 use gimcodec::image::{image_psnr, Frame, GeometryImage, SampleGrid};
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use proptest::prelude::*;
 
 fn arb_image() -> impl Strategy<Value = GeometryImage> {

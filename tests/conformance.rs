@@ -5,13 +5,13 @@
 //! Regenerate everything (after a deliberate format change) with
 //! `cargo test --release --test conformance -- --ignored --nocapture`.
 
-use gimcodec::analytic::Surface;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::analytic::Shape;
 use gimcodec::coder::CoderOptions;
 use gimcodec::container::chunk::{
     split_chunks, type_name, write_chunk, END, HEAD, SIGNATURE, SIGNATURE_V1,
 };
 use gimcodec::container::GeometryHeader;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Error, FormatError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -22,7 +22,7 @@ fn dir() -> PathBuf {
 
 struct Case {
     name: &'static str,
-    surface: Surface,
+    surface: Shape,
     n: usize,
     rate: Rate,
     contexts: bool,
@@ -45,7 +45,7 @@ fn cases() -> Vec<Case> {
     vec![
         c(
             "sphere-9-lossless.gim",
-            Surface::Sphere,
+            Shape::Sphere,
             9,
             Rate::Lossless,
             true,
@@ -55,7 +55,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "torus-65-lossless.gim",
-            Surface::Torus,
+            Shape::Torus,
             65,
             Rate::Lossless,
             true,
@@ -65,7 +65,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "torus-65-600B.gim",
-            Surface::Torus,
+            Shape::Torus,
             65,
             Rate::Bytes(600),
             true,
@@ -75,7 +75,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "sphere-65-800B-plain.gim",
-            Surface::Sphere,
+            Shape::Sphere,
             65,
             Rate::Bytes(800),
             false,
@@ -85,7 +85,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "tube-33-lossless.gim",
-            Surface::Tube,
+            Shape::Tube,
             33,
             Rate::Lossless,
             true,
@@ -95,7 +95,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "sphere-129-0.3bpp.gim",
-            Surface::Sphere,
+            Shape::Sphere,
             129,
             Rate::Bpp(0.3),
             true,
@@ -105,7 +105,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "torus-33-normals.gim",
-            Surface::Torus,
+            Shape::Torus,
             33,
             Rate::Bytes(3000),
             true,
@@ -115,7 +115,7 @@ fn cases() -> Vec<Case> {
         ),
         c(
             "sphere-65-cut.gim",
-            Surface::Sphere,
+            Shape::Sphere,
             65,
             Rate::Bytes(2000),
             true,
@@ -228,7 +228,7 @@ fn error_kind(e: &Error) -> String {
     match e {
         Error::Format(f) => match f {
             FormatError::Signature => "Signature",
-            FormatError::Version(_) => "Version",
+            FormatError::Version { .. } => "Version",
             FormatError::Truncated { .. } => "Truncated",
             FormatError::Crc { .. } => "Crc",
             FormatError::UnknownCritical { .. } => "UnknownCritical",
@@ -298,7 +298,7 @@ fn the_encoder_still_writes_the_conformance_files() {
 
 #[test]
 fn analytic_corpus_files_decode_to_the_generator_output() {
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
         let d = decode(
@@ -342,7 +342,7 @@ fn regenerate() {
         let _ = writeln!(manifest, "{name} {kind} must fail: {e}");
     }
     std::fs::write(dir().join("manifest.txt"), manifest).unwrap();
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         let (image, sideband) = s.geometry_image(257).unwrap();
         let nm = s.normal_map(512, 8).unwrap();
         let (g, b) = s.topology();

@@ -5,20 +5,20 @@
 
 #![cfg(feature = "convert")]
 
-use gimcodec::analytic::Surface;
+use gimcodec::analytic::Shape;
 use gimcodec::convert::{convert, shapes, ConvertOptions, ParamMethod};
-use gimcodec::mesh::{validate, TriMesh};
+use gimcodec::mesh::{validate, Mesh};
+use gimcodec::reconstruct::{fuse, remesh};
 use gimcodec::sideband::PathKind;
-use gimcodec::{fuse, remesh};
 
-fn analytic_mesh(s: Surface, n: usize) -> TriMesh {
+fn analytic_mesh(s: Shape, n: usize) -> Mesh {
     let (image, sb) = s.geometry_image(n).unwrap();
     let pos = image.positions();
-    remesh::remesh(n, &fuse::fuse(n, &pos, &sb, false), Some(&sb.fuse_map()))
+    remesh(n, &fuse(n, &pos, &sb, false), Some(&sb.fuse_map()))
 }
 
-fn tetrahedron() -> TriMesh {
-    TriMesh {
+fn tetrahedron() -> Mesh {
+    Mesh {
         positions: vec![
             [0.0, 0.0, 0.0],
             [1.0, 0.0, 0.0],
@@ -29,7 +29,7 @@ fn tetrahedron() -> TriMesh {
     }
 }
 
-fn cube() -> TriMesh {
+fn cube() -> Mesh {
     let positions = (0..8)
         .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
         .collect();
@@ -45,14 +45,14 @@ fn cube() -> TriMesh {
         .iter()
         .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
         .collect();
-    TriMesh {
+    Mesh {
         positions,
         triangles,
     }
 }
 
-fn disk(k: usize) -> TriMesh {
-    let mut m = TriMesh::default();
+fn disk(k: usize) -> Mesh {
+    let mut m = Mesh::default();
     for j in 0..=k {
         for i in 0..=k {
             let (x, y) = (i as f64 / k as f64, j as f64 / k as f64);
@@ -85,7 +85,9 @@ fn assert_levels_keep_topology(
         &gimcodec::EncodeOptions::at(gimcodec::Rate::Bpp(1.0)),
     )
     .unwrap();
-    let surface = gimcodec::Surface::new(&gimcodec::decode(&file, &Default::default()).unwrap());
+    let surface = gimcodec::decode(&file, &Default::default())
+        .unwrap()
+        .surface(true);
     let n = image.n();
     assert!(
         surface.level_count() > (n / 65).ilog2() as usize,
@@ -103,7 +105,7 @@ fn assert_levels_keep_topology(
     }
 }
 
-fn check(name: &str, mesh: &TriMesh, n: usize) {
+fn check(name: &str, mesh: &Mesh, n: usize) {
     let v = validate(mesh, false).unwrap_or_else(|e| panic!("{name}: {e}"));
     let opts = ConvertOptions {
         size: n,
@@ -150,7 +152,7 @@ fn check(name: &str, mesh: &TriMesh, n: usize) {
             );
         }
     }
-    let m = remesh::remesh(n, &c.image.positions(), Some(&sb.fuse_map()));
+    let m = remesh(n, &c.image.positions(), Some(&sb.fuse_map()));
     let t = m.topology();
     assert_eq!(t.bad_edges, 0, "{name}: {t:?}");
     assert_eq!(t.boundary_loops, v.boundary_loops, "{name}: {t:?}");
@@ -170,9 +172,9 @@ fn check(name: &str, mesh: &TriMesh, n: usize) {
 fn generated_meshes_of_every_topology_convert() {
     check("tetrahedron", &tetrahedron(), 65);
     check("cube", &cube(), 65);
-    check("sphere", &analytic_mesh(Surface::Sphere, 17), 65);
-    check("torus", &analytic_mesh(Surface::Torus, 17), 65);
-    check("tube", &analytic_mesh(Surface::Tube, 17), 65);
+    check("sphere", &analytic_mesh(Shape::Sphere, 17), 65);
+    check("torus", &analytic_mesh(Shape::Torus, 17), 65);
+    check("tube", &analytic_mesh(Shape::Tube, 17), 65);
     check("disk", &disk(12), 65);
     check("double torus", &shapes::holed_slab(2, 3, 4), 129);
     check("triple torus", &shapes::holed_slab(3, 2, 2), 129);
@@ -193,7 +195,7 @@ fn stretch_beats_floater_on_the_double_torus() {
             &mut |_, _| {},
         )
         .unwrap();
-        let m = remesh::remesh(129, &c.image.positions(), Some(&c.sideband.fuse_map()));
+        let m = remesh(129, &c.image.positions(), Some(&c.sideband.fuse_map()));
         (
             c.stretch.l2,
             gimcodec::metric::surface_distance(&v.mesh, &m, 50_000, 3).psnr(),
@@ -248,7 +250,7 @@ fn corpus_meshes_convert_above_the_quality_bar() {
         let run = |param| {
             let c = convert_at_257(&v, name, param);
             assert_levels_keep_topology(name, &c.image, &c.sideband, &v);
-            let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+            let m = remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
             let t = m.topology();
             assert!(
                 t.bad_edges == 0
@@ -285,7 +287,7 @@ fn bounding_the_worst_stretch_removes_folds_where_it_is_kept() {
         let v = corpus_mesh(&dir, name);
         let run = |param| {
             let c = convert_at_257(&v, name, param);
-            let m = remesh::remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+            let m = remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
             (
                 folded_quads(257, &c.image.positions()),
                 surface_distance(&v.mesh, &m, 200_000, 1).psnr(),

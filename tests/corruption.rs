@@ -3,9 +3,9 @@
 //! (a counting allocator tracks this thread's peak live bytes); the incremental decoder, fed the same bytes in
 //! pieces, must agree with the whole-file decoder. Counts and the slowest decode are printed.
 
-use gimcodec::codec::{decode, DecodeOptions, Decoded};
-use gimcodec::container::Limits;
 use gimcodec::decode::Decoder;
+use gimcodec::Limits;
+use gimcodec::{decode, DecodeOptions, Decoded};
 use std::path::Path;
 use std::time::{Duration, Instant};
 

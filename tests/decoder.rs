@@ -1,10 +1,10 @@
 //! The incremental decoder: feeding a file in any pieces gives exactly what decoding it at once gives, errors are
 //! sticky, the header is readable before coefficients are decoded, and every mip level is crack-free.
 
-use gimcodec::analytic::Surface as Analytic;
-use gimcodec::codec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Rate};
-use gimcodec::container::Limits;
-use gimcodec::decode::{Decoder, Status, Surface};
+use gimcodec::analytic::Shape;
+use gimcodec::Limits;
+use gimcodec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Rate};
+use gimcodec::{Decoder, Status, Surface};
 use std::path::Path;
 
 mod common;
@@ -107,8 +107,8 @@ fn byte_by_byte_equals_all_at_once_for_whole_cut_and_damaged_files() {
 }
 
 fn torus_file(n: usize, bytes: usize, segment_bytes: usize) -> Vec<u8> {
-    let (image, sideband) = Analytic::Torus.geometry_image(n).unwrap();
-    let normals = Analytic::Torus.normal_map(2 * (n - 1), 8).unwrap();
+    let (image, sideband) = Shape::Torus.geometry_image(n).unwrap();
+    let normals = Shape::Torus.normal_map(2 * (n - 1), 8).unwrap();
     let input = EncodeInput {
         sideband: Some(&sideband),
         normal_map: Some(&normals),
@@ -264,7 +264,7 @@ fn header_sideband_chunks_and_levels_are_readable_before_decoding() {
 
 #[test]
 fn huge_headers_are_refused_before_allocation() {
-    let file = common::coded(Analytic::Torus, 65, Rate::Bytes(1500));
+    let file = common::coded(Shape::Torus, 65, Rate::Bytes(1500));
     let opts = DecodeOptions {
         limits: Limits {
             max_n: 33,
@@ -311,7 +311,7 @@ fn assert_levels_watertight(name: &str, surface: &Surface, genus: i64, min_level
 
 #[test]
 fn every_mip_level_of_a_closed_surface_is_watertight() {
-    for (s, genus) in [(Analytic::Torus, 1), (Analytic::Sphere, 0)] {
+    for (s, genus) in [(Shape::Torus, 1), (Shape::Sphere, 0)] {
         let surface = common::coded_surface(s, 257, Rate::Bytes(4000));
         assert_levels_watertight(&format!("{s:?}"), &surface, genus, 6);
     }
@@ -320,7 +320,7 @@ fn every_mip_level_of_a_closed_surface_is_watertight() {
 #[cfg(feature = "glam")]
 #[test]
 fn glam_buffers_match_the_f32_ones() {
-    let level = common::coded_surface(Analytic::Tube, 33, Rate::Bytes(1200))
+    let level = common::coded_surface(Shape::Tube, 33, Rate::Bytes(1200))
         .level(1)
         .unwrap();
     let flat = level.buffers();

@@ -3,10 +3,9 @@
 //! orientation and tangent frames all line up). The Khronos validator checks the files in CI (`.ci/run`).
 #![cfg(feature = "gltf")]
 
-use gimcodec::analytic::Surface as Analytic;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
-use gimcodec::decode::gltf::Gltf;
-use gimcodec::decode::Surface;
+use gimcodec::analytic::Shape;
+use gimcodec::export::Gltf;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 mod common;
 
@@ -42,7 +41,7 @@ fn number_after(json: &str, from: usize, key: &str) -> usize {
 
 #[test]
 fn smooth_surfaces_give_a_flat_tangent_space_texture_at_every_level() {
-    for s in [Analytic::Torus, Analytic::Sphere, Analytic::Tube] {
+    for s in [Shape::Torus, Shape::Sphere, Shape::Tube] {
         let (image, sideband) = s.geometry_image(129).unwrap();
         let normals = s.normal_map(256, 8).unwrap();
         let input = EncodeInput {
@@ -59,7 +58,7 @@ fn smooth_surfaces_give_a_flat_tangent_space_texture_at_every_level() {
         )
         .unwrap();
         let d = decode(&file, &DecodeOptions::default()).unwrap();
-        let surface = Surface::new(&d);
+        let surface = d.surface(true);
         for k in [0, 2] {
             let level = surface.level(k).unwrap();
             let glb = Gltf::new(&level, d.normal_map.as_ref()).unwrap().to_glb();
@@ -107,7 +106,7 @@ fn smooth_surfaces_give_a_flat_tangent_space_texture_at_every_level() {
 
 #[test]
 fn texture_coordinates_put_grid_corners_on_texel_centres() {
-    let surface = common::coded_surface(Analytic::Torus, 33, Rate::Full);
+    let surface = common::coded_surface(Shape::Torus, 33, Rate::Full);
     let level = surface.level(0).unwrap();
     let mut uv = vec![0f32; 2 * level.vertex_count()];
     level.write_texcoords(64, &mut uv).unwrap();

@@ -2,10 +2,10 @@
 //! more than what the limits count from its header, and a small file claiming a huge grid is refused before
 //! anything is allocated for it. A global allocator tracks this thread's peak heap.
 
-use gimcodec::analytic::Surface as Analytic;
-use gimcodec::codec::Rate;
-use gimcodec::container::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
+use gimcodec::analytic::Shape;
 use gimcodec::image::{Frame, GeometryImage};
+use gimcodec::limits::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
+use gimcodec::Rate;
 use gimcodec::{
     decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Error, SampleGrid, Surface,
 };
@@ -19,13 +19,13 @@ static GLOBAL: peak::Tracking = peak::Tracking;
 #[test]
 fn decoding_to_a_mesh_needs_no_more_than_the_limits_count() {
     for (n, rate) in [(129, Rate::Bpp(4.0)), (257, Rate::Bpp(1.0))] {
-        let file = common::coded(Analytic::Torus, n, rate);
+        let file = common::coded(Shape::Torus, n, rate);
         let (ply, peak) = peak_during(|| {
             let d = decode(&file, &DecodeOptions::default()).unwrap();
             let m = d.normal_map.as_ref().map_or(0, |g| g.n);
             let mesh = Surface::from(d).into_level(0).unwrap().into_mesh();
             let mut ply = Vec::new();
-            gimcodec::mesh_io::write_ply(&mesh, &mut ply).unwrap();
+            gimcodec::export::write_ply(&mesh, &mut ply).unwrap();
             (ply.len(), m)
         });
         let (ply_bytes, m) = ply;

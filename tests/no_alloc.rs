@@ -1,9 +1,9 @@
 //! Writing a level into caller-provided buffers allocates nothing, so an engine can refill its vertex and index
 //! buffers every frame or every streaming stage. A counting global allocator tallies this thread's allocations.
 
-use gimcodec::analytic::Surface as Analytic;
-use gimcodec::codec::Rate;
-use gimcodec::decode::MeshBuffers;
+use gimcodec::analytic::Shape;
+use gimcodec::reconstruct::MeshBuffers;
+use gimcodec::Rate;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -38,7 +38,7 @@ fn allocations() -> usize {
 
 #[test]
 fn writing_into_caller_buffers_does_not_allocate() {
-    let surface = common::coded_surface(Analytic::Sphere, 129, Rate::Bytes(3000));
+    let surface = common::coded_surface(Shape::Sphere, 129, Rate::Bytes(3000));
     let levels: Vec<_> = (0..surface.level_count())
         .map(|k| surface.level(k).unwrap())
         .collect();

@@ -1,13 +1,13 @@
 //! Round trips on the analytic surfaces: lossless is bit-exact, quality rises with rate, budgets are hit, every
 //! cut of a stream decodes, fused meshes are watertight with the right genus.
 
-use gimcodec::analytic::Surface;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::analytic::Shape;
 use gimcodec::coder::CoderOptions;
 use gimcodec::image::image_psnr;
-use gimcodec::{fuse, remesh};
+use gimcodec::reconstruct::{fuse, remesh};
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
-fn encode_surface(s: Surface, n: usize, rate: Rate, contexts: bool) -> Vec<u8> {
+fn encode_surface(s: Shape, n: usize, rate: Rate, contexts: bool) -> Vec<u8> {
     let coder = CoderOptions {
         contexts,
         ..Default::default()
@@ -15,7 +15,7 @@ fn encode_surface(s: Surface, n: usize, rate: Rate, contexts: bool) -> Vec<u8> {
     encode_surface_with(s, n, rate, coder)
 }
 
-fn encode_surface_with(s: Surface, n: usize, rate: Rate, coder: CoderOptions) -> Vec<u8> {
+fn encode_surface_with(s: Shape, n: usize, rate: Rate, coder: CoderOptions) -> Vec<u8> {
     let (image, sideband) = s.geometry_image(n).unwrap();
     let input = EncodeInput {
         sideband: Some(&sideband),
@@ -31,7 +31,7 @@ fn encode_surface_with(s: Surface, n: usize, rate: Rate, coder: CoderOptions) ->
 
 #[test]
 fn lossless_is_bit_exact() {
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         for n in [17, 65, 129] {
             let (image, _) = s.geometry_image(n).unwrap();
             let bytes = encode_surface(s, n, Rate::Lossless, true);
@@ -52,7 +52,7 @@ fn lossless_is_bit_exact() {
 
 #[test]
 fn psnr_rises_with_rate_and_budget_is_hit() {
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         let (image, _) = s.geometry_image(129).unwrap();
         let lossless = encode_surface(s, 129, Rate::Lossless, true).len();
         let mut last = 0.0;
@@ -85,7 +85,7 @@ fn psnr_rises_with_rate_and_budget_is_hit() {
 
 #[test]
 fn contexts_beat_plain_models() {
-    for s in [Surface::Torus, Surface::Sphere] {
+    for s in [Shape::Torus, Shape::Sphere] {
         let (image, _) = s.geometry_image(129).unwrap();
         for bytes in [600usize, 2400] {
             // Sample PSNR weighs tangential error like normal error, which local frames trade away on purpose: x,
@@ -115,8 +115,8 @@ fn contexts_beat_plain_models() {
 
 #[test]
 fn every_cut_of_a_file_decodes() {
-    let file = encode_surface(Surface::Sphere, 33, Rate::Bytes(1500), true);
-    let (image, _) = Surface::Sphere.geometry_image(33).unwrap();
+    let file = encode_surface(Shape::Sphere, 33, Rate::Bytes(1500), true);
+    let (image, _) = Shape::Sphere.geometry_image(33).unwrap();
     let mut last_decisions = 0;
     let head = gimcodec::container::chunk::split_chunks(&file).unwrap()[0];
     let header_end = head.offset + head.size;
@@ -147,14 +147,14 @@ fn every_cut_of_a_file_decodes() {
 
 #[test]
 fn fused_meshes_are_watertight_with_the_right_topology() {
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         let (g, b) = s.topology();
         for rate in [Rate::Bytes(700), Rate::Lossless] {
             let file = encode_surface(s, 65, rate, true);
             let d = decode(&file, &DecodeOptions::default()).unwrap();
             let sb = d.sideband.as_ref().unwrap();
             let pos = d.image.positions();
-            let fused = fuse::fuse(65, &pos, sb, true);
+            let fused = fuse(65, &pos, sb, true);
             for class in sb.classes() {
                 let (i0, j0) = sb.border_point(class[0]);
                 for &t in &class[1..] {
@@ -162,7 +162,7 @@ fn fused_meshes_are_watertight_with_the_right_topology() {
                     assert_eq!(fused[j * 65 + i], fused[j0 * 65 + i0], "mates differ");
                 }
             }
-            let mesh = remesh::remesh(65, &fused, Some(&sb.fuse_map()));
+            let mesh = remesh(65, &fused, Some(&sb.fuse_map()));
             let mut keys = std::collections::HashSet::new();
             for t in &mesh.triangles {
                 assert!(
@@ -208,12 +208,11 @@ fn border_step(n: usize, fused: &[[f64; 3]], decoded: &[[f64; 3]]) -> f64 {
 
 #[test]
 fn fusing_never_costs_quality() {
-    use gimcodec::decode::Surface as Decoded;
     use gimcodec::metric::surface_distance;
-    for s in [Surface::Torus, Surface::Sphere] {
+    for s in [Shape::Torus, Shape::Sphere] {
         let n = 129;
         let (image, sideband) = s.geometry_image(n).unwrap();
-        let reference = remesh::remesh(n, &image.positions(), Some(&sideband.fuse_map()));
+        let reference = remesh(n, &image.positions(), Some(&sideband.fuse_map()));
         for bytes in [400, 1000, 3000] {
             let d = decode(
                 &encode_surface(s, n, Rate::Bytes(bytes), true),
@@ -221,7 +220,7 @@ fn fusing_never_costs_quality() {
             )
             .unwrap();
             let psnr = |fuse_cut| {
-                let m = Decoded::with_options(&d, fuse_cut).level(0).unwrap().mesh();
+                let m = d.surface(fuse_cut).level(0).unwrap().mesh();
                 surface_distance(&reference, &m, 50_000, 5).psnr()
             };
             let (fused, unfused) = (psnr(true), psnr(false));
@@ -246,12 +245,12 @@ fn local_frames_lower_the_surface_distance() {
     // channels of zero detail in x, y, z (z depends on one parameter only) that a rotation mixes away. Measured
     // here: sphere 600 B +2.5 dB, sphere 2400 B +2.8 dB, torus 2400 B +3.5 dB.
     for (s, bytes) in [
-        (Surface::Sphere, 600usize),
-        (Surface::Sphere, 2400),
-        (Surface::Torus, 2400),
+        (Shape::Sphere, 600usize),
+        (Shape::Sphere, 2400),
+        (Shape::Torus, 2400),
     ] {
         let (image, sideband) = s.geometry_image(n).unwrap();
-        let reference = remesh::remesh(n, &image.positions(), Some(&sideband.fuse_map()));
+        let reference = remesh(n, &image.positions(), Some(&sideband.fuse_map()));
         let psnr = |frame_levels| {
             let coder = CoderOptions {
                 frame_levels,
@@ -262,10 +261,7 @@ fn local_frames_lower_the_surface_distance() {
                 &DecodeOptions::default(),
             )
             .unwrap();
-            let m = gimcodec::decode::Surface::with_options(&d, true)
-                .level(0)
-                .unwrap()
-                .mesh();
+            let m = d.surface(true).level(0).unwrap().mesh();
             surface_distance(&reference, &m, 50_000, 5).psnr()
         };
         let (framed, xyz) = (psnr(CoderOptions::default().frame_levels), psnr(0));
@@ -284,12 +280,12 @@ fn local_frames_lower_the_surface_distance() {
 #[test]
 fn diffusion_removes_the_step_next_to_the_cut() {
     let n = 129;
-    let file = encode_surface(Surface::Torus, n, Rate::Bytes(500), true);
+    let file = encode_surface(Shape::Torus, n, Rate::Bytes(500), true);
     let d = decode(&file, &DecodeOptions::default()).unwrap();
     let sb = d.sideband.as_ref().unwrap();
     let pos = d.image.positions();
-    let stepped = border_step(n, &fuse::fuse(n, &pos, sb, false), &pos);
-    let diffused = border_step(n, &fuse::fuse(n, &pos, sb, true), &pos);
+    let stepped = border_step(n, &fuse(n, &pos, sb, false), &pos);
+    let diffused = border_step(n, &fuse(n, &pos, sb, true), &pos);
     assert!(stepped > 0.0, "lossy decoding must leave mates apart");
     eprintln!("largest correction step at the border: averaged only {stepped:.3e}, diffused {diffused:.3e}");
     // About 0.5 with x, y, z coding and with local frames.
@@ -301,7 +297,7 @@ fn diffusion_removes_the_step_next_to_the_cut() {
 
 #[test]
 fn normal_maps_travel_with_the_geometry() {
-    let s = Surface::Sphere;
+    let s = Shape::Sphere;
     let (image, sideband) = s.geometry_image(65).unwrap();
     let nm = s.normal_map(128, 8).unwrap();
     let input = EncodeInput {
@@ -373,7 +369,7 @@ fn fixed_cost(file: &[u8]) -> usize {
 
 #[test]
 fn a_lossy_file_with_its_sideband_costs_at_most_40_bytes_besides_its_payload() {
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         for n in [65, 257, 513] {
             let file = encode_surface(s, n, Rate::Bytes(3000), true);
             let cost = fixed_cost(&file);
@@ -382,6 +378,6 @@ fn a_lossy_file_with_its_sideband_costs_at_most_40_bytes_besides_its_payload() {
         }
     }
     // The smallest budget that still holds a segment.
-    let tiny = encode_surface(Surface::Torus, 257, Rate::Bytes(64), true);
+    let tiny = encode_surface(Shape::Torus, 257, Rate::Bytes(64), true);
     assert!(tiny.len() <= 64 && tiny.len() > 40, "{} bytes", tiny.len());
 }

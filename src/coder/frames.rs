@@ -8,7 +8,8 @@
 //! would have cost.
 
 use super::bands::Band;
-use super::{Coefs, Dequantizer, StreamParams};
+use super::{Coefs, Dequantizer};
+use crate::stream::StreamParams;
 use crate::wavelet;
 
 /// A frame at one position of a level's approximation: normal, first tangent, second tangent (rows).

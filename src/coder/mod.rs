@@ -9,112 +9,14 @@ mod frames;
 use crate::entropy::{BitModel, RangeDecoder, RangeEncoder};
 use crate::error::{param, Error, FormatError, Result};
 use crate::image::{max_sample, SampleGrid};
+use crate::stream::{segment_file_bytes, Filter, Segment, SegmentRef, StreamParams};
 use crate::wavelet;
 use bands::{band_layout, Band};
 use context::{ContextLayout, Neighbourhood};
 use frames::{Frames, LevelFrames};
 
-/// The wavelet filter of a stream (the `filter` stream field of `HEAD`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Filter {
-    /// CDF 9/7, irreversible, f64 lifting: the lossy filter.
-    Cdf97 = 0,
-    /// LeGall 5/3, reversible integer lifting: the lossless filter.
-    LeGall53 = 1,
-}
-
-impl Filter {
-    pub fn from_id(id: u8) -> Option<Filter> {
-        match id {
-            0 => Some(Filter::Cdf97),
-            1 => Some(Filter::LeGall53),
-            _ => None,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Filter::Cdf97 => "CDF 9/7",
-            Filter::LeGall53 => "LeGall 5/3 (reversible)",
-        }
-    }
-}
-
-/// Everything a decoder needs to know about a stream besides its bytes: the header fields of §3 that concern
-/// the coefficients.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StreamParams {
-    pub n: usize,
-    pub bit_depth: u8,
-    pub filter: Filter,
-    pub levels: usize,
-    pub planes: u8,
-    pub step: f64,
-    /// δ·256: where inside a quantizer bin a coefficient is reconstructed.
-    pub recon_offset: u8,
-    pub contexts: bool,
-    /// How many of the finest levels are coded in local frames (§6.8); 0 with the 5/3 filter.
-    pub frame_levels: u8,
-    /// k: the tangential components of framed levels are weighted by w = (k + 1)/16 (0 ≤ k ≤ 15).
-    pub tangent_weight: u8,
-}
-
 /// The most levels a stream can have, so "every level" for `CoderOptions::frame_levels`.
 pub const MAX_FRAME_LEVELS: usize = 31;
-
-/// The largest number of bit planes a stream may have.
-pub const MAX_PLANES: u8 = 32;
-
-impl StreamParams {
-    pub fn validate(&self) -> std::result::Result<(), String> {
-        if self.n < 2 {
-            return Err(format!("n = {} is below 2", self.n));
-        }
-        if !(1..=16).contains(&self.bit_depth) {
-            return Err(format!("bit depth {} is not 1 to 16", self.bit_depth));
-        }
-        if self.levels > wavelet::max_levels(self.n) {
-            return Err(format!(
-                "{} wavelet levels is more than the {} an {}×{} image allows",
-                self.levels,
-                wavelet::max_levels(self.n),
-                self.n,
-                self.n
-            ));
-        }
-        if self.planes > MAX_PLANES {
-            return Err(format!(
-                "{} bit planes is more than {MAX_PLANES}",
-                self.planes
-            ));
-        }
-        if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(format!(
-                "quantizer step {} must be finite and positive",
-                self.step
-            ));
-        }
-        if self.filter == Filter::LeGall53 && self.step != 1.0 {
-            return Err(format!("the 5/3 filter needs step 1, not {}", self.step));
-        }
-        if usize::from(self.frame_levels) > self.levels {
-            return Err(format!(
-                "{} framed levels is more than the {} levels",
-                self.frame_levels, self.levels
-            ));
-        }
-        if self.filter == Filter::LeGall53 && self.frame_levels != 0 {
-            return Err("the 5/3 filter has no local frames".into());
-        }
-        if self.tangent_weight > 15 {
-            return Err(format!(
-                "tangent weight {} is above 15",
-                self.tangent_weight
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// Options of the coefficient coder.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,29 +55,6 @@ impl Default for CoderOptions {
             segment_bytes: 8192,
         }
     }
-}
-
-/// One coded segment: its decision count and its range-coded payload (the data of a `GDAT`/`nDAT` chunk).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Segment {
-    pub decisions: u32,
-    pub payload: Vec<u8>,
-}
-
-/// Bytes a segment of `decisions` decisions and `payload` bytes takes in the file (`spec/gim.md` §2, §6.6): chunk
-/// type, varint length, varint decision count, payload and CRC-32.
-pub fn segment_file_bytes(decisions: u32, payload: usize) -> usize {
-    let varint_len = |v: u64| (64 - v.max(1).leading_zeros() as usize).div_ceil(7);
-    let data = varint_len(u64::from(decisions)) + payload;
-    1 + varint_len(data as u64) + data + 4
-}
-
-/// A segment as the decoder sees it: complete (CRC checked) or the cut prefix at the end of a truncated file.
-#[derive(Debug, Clone, Copy)]
-pub struct SegmentRef<'a> {
-    pub decisions: u32,
-    pub payload: &'a [u8],
-    pub complete: bool,
 }
 
 const SIG: u8 = 1;

@@ -140,13 +140,19 @@ pub fn check_signature(bytes: &[u8]) -> Result<bool, FormatError> {
     let v1 = bytes.len().min(5);
     if bytes[..v1] == SIGNATURE_V1[..v1] {
         return if v1 == 5 {
-            Err(FormatError::Version(1))
+            Err(FormatError::Version {
+                found: 1,
+                supported: super::header::FORMAT_VERSION,
+            })
         } else {
             Ok(false)
         };
     }
     if k == SIGNATURE.len() && bytes[..3] == SIGNATURE[..3] {
-        return Err(FormatError::Version(bytes[3]));
+        return Err(FormatError::Version {
+            found: bytes[3],
+            supported: super::header::FORMAT_VERSION,
+        });
     }
     Err(FormatError::Signature)
 }

@@ -1,9 +1,9 @@
 //! The bit-packed headers: `HEAD` (§3: frame, charts, stream fields and sideband) and `nHDR` (§8).
 
-use crate::coder::{Filter, StreamParams, MAX_PLANES};
 use crate::error::FormatError;
 use crate::image::Frame;
 use crate::sideband::{check_padding, read_gamma, write_gamma, Sideband};
+use crate::stream::{Filter, StreamParams, MAX_PLANES};
 use bitstream_io::{BigEndian, BitRead, BitReader, BitWrite, BitWriter};
 
 /// The format version this crate writes and reads (the byte after `GIM` in the signature).

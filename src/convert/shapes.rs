@@ -1,10 +1,10 @@
 //! Procedural test meshes: a blocky genus-g solid (the boundary of a voxel slab with g holes, smoothed), for the
 //! demo and the tests, where a real high-genus surface with nothing to download is needed.
 
-use crate::mesh::{clean, TriMesh};
+use crate::mesh::{clean, Mesh};
 
 /// The surface of a w×h×d voxel slab with `holes` square holes through it, Laplacian-smoothed `smooth` times.
-pub fn holed_slab(holes: usize, cells: usize, smooth: usize) -> TriMesh {
+pub fn holed_slab(holes: usize, cells: usize, smooth: usize) -> Mesh {
     let (w, h, d) = (holes * (2 * cells) + cells, 3 * cells, cells.max(2));
     let filled = |x: i64, y: i64, z: i64| -> bool {
         if x < 0 || y < 0 || z < 0 || x >= w as i64 || y >= h as i64 || z >= d as i64 {
@@ -17,7 +17,7 @@ pub fn holed_slab(holes: usize, cells: usize, smooth: usize) -> TriMesh {
             && y < 2 * cells;
         !in_hole
     };
-    let mut mesh = TriMesh::default();
+    let mut mesh = Mesh::default();
     let dirs: [([i64; 3], [[i64; 3]; 4]); 6] = [
         ([1, 0, 0], [[1, 0, 0], [1, 1, 0], [1, 1, 1], [1, 0, 1]]),
         ([-1, 0, 0], [[0, 0, 0], [0, 0, 1], [0, 1, 1], [0, 1, 0]]),

@@ -1,13 +1,13 @@
 //! Decoding for applications: a [`Decoder`] that takes a file as bytes arrive (or all at once, from a slice or any
-//! [`Read`]), shows its header before any coefficient is decoded, and gives the best surface so far at any point;
-//! [`Surface`] and [`Level`] turn that into mip levels and engine-ready buffers.
+//! [`Read`]), shows its header before any coefficient is decoded, and gives the best [`Surface`] so far at any
+//! point; [`decode`] does it all at once.
 //!
 //! ```
-//! use gimcodec::analytic::Surface as Analytic;
-//! use gimcodec::codec::{encode, EncodeInput, EncodeOptions, Rate};
+//! use gimcodec::analytic::Shape;
+//! use gimcodec::encode::{encode, EncodeInput, EncodeOptions, Rate};
 //! use gimcodec::decode::{Decoder, Status};
 //!
-//! let (image, sideband) = Analytic::Torus.geometry_image(65)?;
+//! let (image, sideband) = Shape::Torus.geometry_image(65)?;
 //! let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
 //! let mut opts = EncodeOptions { rate: Rate::Bytes(3000), ..Default::default() };
 //! opts.coder.segment_bytes = 256; // a better image every 256 bytes
@@ -29,19 +29,15 @@
 //! # Ok::<(), gimcodec::Error>(())
 //! ```
 
-#[cfg(feature = "gltf")]
-pub mod gltf;
-pub mod surface;
-
-pub use surface::{level_count, Level, MeshBuffers, Surface};
-
-use crate::codec::{DecodeOptions, Decoded};
-use crate::coder::{SegmentRef, StreamDecoder, StreamParams, StreamStats};
+use crate::coder::{StreamDecoder, StreamStats};
 use crate::container::chunk::{check_signature, chunk_at, type_name, RawChunk, SIGNATURE};
 use crate::container::{ChunkInfo, ChunkRules, GeometryHeader, Part};
 use crate::error::{Error, FormatError, Result};
-use crate::image::GeometryImage;
+use crate::image::{GeometryImage, SampleGrid};
+use crate::limits::Limits;
+use crate::reconstruct::Surface;
 use crate::sideband::Sideband;
+use crate::stream::{SegmentRef, StreamParams};
 use std::collections::VecDeque;
 use std::io::Read;
 
@@ -95,7 +91,7 @@ impl Queued {
 /// [`current`](Decoder::current) gives the best surface the bytes so far allow, including the part of a segment
 /// that has arrived. Feeding a file in one piece, in many, or a byte at a time gives exactly the same results.
 ///
-/// [`Limits`](crate::container::Limits) (in [`DecodeOptions`]) are checked before anything is allocated for a
+/// [`Limits`] (in [`DecodeOptions`]) are checked before anything is allocated for a
 /// header's sizes. Errors are sticky: after a fatal error every later call returns that error again.
 #[derive(Debug, Clone)]
 pub struct Decoder {
@@ -208,7 +204,7 @@ impl Decoder {
         })
     }
 
-    /// Finishes and returns everything decoded: what [`crate::codec::decode`] returns for the same bytes.
+    /// Finishes and returns everything decoded: what [`decode`] returns for the same bytes.
     pub fn decode(mut self) -> Result<Decoded> {
         self.finish()?;
         Ok(self.snapshot()?.expect("finish checked the header"))
@@ -303,7 +299,7 @@ impl Decoder {
     pub fn level_count(&self) -> Option<usize> {
         let header = self.rules.header.as_ref()?;
         (self.header_ready() || self.finished)
-            .then(|| surface::level_count(header.stream.n, self.rules.sideband.as_ref()))
+            .then(|| crate::reconstruct::level_count(header.stream.n, self.rules.sideband.as_ref()))
     }
 
     /// Decisions decoded so far and whether the geometry stream is complete.
@@ -508,4 +504,74 @@ fn accept(
         _ => {}
     }
     Ok(())
+}
+
+/// Decoder options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DecodeOptions {
+    /// Refuse cut files instead of decoding what arrived.
+    pub strict: bool,
+    /// Decode the normal map too, when the file has one.
+    pub normal_map: bool,
+    pub limits: Limits,
+}
+
+impl Default for DecodeOptions {
+    fn default() -> Self {
+        DecodeOptions {
+            strict: false,
+            normal_map: true,
+            limits: Limits::default(),
+        }
+    }
+}
+
+/// A decoded file.
+#[derive(Debug, Clone)]
+pub struct Decoded {
+    pub header: GeometryHeader,
+    pub image: GeometryImage,
+    pub sideband: Option<Sideband>,
+    pub metadata: Vec<(String, String)>,
+    pub normal_map: Option<SampleGrid>,
+    pub stats: StreamStats,
+    /// The file was cut before its end.
+    pub truncated: bool,
+    pub warnings: Vec<String>,
+}
+
+/// The fused reconstruction, taking the decoded parts without copying them.
+impl From<Decoded> for Surface {
+    fn from(d: Decoded) -> Surface {
+        Surface::new(d.image, d.sideband, d.normal_map)
+    }
+}
+
+impl Decoded {
+    /// The surface this file decodes to: the reference reconstruction of `spec/gim.md` §9 (the cut fused when the
+    /// file has a sideband) with `fuse_cut`, the border samples as decoded (cracks along the cut) without.
+    pub fn surface(&self, fuse_cut: bool) -> Surface {
+        let (image, sideband, normal_map) = (
+            self.image.clone(),
+            self.sideband.clone(),
+            self.normal_map.clone(),
+        );
+        if fuse_cut {
+            Surface::new(image, sideband, normal_map)
+        } else {
+            Surface::unfused(image, sideband, normal_map)
+        }
+    }
+
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// Decodes a whole or cut file (all at once; [`Decoder`] takes it as it arrives).
+pub fn decode(bytes: &[u8], opts: &DecodeOptions) -> Result<Decoded> {
+    crate::decode::Decoder::from_bytes(bytes, *opts)?.decode()
 }

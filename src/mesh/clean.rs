@@ -1,7 +1,7 @@
 //! Cleaning: weld vertices with identical positions, drop faces that repeat a vertex or repeat another face, drop
 //! vertices no face uses. What was done is counted for the user's summary.
 
-use super::TriMesh;
+use super::Mesh;
 use std::collections::{HashMap, HashSet};
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -25,7 +25,7 @@ fn key(p: [f64; 3]) -> [u64; 3] {
     p.map(|c| if c == 0.0 { 0 } else { c.to_bits() })
 }
 
-pub fn clean(mesh: &TriMesh) -> (TriMesh, CleanReport) {
+pub fn clean(mesh: &Mesh) -> (Mesh, CleanReport) {
     let mut report = CleanReport {
         input_vertices: mesh.positions.len(),
         input_faces: mesh.triangles.len(),
@@ -64,7 +64,7 @@ pub fn clean(mesh: &TriMesh) -> (TriMesh, CleanReport) {
         }
     }
     let mut new_index = vec![u32::MAX; mesh.positions.len()];
-    let mut out = TriMesh::default();
+    let mut out = Mesh::default();
     for (i, &u) in used.iter().enumerate() {
         if u {
             new_index[i] = out.positions.len() as u32;

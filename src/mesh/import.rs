@@ -2,7 +2,7 @@
 //! polygons are split into fans. Every count in a header is checked against the bytes that follow before anything
 //! is allocated.
 
-use super::{MeshError, TriMesh};
+use super::{Mesh, MeshError};
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,7 +26,7 @@ impl MeshFormat {
 }
 
 /// Reads a mesh file, choosing the reader by extension.
-pub fn load(path: &Path) -> crate::Result<TriMesh> {
+pub fn load(path: &Path) -> crate::Result<Mesh> {
     let format = MeshFormat::from_path(path).ok_or_else(|| {
         crate::Error::Parameter(format!(
             "{}: not a mesh file (use .obj, .ply, .off or .stl)",
@@ -37,7 +37,7 @@ pub fn load(path: &Path) -> crate::Result<TriMesh> {
     Ok(read_mesh(&bytes, format)?)
 }
 
-pub fn read_mesh(bytes: &[u8], format: MeshFormat) -> Result<TriMesh, MeshError> {
+pub fn read_mesh(bytes: &[u8], format: MeshFormat) -> Result<Mesh, MeshError> {
     match format {
         MeshFormat::Obj => read_obj(bytes),
         MeshFormat::Ply => read_ply(bytes),
@@ -82,7 +82,7 @@ fn push_polygon(
     Ok(())
 }
 
-fn read_obj(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
@@ -92,7 +92,7 @@ fn read_obj(bytes: &[u8]) -> Result<TriMesh, MeshError> {
     let (models, _) =
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
             .map_err(|e| parse_err("OBJ", "somewhere", e.to_string()))?;
-    let mut mesh = TriMesh::default();
+    let mut mesh = Mesh::default();
     for m in models {
         let base = mesh.positions.len() as u32;
         let nverts = m.mesh.positions.len() / 3;
@@ -163,7 +163,7 @@ impl<'a> Tokens<'a> {
     }
 }
 
-fn read_off(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| parse_err("OFF", format!("byte {}", e.valid_up_to()), "not text"))?;
     let mut t = Tokens::new(text);
@@ -187,7 +187,7 @@ fn read_off(bytes: &[u8]) -> Result<TriMesh, MeshError> {
             bytes.len()
         )));
     }
-    let mut mesh = TriMesh {
+    let mut mesh = Mesh {
         positions: Vec::with_capacity(nv),
         triangles: Vec::with_capacity(nf),
     };
@@ -224,13 +224,13 @@ fn read_off(bytes: &[u8]) -> Result<TriMesh, MeshError> {
     Ok(mesh)
 }
 
-fn read_stl(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+fn read_stl(bytes: &[u8]) -> Result<Mesh, MeshError> {
     let binary_count = bytes
         .get(80..84)
         .map(|c| u32::from_le_bytes(c.try_into().expect("4 bytes")) as usize);
     let is_binary = binary_count
         .is_some_and(|n| n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()));
-    let mut mesh = TriMesh::default();
+    let mut mesh = Mesh::default();
     if is_binary {
         let n = binary_count.unwrap_or(0);
         mesh.positions.reserve(3 * n);
@@ -387,7 +387,7 @@ impl PlyBody<'_> {
     }
 }
 
-fn read_ply(bytes: &[u8]) -> Result<TriMesh, MeshError> {
+fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
     let end = bytes
         .windows(10)
         .position(|w| w == b"end_header")
@@ -493,7 +493,7 @@ fn read_ply(bytes: &[u8]) -> Result<TriMesh, MeshError> {
         mode,
         tokens,
     };
-    let mut mesh = TriMesh::default();
+    let mut mesh = Mesh::default();
     let mut nverts = 0;
     let mut poly = Vec::new();
     for el in &elements {

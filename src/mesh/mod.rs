@@ -1,85 +1,142 @@
-//! The converter's front end: reading triangle meshes from strangers (OBJ, PLY, OFF, STL), cleaning them (welding,
-//! dropping what is degenerate) and checking, before any work, that they are what a geometry image can represent:
-//! one connected, orientable 2-manifold with finite coordinates.
+//! Triangle meshes: the [`Mesh`] type both ends of the pipeline share and its [`Topology`] counts; with feature
+//! `convert`, the converter's front end: reading meshes from strangers (OBJ, PLY, OFF, STL), cleaning them
+//! (welding, dropping what is degenerate) and checking, before any work, that they are what a geometry image can
+//! represent: one connected, orientable 2-manifold with finite coordinates.
 
+#[cfg(feature = "convert")]
 mod clean;
+#[cfg(feature = "convert")]
 mod import;
-mod topology;
+#[cfg(feature = "convert")]
+mod validate;
 
+#[cfg(feature = "convert")]
 pub use clean::{clean, CleanReport};
+#[cfg(feature = "convert")]
 pub use import::{load, read_mesh, MeshFormat};
-pub use topology::{validate, Validated};
+#[cfg(feature = "convert")]
+pub use validate::{validate, Validated};
 
-use std::fmt;
+pub use crate::error::MeshError;
+use std::collections::{HashMap, HashSet};
 
-/// An indexed triangle mesh in f64 (the same type the remesher produces).
-pub use crate::remesh::Mesh as TriMesh;
-
-/// What is wrong with an input mesh. Each variant names the problem, how many elements have it and the first one,
-/// so the user can find it in a mesh editor.
-#[derive(Debug, Clone, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum MeshError {
-    /// The file cannot be parsed; `at` says where (line or byte offset).
-    Parse {
-        format: &'static str,
-        at: String,
-        msg: String,
-    },
-    /// The file is larger than the limits allow (counts in a header, or the data itself).
-    TooLarge(String),
-    /// No triangles are left after cleaning.
-    Empty,
-    /// A vertex has a NaN or infinite coordinate.
-    NonFinite { count: usize, first_vertex: usize },
-    /// Edges shared by more than two triangles.
-    NonManifoldEdge {
-        count: usize,
-        first_edge: (u32, u32),
-    },
-    /// Vertices whose triangles form more than one fan (a pinch, like two cones touching at their tips).
-    NonManifoldVertex { count: usize, first_vertex: u32 },
-    /// No consistent orientation exists (a Möbius strip or Klein bottle).
-    NonOrientable { first_face: usize },
-    /// More than one connected component (use `largest_component` to keep the largest).
-    Components { count: usize, sizes: Vec<usize> },
+/// An indexed triangle mesh in f64: what the converter reads and what the decoder gives back.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
 }
 
-impl fmt::Display for MeshError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            MeshError::Parse { format, at, msg } => write!(f, "cannot parse {format} at {at}: {msg}"),
-            MeshError::TooLarge(s) => write!(f, "mesh too large: {s}"),
-            MeshError::Empty => write!(f, "the mesh has no triangles left after dropping degenerate faces"),
-            MeshError::NonFinite { count, first_vertex } => {
-                write!(f, "{count} vertices have NaN or infinite coordinates (first: vertex {first_vertex})")
-            }
-            MeshError::NonManifoldEdge { count, first_edge } => write!(
-                f,
-                "not edge-manifold: {count} edges are shared by more than two triangles (first: edge {}–{})",
-                first_edge.0, first_edge.1
-            ),
-            MeshError::NonManifoldVertex { count, first_vertex } => write!(
-                f,
-                "not vertex-manifold: {count} {} where separate fans of triangles meet (first: vertex {first_vertex})",
-                if *count == 1 { "vertex is a pinch point" } else { "vertices are pinch points" }
-            ),
-            MeshError::NonOrientable { first_face } => {
-                write!(f, "not orientable: no consistent winding exists (the conflict shows at triangle {first_face})")
-            }
-            MeshError::Components { count, sizes } => write!(
-                f,
-                "{count} connected components (triangles: {}); a geometry image holds one: pass --largest-component to keep the largest",
-                sizes.iter().take(8).map(|s| s.to_string()).collect::<Vec<_>>().join(", ")
-            ),
-        }
+/// Counts that tell whether a mesh is a closed or bounded 2-manifold of the expected genus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Topology {
+    pub vertices: usize,
+    pub edges: usize,
+    pub faces: usize,
+    /// Edges with one incident triangle.
+    pub boundary_edges: usize,
+    /// Edges with more than two incident triangles, or two with the same direction (inconsistent orientation).
+    pub bad_edges: usize,
+    pub boundary_loops: usize,
+    pub euler: i64,
+}
+
+impl Topology {
+    /// Genus from χ = 2 − 2g − b, if consistent.
+    pub fn genus(&self) -> Option<i64> {
+        let g2 = 2 - self.euler - self.boundary_loops as i64;
+        (g2 >= 0 && g2 % 2 == 0).then_some(g2 / 2)
+    }
+
+    pub fn is_watertight(&self) -> bool {
+        self.boundary_edges == 0 && self.bad_edges == 0
     }
 }
 
-impl std::error::Error for MeshError {}
+impl Mesh {
+    pub fn topology(&self) -> Topology {
+        let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &self.triangles {
+            for e in 0..3 {
+                *directed.entry((t[e], t[(e + 1) % 3])).or_default() += 1;
+            }
+        }
+        let mut undirected: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+        for (&(a, b), &c) in &directed {
+            let key = (a.min(b), a.max(b));
+            let entry = undirected.entry(key).or_default();
+            if a < b {
+                entry.0 += c;
+            } else {
+                entry.1 += c;
+            }
+        }
+        let mut boundary_edges = 0;
+        let mut bad_edges = 0;
+        let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
+        for (&(a, b), &(fwd, bwd)) in &undirected {
+            match (fwd, bwd) {
+                (1, 0) => {
+                    boundary_edges += 1;
+                    next.entry(a).or_default().push(b);
+                }
+                (0, 1) => {
+                    boundary_edges += 1;
+                    next.entry(b).or_default().push(a);
+                }
+                (1, 1) => {}
+                _ => bad_edges += 1,
+            }
+        }
+        // Boundary loops: follow boundary edges; each directed boundary edge is used once.
+        let mut loops = 0;
+        let mut used: HashSet<(u32, u32)> = HashSet::new();
+        let mut starts: Vec<(u32, u32)> = next
+            .iter()
+            .flat_map(|(&a, bs)| bs.iter().map(move |&b| (a, b)))
+            .collect();
+        starts.sort_unstable();
+        for (a, b) in starts {
+            if used.contains(&(a, b)) {
+                continue;
+            }
+            loops += 1;
+            let (mut u, mut v) = (a, b);
+            while used.insert((u, v)) {
+                let Some(cands) = next.get(&v) else { break };
+                let Some(&w) = cands.iter().find(|&&w| !used.contains(&(v, w))) else {
+                    break;
+                };
+                u = v;
+                v = w;
+            }
+            let _ = u;
+        }
+        let used_vertices: HashSet<u32> = self.triangles.iter().flatten().copied().collect();
+        let vertices = used_vertices.len();
+        let edges = undirected.len();
+        let faces = self.triangles.len();
+        Topology {
+            vertices,
+            edges,
+            faces,
+            boundary_edges,
+            bad_edges,
+            boundary_loops: loops,
+            euler: vertices as i64 - edges as i64 + faces as i64,
+        }
+    }
 
-impl From<MeshError> for crate::Error {
-    fn from(e: MeshError) -> Self {
-        crate::Error::Mesh(e)
+    /// Signed volume (positive for a closed mesh whose triangles wind counter-clockwise seen from outside).
+    pub fn signed_volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| self.positions[v as usize]);
+                (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                    + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                    / 6.0
+            })
+            .sum()
     }
 }

@@ -3,11 +3,11 @@
 
 pub mod peak;
 
-use gimcodec::analytic::Surface as Analytic;
+use gimcodec::analytic::Shape;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate, Surface};
 
 /// The `.gim` file of analytic surface `s` at n×n, with its sideband, coded at `rate`.
-pub fn coded(s: Analytic, n: usize, rate: Rate) -> Vec<u8> {
+pub fn coded(s: Shape, n: usize, rate: Rate) -> Vec<u8> {
     let (image, sideband) = s.geometry_image(n).unwrap();
     let input = EncodeInput {
         sideband: Some(&sideband),
@@ -17,6 +17,8 @@ pub fn coded(s: Analytic, n: usize, rate: Rate) -> Vec<u8> {
 }
 
 /// That file decoded and fused.
-pub fn coded_surface(s: Analytic, n: usize, rate: Rate) -> Surface {
-    Surface::new(&decode(&coded(s, n, rate), &DecodeOptions::default()).unwrap())
+pub fn coded_surface(s: Shape, n: usize, rate: Rate) -> Surface {
+    decode(&coded(s, n, rate), &DecodeOptions::default())
+        .unwrap()
+        .into()
 }

@@ -3,17 +3,17 @@
 use crate::output::write_atomic;
 use crate::{fmt_db, mesh_bytes, mesh_of, pictures};
 use anyhow::{Context, Result};
-use gimcodec::analytic::Surface;
-use gimcodec::codec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::analytic::Shape;
 use gimcodec::coder::CoderOptions;
 use gimcodec::image::image_psnr;
+use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 
 const SIZES: [usize; 3] = [65, 129, 257];
 const BPP: [f64; 5] = [0.05, 0.1, 0.2, 0.5, 1.0];
 
-pub fn surface_metadata(s: Surface) -> Vec<(String, String)> {
+pub fn surface_metadata(s: Shape) -> Vec<(String, String)> {
     let (g, b) = s.topology();
     vec![
         (
@@ -28,13 +28,13 @@ pub fn surface_metadata(s: Surface) -> Vec<(String, String)> {
 
 pub fn run(out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let total = (Surface::ALL.len() * SIZES.len() * (BPP.len() + 1)) as u64;
+    let total = (Shape::ALL.len() * SIZES.len() * (BPP.len() + 1)) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
             .expect("valid progress template"),
     );
     let mut rows = Vec::new();
-    for s in Surface::ALL {
+    for s in Shape::ALL {
         // Only the source name: at 0.05 bits/sample every byte of metadata is a byte less of geometry.
         let meta = vec![("source".to_string(), format!("analytic {}", s.name()))];
         for n in SIZES {

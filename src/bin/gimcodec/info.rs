@@ -2,7 +2,8 @@
 
 use crate::output::read_input;
 use anyhow::{Context, Result};
-use gimcodec::container::{self, Limits};
+use gimcodec::container;
+use gimcodec::Limits;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -50,7 +51,7 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         .sum();
     let side_bytes = f.sideband.as_ref().map_or(0, |sb| sb.pack().len());
     let bps = bytes.len() as f64 * 8.0 / (s.n * s.n) as f64;
-    let mip: Vec<String> = (0..gimcodec::decode::level_count(s.n, f.sideband.as_ref()))
+    let mip: Vec<String> = (0..gimcodec::reconstruct::level_count(s.n, f.sideband.as_ref()))
         .map(|k| ((s.n - 1) / (1 << k) + 1).to_string())
         .collect();
     if json {

@@ -14,16 +14,13 @@ mod rd;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use gimcodec::analytic::Surface;
-use gimcodec::codec::{
-    decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Encoder, Rate,
-};
+use gimcodec::analytic::Shape;
 use gimcodec::coder::CoderOptions;
-use gimcodec::container::Limits;
-use gimcodec::decode::gltf::Gltf;
-use gimcodec::decode::Surface as DecodedSurface;
+use gimcodec::export::Gltf;
 use gimcodec::image::GeometryImage;
-use gimcodec::{mesh_io, remesh, SampleGrid, Sideband};
+use gimcodec::Limits;
+use gimcodec::{decode, encode, DecodeOptions, Decoded, EncodeInput, EncodeOptions, Encoder, Rate};
+use gimcodec::{export, Mesh, SampleGrid, Sideband};
 use output::{extension, read_input, refuse_overwriting_input, write_atomic};
 use std::path::{Path, PathBuf};
 
@@ -467,26 +464,26 @@ fn set_meta(meta: &mut Vec<(String, String)>, key: &str, value: &str) {
 }
 
 /// The full-resolution mesh of a decoded file, fused unless asked not to.
-pub fn mesh_of(d: &Decoded, fuse_cut: bool) -> remesh::Mesh {
-    DecodedSurface::with_options(d, fuse_cut)
+pub fn mesh_of(d: &Decoded, fuse_cut: bool) -> Mesh {
+    d.surface(fuse_cut)
         .level(0)
         .expect("level 0 always exists")
         .mesh()
 }
 
 /// Writes a mesh as .obj or .ply (by `ext`) to `path`, streamed and atomic.
-pub fn write_mesh(path: &std::path::Path, mesh: &remesh::Mesh, ext: &str) -> Result<()> {
+pub fn write_mesh(path: &std::path::Path, mesh: &Mesh, ext: &str) -> Result<()> {
     output::write_atomic_with(path, |w| match ext {
-        "obj" => mesh_io::write_obj(mesh, w),
-        _ => mesh_io::write_ply(mesh, w),
+        "obj" => export::write_obj(mesh, w),
+        _ => export::write_ply(mesh, w),
     })
 }
 
-pub fn mesh_bytes(mesh: &remesh::Mesh, ext: &str) -> Result<Vec<u8>> {
+pub fn mesh_bytes(mesh: &Mesh, ext: &str) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     match ext {
-        "obj" => mesh_io::write_obj(mesh, &mut out)?,
-        _ => mesh_io::write_ply(mesh, &mut out)?,
+        "obj" => export::write_obj(mesh, &mut out)?,
+        _ => export::write_ply(mesh, &mut out)?,
     }
     Ok(out)
 }
@@ -522,7 +519,7 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
     if d.sideband.is_none() && !a.no_fuse {
         eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
     }
-    let level = DecodedSurface::with_options(&d, !a.no_fuse).into_level(a.level)?;
+    let level = d.surface(!a.no_fuse).into_level(a.level)?;
     if a.level > 0 {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
     }
@@ -608,7 +605,7 @@ fn cmd_decode(a: DecodeArgs) -> Result<()> {
 }
 
 fn cmd_generate(surface: &str, n: usize, output: &Path, normal_map: Option<usize>) -> Result<()> {
-    let s = Surface::from_name(surface)
+    let s = Shape::from_name(surface)
         .with_context(|| format!("unknown surface {surface:?}; use torus, sphere or tube"))?;
     let ext = extension(output, &["gim", "exr", "png"])?;
     let (image, sideband) = s.geometry_image(n)?;
@@ -776,7 +773,8 @@ fn convert_mesh(path: &Path, o: &MeshArgs) -> Result<(Source, usize)> {
     })?;
     bar.finish_and_clear();
     let n = size;
-    let recon = gimcodec::remesh::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
+    let recon =
+        gimcodec::reconstruct::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
     let dist = gimcodec::metric::surface_distance(&v.mesh, &recon, 200_000, 1);
     let folds = gimcodec::metric::folded_quads(n, &c.image.positions());
     let mut metadata = Vec::new();
@@ -865,7 +863,7 @@ fn cmd_convert(a: ConvertArgs) -> Result<()> {
 }
 
 /// A mesh from a mesh file, or the fused reconstruction of a .gim.
-pub fn load_any_mesh(path: &Path) -> Result<gimcodec::remesh::Mesh> {
+pub fn load_any_mesh(path: &Path) -> Result<Mesh> {
     if is_mesh(path) {
         let raw =
             gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
@@ -951,7 +949,7 @@ fn cmd_render(input: &Path, output: &Path, size: &str, flat: bool) -> Result<()>
 }
 
 /// The cleaned input mesh (what every size is measured against) and the coder options of `encode`'s flags.
-fn original_and_coder(a: &EncodeArgs) -> Result<(remesh::Mesh, CoderOptions)> {
+fn original_and_coder(a: &EncodeArgs) -> Result<(Mesh, CoderOptions)> {
     let raw =
         gimcodec::mesh::load(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
     Ok((gimcodec::mesh::clean(&raw).0, a.coder()?))

@@ -1,11 +1,12 @@
-//! Whole files: `encode` a geometry image (with its sideband, an optional normal map and metadata) to `.gim` bytes
-//! at a rate, and `decode` `.gim` bytes (whole or cut) back to samples.
+//! Encoding whole files: a geometry image (with its sideband, an optional normal map and metadata) to `.gim` bytes
+//! at a rate.
 
-use crate::coder::{self, CoderOptions, Filter, StreamParams, StreamStats};
-use crate::container::{self, FileParts, GeometryHeader, Limits};
+use crate::coder::{self, CoderOptions};
+use crate::container::{self, FileParts, GeometryHeader};
 use crate::error::{param, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
 use crate::sideband::Sideband;
+use crate::stream::{Filter, StreamParams};
 
 /// How large the file may be.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,13 +85,13 @@ impl EncodeOptions {
 /// An encoder with fixed options, for encoding many surfaces alike.
 ///
 /// ```
-/// use gimcodec::analytic::Surface;
-/// use gimcodec::codec::{EncodeInput, EncodeOptions, Encoder, Rate};
+/// use gimcodec::analytic::Shape;
+/// use gimcodec::{EncodeInput, EncodeOptions, Encoder, Rate};
 ///
 /// let mut opts = EncodeOptions::at(Rate::Bpp(0.5));
 /// opts.coder.contexts = false; // `--no-contexts`
 /// let encoder = Encoder::new(opts)?;
-/// for s in [Surface::Torus, Surface::Sphere] {
+/// for s in [Shape::Torus, Shape::Sphere] {
 ///     let (image, sideband) = s.geometry_image(65)?;
 ///     let file = encoder.encode(&EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) })?;
 ///     assert!(file.len() <= 65 * 65 / 16);
@@ -257,7 +258,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             return Ok((None, None));
         };
         // The smallest useful stream: one segment with a few bytes of payload.
-        let min = fixed + coder::segment_file_bytes(1, 4);
+        let min = fixed + crate::stream::segment_file_bytes(1, 4);
         if b < min {
             return param(format!("a budget of {b} bytes is below the {min} bytes that headers, sideband and one segment need"));
         }
@@ -271,7 +272,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         })
     };
     let (mut geo_budget, mut normal_budget) = split(normal_map)?;
-    if normal_budget.is_some_and(|nb| nb < coder::segment_file_bytes(1, 8)) {
+    if normal_budget.is_some_and(|nb| nb < crate::stream::segment_file_bytes(1, 8)) {
         normal_map = None;
         (geo_budget, normal_budget) = split(None)?;
     }
@@ -301,59 +302,4 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         );
     }
     Ok(bytes)
-}
-
-/// Decoder options.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct DecodeOptions {
-    /// Refuse cut files instead of decoding what arrived.
-    pub strict: bool,
-    /// Decode the normal map too, when the file has one.
-    pub normal_map: bool,
-    pub limits: Limits,
-}
-
-impl Default for DecodeOptions {
-    fn default() -> Self {
-        DecodeOptions {
-            strict: false,
-            normal_map: true,
-            limits: Limits::default(),
-        }
-    }
-}
-
-/// A decoded file.
-#[derive(Debug, Clone)]
-pub struct Decoded {
-    pub header: GeometryHeader,
-    pub image: GeometryImage,
-    pub sideband: Option<Sideband>,
-    pub metadata: Vec<(String, String)>,
-    pub normal_map: Option<SampleGrid>,
-    pub stats: StreamStats,
-    /// The file was cut before its end.
-    pub truncated: bool,
-    pub warnings: Vec<String>,
-}
-
-impl Decoded {
-    pub fn meta(&self, key: &str) -> Option<&str> {
-        self.metadata
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
-    }
-}
-
-/// Decodes a whole or cut file (all at once; [`crate::decode::Decoder`] takes it as it arrives).
-pub fn decode(bytes: &[u8], opts: &DecodeOptions) -> Result<Decoded> {
-    crate::decode::Decoder::from_bytes(bytes, *opts)?.decode()
-}
-
-/// Stream parameters of a file's geometry, for callers that only want the header.
-pub fn read_header(bytes: &[u8]) -> Result<StreamParams> {
-    Ok(container::parse(bytes, false, &Limits::default())?
-        .header
-        .stream)
 }

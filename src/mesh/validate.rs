@@ -2,12 +2,12 @@
 //! orientable (and oriented consistently, outward for closed meshes); then boundary loops, Euler characteristic and
 //! genus.
 
-use super::{MeshError, TriMesh};
+use super::{Mesh, MeshError};
 
 /// A mesh that passed validation, consistently oriented, with its topology.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Validated {
-    pub mesh: TriMesh,
+    pub mesh: Mesh,
     pub vertices: usize,
     pub edges: usize,
     pub faces: usize,
@@ -43,7 +43,7 @@ impl UnionFind {
 }
 
 /// Undirected edges, each with the faces that use it: (a, b) with a < b, face, and the position of the edge in it.
-fn edge_groups(mesh: &TriMesh) -> Vec<(u32, u32, u32, u8)> {
+fn edge_groups(mesh: &Mesh) -> Vec<(u32, u32, u32, u8)> {
     let mut e = Vec::with_capacity(mesh.triangles.len() * 3);
     for (f, t) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
@@ -55,7 +55,7 @@ fn edge_groups(mesh: &TriMesh) -> Vec<(u32, u32, u32, u8)> {
     e
 }
 
-pub fn validate(mesh: &TriMesh, largest_component: bool) -> Result<Validated, MeshError> {
+pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshError> {
     if mesh.triangles.is_empty() {
         return Err(MeshError::Empty);
     }
@@ -154,7 +154,7 @@ pub fn validate(mesh: &TriMesh, largest_component: bool) -> Result<Validated, Me
             .filter(|&f| comp.find(f as u32) == keep)
             .map(|f| mesh.triangles[f])
             .collect();
-        let (sub, _) = super::clean(&TriMesh {
+        let (sub, _) = super::clean(&Mesh {
             positions: mesh.positions.clone(),
             triangles: kept,
         });
@@ -267,8 +267,8 @@ pub fn validate(mesh: &TriMesh, largest_component: bool) -> Result<Validated, Me
 mod tests {
     use super::*;
 
-    fn tetra() -> TriMesh {
-        TriMesh {
+    fn tetra() -> Mesh {
+        Mesh {
             positions: vec![
                 [0.0, 0.0, 0.0],
                 [1.0, 0.0, 0.0],

@@ -7,9 +7,9 @@
 //! The texture is the file's object-space normal map re-expressed in the tangent frame (T along +i, B = N × T, N
 //! the smooth vertex normal) that the renderer interpolates over each triangle.
 
-use super::surface::Level;
 use crate::error::{Error, Result};
 use crate::image::SampleGrid;
+use crate::reconstruct::Level;
 use std::fmt::Write as _;
 
 /// A glTF asset ready to be written: its JSON (without the buffer) and its binary buffer.

@@ -1,6 +1,12 @@
-//! Writing meshes: Wavefront OBJ and binary little-endian PLY.
+//! Writing what was decoded: meshes as Wavefront OBJ and binary little-endian PLY, and (feature `gltf`) a mip
+//! level with its normal map as glTF 2.0.
 
-use crate::remesh::Mesh;
+#[cfg(feature = "gltf")]
+pub mod gltf;
+#[cfg(feature = "gltf")]
+pub use gltf::Gltf;
+
+use crate::mesh::Mesh;
 use std::io::{self, Write};
 
 pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {

@@ -1,14 +1,8 @@
 //! Geometry image → triangle mesh (paper §4; `spec/gim.md` §9): each 2×2 quad becomes two triangles split along
 //! its shorter diagonal, and fused border samples become one vertex, so a closed surface comes out watertight.
 
-use std::collections::{HashMap, HashSet};
-
-/// An indexed triangle mesh.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Mesh {
-    pub positions: Vec<[f64; 3]>,
-    pub triangles: Vec<[u32; 3]>,
-}
+use crate::mesh::Mesh;
+use std::collections::HashSet;
 
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]) * (a[k] - b[k])).sum()
@@ -150,118 +144,4 @@ pub fn grid_triangles(
 fn is_border(n: usize, k: usize) -> bool {
     let (i, j) = (k % n, k / n);
     i == 0 || j == 0 || i == n - 1 || j == n - 1
-}
-
-/// Counts that tell whether a mesh is a closed or bounded 2-manifold of the expected genus.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Topology {
-    pub vertices: usize,
-    pub edges: usize,
-    pub faces: usize,
-    /// Edges with one incident triangle.
-    pub boundary_edges: usize,
-    /// Edges with more than two incident triangles, or two with the same direction (inconsistent orientation).
-    pub bad_edges: usize,
-    pub boundary_loops: usize,
-    pub euler: i64,
-}
-
-impl Topology {
-    /// Genus from χ = 2 − 2g − b, if consistent.
-    pub fn genus(&self) -> Option<i64> {
-        let g2 = 2 - self.euler - self.boundary_loops as i64;
-        (g2 >= 0 && g2 % 2 == 0).then_some(g2 / 2)
-    }
-
-    pub fn is_watertight(&self) -> bool {
-        self.boundary_edges == 0 && self.bad_edges == 0
-    }
-}
-
-impl Mesh {
-    pub fn topology(&self) -> Topology {
-        let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
-        for t in &self.triangles {
-            for e in 0..3 {
-                *directed.entry((t[e], t[(e + 1) % 3])).or_default() += 1;
-            }
-        }
-        let mut undirected: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
-        for (&(a, b), &c) in &directed {
-            let key = (a.min(b), a.max(b));
-            let entry = undirected.entry(key).or_default();
-            if a < b {
-                entry.0 += c;
-            } else {
-                entry.1 += c;
-            }
-        }
-        let mut boundary_edges = 0;
-        let mut bad_edges = 0;
-        let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
-        for (&(a, b), &(fwd, bwd)) in &undirected {
-            match (fwd, bwd) {
-                (1, 0) => {
-                    boundary_edges += 1;
-                    next.entry(a).or_default().push(b);
-                }
-                (0, 1) => {
-                    boundary_edges += 1;
-                    next.entry(b).or_default().push(a);
-                }
-                (1, 1) => {}
-                _ => bad_edges += 1,
-            }
-        }
-        // Boundary loops: follow boundary edges; each directed boundary edge is used once.
-        let mut loops = 0;
-        let mut used: HashSet<(u32, u32)> = HashSet::new();
-        let mut starts: Vec<(u32, u32)> = next
-            .iter()
-            .flat_map(|(&a, bs)| bs.iter().map(move |&b| (a, b)))
-            .collect();
-        starts.sort_unstable();
-        for (a, b) in starts {
-            if used.contains(&(a, b)) {
-                continue;
-            }
-            loops += 1;
-            let (mut u, mut v) = (a, b);
-            while used.insert((u, v)) {
-                let Some(cands) = next.get(&v) else { break };
-                let Some(&w) = cands.iter().find(|&&w| !used.contains(&(v, w))) else {
-                    break;
-                };
-                u = v;
-                v = w;
-            }
-            let _ = u;
-        }
-        let used_vertices: HashSet<u32> = self.triangles.iter().flatten().copied().collect();
-        let vertices = used_vertices.len();
-        let edges = undirected.len();
-        let faces = self.triangles.len();
-        Topology {
-            vertices,
-            edges,
-            faces,
-            boundary_edges,
-            bad_edges,
-            boundary_loops: loops,
-            euler: vertices as i64 - edges as i64 + faces as i64,
-        }
-    }
-
-    /// Signed volume (positive for a closed mesh whose triangles wind counter-clockwise seen from outside).
-    pub fn signed_volume(&self) -> f64 {
-        self.triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|v| self.positions[v as usize]);
-                (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                    + a[2] * (b[0] * c[1] - b[1] * c[0]))
-                    / 6.0
-            })
-            .sum()
-    }
 }

@@ -1,12 +1,16 @@
-//! What a decoded file becomes for a renderer: the fused surface, its mip levels (paper §4: (2^j+1)² images
-//! minified by subsampling, crack-free because cut-nodes sit on the coarse grid) and engine-ready vertex and index
-//! buffers.
+//! What a geometry image becomes for a renderer (paper §4, `spec/gim.md` §9): the cut fused, the grid remeshed
+//! crack-free, mip levels ((2^j+1)² images minified by subsampling, crack-free because cut-nodes sit on the coarse
+//! grid) and engine-ready vertex and index buffers.
 
-use crate::codec::Decoded;
+mod fuse;
+mod grid;
+
+pub use fuse::{average_mates, fuse};
+pub use grid::{grid_triangles, remesh, weld, weld_owned};
+
 use crate::error::{param, Result};
-use crate::fuse::average_mates;
 use crate::image::{GeometryImage, SampleGrid};
-use crate::remesh::{grid_triangles, weld, Mesh};
+use crate::mesh::Mesh;
 use crate::sideband::{CutPath, Sideband};
 
 /// A decoded surface: the samples as decoded, their fused world positions, the sideband and the normal map.
@@ -19,28 +23,25 @@ pub struct Surface {
     fused: bool,
 }
 
-/// The fused reconstruction, taking the decoded parts without copying them.
-impl From<Decoded> for Surface {
-    fn from(d: Decoded) -> Surface {
-        Surface::build(d.image, d.sideband, d.normal_map, true)
-    }
-}
-
 impl Surface {
     /// The reference reconstruction of `spec/gim.md` §9: the cut fused (each class of border samples set to its
-    /// average) when the file has a sideband, the decoded positions as they are otherwise.
-    pub fn new(decoded: &Decoded) -> Surface {
-        Surface::with_options(decoded, true)
+    /// average) when there is a sideband, the samples as they are otherwise.
+    pub fn new(
+        image: GeometryImage,
+        sideband: Option<Sideband>,
+        normal_map: Option<SampleGrid>,
+    ) -> Surface {
+        Surface::build(image, sideband, normal_map, true)
     }
 
-    /// `fuse_cut = false` keeps the border samples as decoded (the mesh then has cracks along the cut).
-    pub fn with_options(decoded: &Decoded, fuse_cut: bool) -> Surface {
-        Surface::build(
-            decoded.image.clone(),
-            decoded.sideband.clone(),
-            decoded.normal_map.clone(),
-            fuse_cut,
-        )
+    /// The border samples as they are (the mesh then has cracks along the cut); the sideband still gives the mip
+    /// levels.
+    pub fn unfused(
+        image: GeometryImage,
+        sideband: Option<Sideband>,
+        normal_map: Option<SampleGrid>,
+    ) -> Surface {
+        Surface::build(image, sideband, normal_map, false)
     }
 
     fn build(
@@ -266,7 +267,7 @@ impl Level {
 
     /// `mesh` without copying: the level's position and triangle buffers become the mesh's.
     pub fn into_mesh(self) -> Mesh {
-        crate::remesh::weld_owned(
+        weld_owned(
             self.n(),
             self.positions,
             self.fuse_map.as_deref(),
