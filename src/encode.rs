@@ -260,7 +260,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         // The smallest useful stream: one segment with a few bytes of payload.
         let min = fixed + crate::stream::segment_file_bytes(1, 4);
         if b < min {
-            return param(format!("a budget of {b} bytes is below the {min} bytes that headers, sideband and one segment need"));
+            return Err(Error::BudgetTooSmall { budget: b, min });
         }
         let data = b - fixed;
         Ok(match normal_map {

@@ -86,12 +86,52 @@ pub enum Error {
     Io(std::io::Error),
     /// The input file is malformed.
     Format(FormatError),
-    /// The caller asked for something impossible (bad option, image of the wrong shape, budget too small).
+    /// The caller asked for something impossible: a bad option, an image of the wrong shape.
     Parameter(String),
+    /// A byte budget below the smallest file these options can make (its fixed part and one coded decision).
+    BudgetTooSmall { budget: usize, min: usize },
     /// The input is valid but larger than the configured limits allow.
     LimitsExceeded(String),
     /// An input mesh is malformed or not a connected orientable 2-manifold.
     Mesh(MeshError),
+    /// A valid mesh the converter could not turn into a geometry image.
+    Convert(ConvertError),
+}
+
+/// Why the converter failed on a mesh it accepted: not the caller's fault and not the disk's, but a limit of the
+/// algorithms (worth reporting with the mesh).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ConvertError {
+    /// The cut does not open the surface into a disk.
+    Cut(String),
+    /// The cut's boundary cannot be laid onto the square's border.
+    Boundary(String),
+    /// A parametrization solve failed (a singular or indefinite system).
+    Solver(String),
+    /// The parametrization folds over itself: triangles flipped in the square.
+    Flipped { triangles: usize },
+}
+
+impl fmt::Display for ConvertError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConvertError::Cut(s) => write!(f, "cannot cut the surface open into a disk: {s}"),
+            ConvertError::Boundary(s) => write!(f, "cannot map the cut onto the square: {s}"),
+            ConvertError::Solver(s) => write!(f, "the parametrization solve failed: {s}"),
+            ConvertError::Flipped { triangles } => {
+                write!(f, "the parametrization has {triangles} flipped triangles")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ConvertError {}
+
+impl From<ConvertError> for Error {
+    fn from(e: ConvertError) -> Self {
+        Error::Convert(e)
+    }
 }
 
 /// A copy, for callers that keep an error (a sticky decoder): an I/O error is copied as its kind and message.
@@ -101,8 +141,13 @@ impl Clone for Error {
             Error::Io(e) => Error::Io(std::io::Error::new(e.kind(), e.to_string())),
             Error::Format(e) => Error::Format(e.clone()),
             Error::Parameter(s) => Error::Parameter(s.clone()),
+            Error::BudgetTooSmall { budget, min } => Error::BudgetTooSmall {
+                budget: *budget,
+                min: *min,
+            },
             Error::LimitsExceeded(s) => Error::LimitsExceeded(s.clone()),
             Error::Mesh(e) => Error::Mesh(e.clone()),
+            Error::Convert(e) => Error::Convert(e.clone()),
         }
     }
 }
@@ -113,20 +158,20 @@ impl fmt::Display for Error {
             Error::Io(e) => write!(f, "I/O error: {e}"),
             Error::Format(e) => e.fmt(f),
             Error::Parameter(s) => write!(f, "invalid parameter: {s}"),
+            Error::BudgetTooSmall { budget, min } => write!(
+                f,
+                "a budget of {budget} bytes is below the {min} bytes that headers, sideband and one segment need"
+            ),
             Error::LimitsExceeded(s) => write!(f, "limit exceeded: {s}"),
             Error::Mesh(e) => e.fmt(f),
+            Error::Convert(e) => e.fmt(f),
         }
     }
 }
 
-impl std::error::Error for Error {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Error::Io(e) => Some(e),
-            _ => None,
-        }
-    }
-}
+/// No source: each variant's message already says everything (an I/O error's cause printed again by a chain of
+/// sources would read "No such file or directory: No such file or directory").
+impl std::error::Error for Error {}
 
 impl From<std::io::Error> for Error {
     fn from(e: std::io::Error) -> Self {
@@ -151,10 +196,10 @@ pub(crate) fn param<T>(msg: impl Into<String>) -> Result<T> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum MeshError {
-    /// The file cannot be parsed; `at` says where (line or byte offset).
+    /// The file cannot be parsed; `at` says where (line or byte offset) when the parser knows.
     Parse {
         format: &'static str,
-        at: String,
+        at: Option<String>,
         msg: String,
     },
     /// The file is larger than the limits allow (counts in a header, or the data itself).
@@ -179,7 +224,8 @@ pub enum MeshError {
 impl fmt::Display for MeshError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            MeshError::Parse { format, at, msg } => write!(f, "cannot parse {format} at {at}: {msg}"),
+            MeshError::Parse { format, at: Some(at), msg } => write!(f, "cannot parse {format} at {at}: {msg}"),
+            MeshError::Parse { format, at: None, msg } => write!(f, "cannot parse {format}: {msg}"),
             MeshError::TooLarge(s) => write!(f, "mesh too large: {s}"),
             MeshError::Empty => write!(f, "the mesh has no triangles left after dropping degenerate faces"),
             MeshError::NonFinite { count, first_vertex } => {

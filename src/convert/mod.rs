@@ -10,7 +10,7 @@ pub mod shapes;
 pub mod square;
 pub mod topo;
 
-use crate::error::{param as param_err, Result};
+use crate::error::{param as param_err, ConvertError, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
 use crate::mesh::Validated;
 use crate::sideband::Sideband;
@@ -139,7 +139,9 @@ fn parametrize(
 ) -> Result<(Stretch, Option<(Vec<[f64; 2]>, Stretch)>)> {
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
     let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
-    solver.solve(&w, uv).map_err(crate::Error::Parameter)?;
+    solver
+        .solve(&w, uv)
+        .map_err(|e| Error::from(ConvertError::Solver(e)))?;
     if method == ParamMethod::Floater {
         return Ok((param::stretch(&disk.positions, &disk.faces, uv), None));
     }
@@ -154,7 +156,7 @@ fn parametrize(
             iterations,
             reweight,
         )
-        .map_err(crate::Error::Parameter)
+        .map_err(|e| Error::from(ConvertError::Solver(e)))
     };
     let main = minimize(&mut w, uv, param::Reweight::L2)?;
     let other = match start {
@@ -299,7 +301,7 @@ fn square_map(
         disk.refine_short_paths(min_len, &mut normals);
         match square::map_to_square(&disk, opts.size, opts.coarse) {
             Ok(b) => break b,
-            Err(e) if min_len >= 64 => return Err(crate::Error::Parameter(e)),
+            Err(e) if min_len >= 64 => return Err(ConvertError::Boundary(e).into()),
             Err(_) => min_len *= 2,
         }
     };
@@ -331,7 +333,7 @@ fn augmented_cut(
 ) -> Result<(f64, Disk, usize)> {
     let mut cutset = cut::initial_cut(topo, seed);
     let mut disk = cut::open(topo, &cutset)
-        .map_err(|e| crate::Error::Parameter(format!("initial cut: {}", e.0)))?;
+        .map_err(|e| Error::from(ConvertError::Cut(format!("initial cut: {}", e.0))))?;
     progress("cut", 0.0);
     // Augment the cut toward the worst-stretched region of the Floater map on the circle (where protrusions show),
     // judging each addition by a short geometric-stretch parametrization on the square. One more path can make the
@@ -504,10 +506,10 @@ pub fn convert(
         }
     }
     if map.stretch.flipped > 0 {
-        return Err(crate::Error::Parameter(format!(
-            "the parametrization has {} flipped triangles",
-            map.stretch.flipped
-        )));
+        return Err(ConvertError::Flipped {
+            triangles: map.stretch.flipped,
+        }
+        .into());
     }
     times.param = t2.elapsed().as_secs_f64();
     progress("sample", 0.0);

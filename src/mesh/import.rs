@@ -49,7 +49,7 @@ pub fn read_mesh(bytes: &[u8], format: MeshFormat) -> Result<Mesh, MeshError> {
 fn parse_err(format: &'static str, at: impl Into<String>, msg: impl Into<String>) -> MeshError {
     MeshError::Parse {
         format,
-        at: at.into(),
+        at: Some(at.into()),
         msg: msg.into(),
     }
 }
@@ -90,8 +90,14 @@ fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     };
     let mut reader = std::io::BufReader::new(bytes);
     let (models, _) =
-        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
-            .map_err(|e| parse_err("OBJ", "somewhere", e.to_string()))?;
+        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
+            |e| MeshError::Parse {
+                // tobj does not say where.
+                format: "OBJ",
+                at: None,
+                msg: e.to_string(),
+            },
+        )?;
     let mut mesh = Mesh::default();
     for m in models {
         let base = mesh.positions.len() as u32;

@@ -64,7 +64,7 @@ pub fn run(out: &Path) -> Result<()> {
                     let bytes = match encode(&input, &opts) {
                         Ok(b) => b,
                         // A budget below the fixed overhead at this size: leave the row out.
-                        Err(gimcodec::Error::Parameter(_)) => break,
+                        Err(gimcodec::Error::BudgetTooSmall { .. }) => break,
                         Err(e) => return Err(e.into()),
                     };
                     let d = decode(&bytes, &DecodeOptions::default())?;
@@ -193,7 +193,7 @@ fn mesh_demo(out: &Path) -> Result<()> {
             },
         ) {
             Ok(b) => b,
-            Err(gimcodec::Error::Parameter(_)) => continue,
+            Err(gimcodec::Error::BudgetTooSmall { .. }) => continue,
             Err(e) => return Err(e.into()),
         };
         let d = decode(&bytes, &DecodeOptions::default())?;

@@ -1048,7 +1048,7 @@ fn encode_to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
                 Err(e)
                     if matches!(
                         e.downcast_ref::<gimcodec::Error>(),
-                        Some(gimcodec::Error::Parameter(_))
+                        Some(gimcodec::Error::BudgetTooSmall { .. })
                     ) =>
                 {
                     Ok(None)

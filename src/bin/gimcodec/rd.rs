@@ -329,7 +329,7 @@ fn sweep(
             "lossless" => encode(&input, &opts(Rate::Lossless))?,
             _ => match encode(&input, &opts(Rate::Bytes(target))) {
                 Ok(f) => f,
-                Err(gimcodec::Error::Parameter(_)) => return Ok(None), // below the fixed overhead
+                Err(gimcodec::Error::BudgetTooSmall { .. }) => return Ok(None), // below the fixed overhead
                 Err(e) => return Err(e.into()),
             },
         };
