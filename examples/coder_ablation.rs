@@ -7,7 +7,7 @@
 //! the default, to compare two builds of the coder.
 
 use gimcodec::coder::CoderOptions;
-use gimcodec::metric::surface_distance;
+use gimcodec::evaluate::{evaluate, Sampling};
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 const RATES_BPS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
@@ -76,9 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     normal_share: 0.0,
                 };
                 let bytes = encode(&input, &opts)?;
-                let d = decode(&bytes, &DecodeOptions::default())?;
-                let m = d.surface(true).level(0)?.mesh();
-                let db = surface_distance(&original, &m, samples, 3).psnr();
+                let sampling = Sampling { samples, seed: 3 };
+                let db = evaluate(&original, &src.image, &bytes, sampling)?.mesh_psnr;
                 if k == 0 {
                     base.push(db);
                 } else {

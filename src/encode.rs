@@ -1,7 +1,9 @@
 //! Encoding whole files: a geometry image (with its sideband, an optional normal map and metadata) to `.gim` bytes
 //! at a rate.
 
-use crate::coder::{self, CoderOptions};
+pub use crate::coder::CoderOptions;
+
+use crate::coder;
 use crate::container::{self, FileParts, GeometryHeader};
 use crate::error::{param, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};

@@ -96,6 +96,8 @@ pub enum Error {
     Mesh(MeshError),
     /// A valid mesh the converter could not turn into a geometry image.
     Convert(ConvertError),
+    /// A picture file (PNG, OpenEXR) cannot be written, or read as a geometry image.
+    Picture(String),
 }
 
 /// Why the converter failed on a mesh it accepted: not the caller's fault and not the disk's, but a limit of the
@@ -148,6 +150,7 @@ impl Clone for Error {
             Error::LimitsExceeded(s) => Error::LimitsExceeded(s.clone()),
             Error::Mesh(e) => Error::Mesh(e.clone()),
             Error::Convert(e) => Error::Convert(e.clone()),
+            Error::Picture(s) => Error::Picture(s.clone()),
         }
     }
 }
@@ -165,6 +168,7 @@ impl fmt::Display for Error {
             Error::LimitsExceeded(s) => write!(f, "limit exceeded: {s}"),
             Error::Mesh(e) => e.fmt(f),
             Error::Convert(e) => e.fmt(f),
+            Error::Picture(s) => s.fmt(f),
         }
     }
 }

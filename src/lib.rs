@@ -81,6 +81,7 @@ pub mod decode;
 pub mod encode;
 pub mod entropy;
 pub mod error;
+pub mod evaluate;
 pub mod export;
 pub mod image;
 pub mod limits;

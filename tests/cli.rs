@@ -31,11 +31,12 @@ fn ok(o: &Output) {
     );
 }
 
+/// Exit status 1 (the input or the work failed) or 2 (the command line is wrong), one line naming the problem.
 fn fails_cleanly(o: &Output) -> String {
-    assert_eq!(
+    assert!(
+        matches!(o.status.code(), Some(1 | 2)),
+        "status {:?}, stderr: {}",
         o.status.code(),
-        Some(1),
-        "stderr: {}",
         String::from_utf8_lossy(&o.stderr)
     );
     let err = String::from_utf8_lossy(&o.stderr).to_string();

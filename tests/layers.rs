@@ -15,9 +15,21 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("mesh", &["error"]),
     ("sideband", &["error"]),
     ("stream", &["wavelet"]),
+    ("reconstruct", &["error", "image", "mesh", "sideband"]),
+    ("render", &["mesh"]),
     // The way in.
     ("metric", &["mesh"]),
-    ("convert", &["error", "image", "mesh", "metric", "sideband"]),
+    (
+        "convert",
+        &[
+            "error",
+            "image",
+            "mesh",
+            "metric",
+            "reconstruct",
+            "sideband",
+        ],
+    ),
     ("coder", &["entropy", "error", "image", "stream", "wavelet"]),
     (
         "container",
@@ -36,7 +48,6 @@ const LAYERS: &[(&str, &[&str])] = &[
         ],
     ),
     // The way out.
-    ("reconstruct", &["error", "image", "mesh", "sideband"]),
     (
         "decode",
         &[
@@ -50,9 +61,22 @@ const LAYERS: &[(&str, &[&str])] = &[
             "stream",
         ],
     ),
-    ("export", &["error", "image", "mesh", "reconstruct"]),
+    (
+        "export",
+        &[
+            "error",
+            "image",
+            "mesh",
+            "reconstruct",
+            "render",
+            "sideband",
+        ],
+    ),
+    (
+        "evaluate",
+        &["decode", "encode", "error", "image", "mesh", "metric"],
+    ),
     // Beside the pipeline.
-    ("render", &["mesh"]),
     ("analytic", &["error", "image", "sideband"]),
 ];
 

@@ -4,11 +4,14 @@
 //! normal map.
 
 pub mod cut;
+mod file;
 pub mod param;
 pub mod sample;
 pub mod shapes;
 pub mod square;
 pub mod topo;
+
+pub use file::{convert_file, convert_mesh, ConvertedMesh};
 
 use crate::error::{param as param_err, ConvertError, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
@@ -51,6 +54,8 @@ pub struct ConvertOptions {
     pub stretch_iterations: usize,
     /// Seeds tried for the initial cut of surfaces that are not closed genus-0 ones.
     pub seeds: usize,
+    /// `convert_file` and `convert_mesh` keep the largest connected component instead of refusing several.
+    pub largest_component: bool,
 }
 
 impl Default for ConvertOptions {
@@ -63,6 +68,7 @@ impl Default for ConvertOptions {
             max_augment: 16,
             stretch_iterations: 40,
             seeds: 4,
+            largest_component: false,
         }
     }
 }

@@ -138,20 +138,6 @@ fn tangent_space_texture(
     rgb
 }
 
-fn png(rgb: &[u8], m: usize) -> Result<Vec<u8>> {
-    let mut out = Vec::new();
-    let encoder = image::codecs::png::PngEncoder::new(&mut out);
-    image::ImageEncoder::write_image(
-        encoder,
-        rgb,
-        m as u32,
-        m as u32,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| Error::Parameter(format!("cannot encode the normal-map texture: {e}")))?;
-    Ok(out)
-}
-
 /// Appends `data` to the buffer as one view (4-byte aligned); returns its index.
 fn view(bin: &mut Vec<u8>, views: &mut Vec<String>, data: &[u8], target: Option<u32>) -> usize {
     while !bin.len().is_multiple_of(4) {
@@ -225,7 +211,11 @@ impl Gltf {
                 r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC4"}}"#
             ));
             attributes.push_str(r#","TEXCOORD_0":2,"TANGENT":3"#);
-            let image = png(&tangent_space_texture(level, map, &normals, &tangents), m)?;
+            let image = super::png::rgb8_png(
+                &tangent_space_texture(level, map, &normals, &tangents),
+                m,
+                m,
+            )?;
             let v = view(&mut bin, &mut views, &image, None);
             textures = format!(
                 r#","images":[{{"bufferView":{v},"mimeType":"image/png"}}],"samplers":[{{"magFilter":9729,"minFilter":9987,"wrapS":33071,"wrapT":33071}}],"textures":[{{"sampler":0,"source":0}}]"#

@@ -1,10 +1,20 @@
-//! Writing what was decoded: meshes as Wavefront OBJ and binary little-endian PLY, and (feature `gltf`) a mip
-//! level with its normal map as glTF 2.0.
+//! Writing what was decoded: meshes as Wavefront OBJ and binary little-endian PLY; with feature `gltf` a mip level
+//! with its normal map as glTF 2.0; with `png` geometry images, normal maps and rendered pictures as PNG; with
+//! `exr` the float geometry image and its sideband as OpenEXR (and reading it back).
 
+#[cfg(feature = "exr")]
+mod exr;
 #[cfg(feature = "gltf")]
-pub mod gltf;
+mod gltf;
+#[cfg(feature = "png")]
+mod png;
+
+#[cfg(feature = "exr")]
+pub use exr::{read_exr, write_exr};
 #[cfg(feature = "gltf")]
 pub use gltf::Gltf;
+#[cfg(feature = "png")]
+pub use png::{grid_png, picture_png};
 
 use crate::mesh::Mesh;
 use std::io::{self, Write};

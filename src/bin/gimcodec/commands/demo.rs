@@ -1,10 +1,11 @@
 //! `gimcodec demo`: the built-in analytic surfaces through the whole codec, with a table of rate and quality.
 
+use super::{fmt_db, write_mesh};
 use crate::output::write_atomic;
-use crate::{fmt_db, mesh_bytes, mesh_of, pictures};
 use anyhow::{Context, Result};
 use gimcodec::analytic::Shape;
-use gimcodec::coder::CoderOptions;
+use gimcodec::evaluate::{evaluate, Sampling};
+use gimcodec::export::grid_png;
 use gimcodec::image::image_psnr;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -53,14 +54,8 @@ pub fn run(out: &Path) -> Result<()> {
                 bar.set_message(format!("{} {n} {label}", s.name()));
                 let mut measured = Vec::new();
                 for contexts in [true, false] {
-                    let opts = EncodeOptions {
-                        rate,
-                        coder: CoderOptions {
-                            contexts,
-                            ..Default::default()
-                        },
-                        ..Default::default()
-                    };
+                    let mut opts = EncodeOptions::at(rate);
+                    opts.coder.contexts = contexts;
                     let bytes = match encode(&input, &opts) {
                         Ok(b) => b,
                         // A budget below the fixed overhead at this size: leave the row out.
@@ -73,15 +68,13 @@ pub fn run(out: &Path) -> Result<()> {
                         let stem = format!("{}-{n}-{label}", s.name());
                         write_atomic(&out.join(format!("{stem}.gim")), &bytes)?;
                         if n == 257 && (label == "0.1bpp" || label == "lossless") {
-                            write_atomic(
-                                &out.join(format!("{stem}.ply")),
-                                &mesh_bytes(&mesh_of(&d, true), "ply")?,
-                            )?;
+                            let mesh = d.surface(true).into_level(0)?.into_mesh();
+                            write_mesh(&out.join(format!("{stem}.ply")), &mesh, "ply")?;
                         }
                         if n == 257 && label == "0.05bpp" {
                             write_atomic(
                                 &out.join(format!("{stem}.png")),
-                                &pictures::grid_png(&d.image.grid)?,
+                                &grid_png(&d.image.grid)?,
                             )?;
                         }
                     }
@@ -95,12 +88,12 @@ pub fn run(out: &Path) -> Result<()> {
             if n == 257 {
                 write_atomic(
                     &out.join(format!("{}-257.png", s.name())),
-                    &pictures::grid_png(&image.grid)?,
+                    &grid_png(&image.grid)?,
                 )?;
                 let nm = s.normal_map(512, 8)?;
                 write_atomic(
                     &out.join(format!("{}-normals-512.png", s.name())),
-                    &pictures::grid_png(&nm)?,
+                    &grid_png(&nm)?,
                 )?;
             }
         }
@@ -196,9 +189,7 @@ fn mesh_demo(out: &Path) -> Result<()> {
             Err(gimcodec::Error::BudgetTooSmall { .. }) => continue,
             Err(e) => return Err(e.into()),
         };
-        let d = decode(&bytes, &DecodeOptions::default())?;
-        let m = mesh_of(&d, true);
-        let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 200_000, 1).psnr();
+        let psnr = evaluate(&v.mesh, &c.image, &bytes, Sampling::default())?.mesh_psnr;
         outln!(
             "{:>10} {:>8} {:>10.2} {:>12}",
             label,
@@ -209,17 +200,15 @@ fn mesh_demo(out: &Path) -> Result<()> {
         let stem = format!("slab-genus2-{}", label.replace(' ', ""));
         write_atomic(&out.join(format!("{stem}.gim")), &bytes)?;
         if label == "4 KB" || label == "lossless" {
-            write_atomic(&out.join(format!("{stem}.ply")), &mesh_bytes(&m, "ply")?)?;
+            let m = decode(&bytes, &DecodeOptions::default())?
+                .surface(true)
+                .into_level(0)?
+                .into_mesh();
+            write_mesh(&out.join(format!("{stem}.ply")), &m, "ply")?;
         }
     }
-    write_atomic(
-        &out.join("slab-genus2-original.ply"),
-        &mesh_bytes(&v.mesh, "ply")?,
-    )?;
-    write_atomic(
-        &out.join("slab-genus2-257.png"),
-        &pictures::grid_png(&c.image.grid)?,
-    )?;
+    write_mesh(&out.join("slab-genus2-original.ply"), &v.mesh, "ply")?;
+    write_atomic(&out.join("slab-genus2-257.png"), &grid_png(&c.image.grid)?)?;
     outln!("mesh PSNR = 20·log10(bbox diagonal / symmetric rms surface distance), 2·10^5 samples each way");
     Ok(())
 }

@@ -1,37 +1,14 @@
-//! Image files: the geometry image as a 16-bit RGB PNG (the paper's Figure 1), normal maps as PNG, and the float
-//! geometry image with its sideband as OpenEXR, which `encode` reads back.
+//! OpenEXR: the float geometry image (world positions as X, Y, Z channels) with its sideband and 12-bit frame as
+//! attributes, which `read_exr` (and `gimcodec encode`) read back.
 
-use anyhow::{bail, Context, Result};
+use crate::error::{Error, Result};
+use crate::image::{Frame, GeometryImage, SampleGrid};
+use crate::sideband::Sideband;
 use exr::prelude::*;
-use gimcodec::image::{max_sample, Frame, GeometryImage, SampleGrid};
-use gimcodec::Sideband;
 use std::io::Cursor;
 
-/// A grid as a PNG: 16-bit channels when `bit_depth` > 8, else 8-bit; values scaled to the full range.
-pub fn grid_png(grid: &SampleGrid) -> Result<Vec<u8>> {
-    use image::ImageEncoder;
-    let n = grid.n as u32;
-    let max = f64::from(max_sample(grid.bit_depth));
-    let mut out = Vec::new();
-    let enc = image::codecs::png::PngEncoder::new(&mut out);
-    if grid.bit_depth > 8 {
-        let data: Vec<u8> = grid
-            .samples
-            .iter()
-            .flatten()
-            .flat_map(|&v| ((f64::from(v) / max * 65535.0).round() as u16).to_ne_bytes())
-            .collect();
-        enc.write_image(&data, n, n, image::ExtendedColorType::Rgb16)?;
-    } else {
-        let data: Vec<u8> = grid
-            .samples
-            .iter()
-            .flatten()
-            .map(|&v| (f64::from(v) / max * 255.0).round() as u8)
-            .collect();
-        enc.write_image(&data, n, n, image::ExtendedColorType::Rgb8)?;
-    }
-    Ok(out)
+fn bad(msg: impl Into<String>) -> Error {
+    Error::Picture(msg.into())
 }
 
 const SIDEBAND_ATTR: &str = "gimSideband";
@@ -80,7 +57,7 @@ pub fn write_exr(
     Image::from_layer(layer)
         .write()
         .to_buffered(&mut buf)
-        .context("cannot encode the EXR image")?;
+        .map_err(|e| bad(format!("cannot encode the EXR image: {e}")))?;
     Ok(buf.into_inner())
 }
 
@@ -93,11 +70,13 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
         .first_valid_layer()
         .all_attributes()
         .from_buffered(Cursor::new(bytes))
-        .context("not a readable OpenEXR file")?;
+        .map_err(|e| bad(format!("not a readable OpenEXR file: {e}")))?;
     let layer = &image.layer_data;
     let (w, h) = (layer.size.x(), layer.size.y());
     if w != h || w < 2 {
-        bail!("the EXR image is {w}×{h}; a geometry image must be square and at least 2×2");
+        return Err(bad(format!(
+            "the EXR image is {w}×{h}; a geometry image must be square and at least 2×2"
+        )));
     }
     let n = w;
     let channel = |name: &str| -> Result<Vec<f32>> {
@@ -106,7 +85,7 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
             .list
             .iter()
             .find(|c| c.name.to_string().eq_ignore_ascii_case(name))
-            .with_context(|| format!("the EXR image has no {name} channel"))?;
+            .ok_or_else(|| bad(format!("the EXR image has no {name} channel")))?;
         Ok(c.sample_data.values_as_f32().collect())
     };
     let (x, y, z) = (channel("X")?, channel("Y")?, channel("Z")?);
@@ -122,8 +101,11 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
             let bytes = (0..hex.len() / 2)
                 .map(|i| u8::from_str_radix(hex.get(2 * i..2 * i + 2).unwrap_or("zz"), 16))
                 .collect::<std::result::Result<Vec<u8>, _>>()
-                .context("the EXR sideband attribute is not hex")?;
-            Some(Sideband::unpack(&bytes, n).context("the EXR sideband attribute is invalid")?)
+                .map_err(|_| bad("the EXR sideband attribute is not hex"))?;
+            Some(
+                Sideband::unpack(&bytes, n)
+                    .map_err(|e| bad(format!("the EXR sideband attribute is invalid: {e}")))?,
+            )
         }
         None => None,
     };
@@ -138,9 +120,15 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
                     origin: [*a, *b, *c],
                     scale: *s,
                 },
-                _ => bail!("the EXR frame attribute {f:?} is not four numbers"),
+                _ => {
+                    return Err(bad(format!(
+                        "the EXR frame attribute {f:?} is not four numbers"
+                    )))
+                }
             };
-            frame.validate().map_err(anyhow::Error::msg)?;
+            frame
+                .validate()
+                .map_err(|e| bad(format!("the EXR frame attribute: {e}")))?;
             Some(frame)
         }
         None => None,
@@ -156,17 +144,4 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
         None => GeometryImage::from_positions(n, &positions, 12)?,
     };
     Ok((image, sideband))
-}
-
-/// An RGB8 picture as a PNG.
-pub fn picture_png(p: &gimcodec::render::Picture) -> Result<Vec<u8>> {
-    use image::ImageEncoder;
-    let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out).write_image(
-        &p.rgb,
-        p.width as u32,
-        p.height as u32,
-        image::ExtendedColorType::Rgb8,
-    )?;
-    Ok(out)
 }

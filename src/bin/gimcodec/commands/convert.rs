@@ -1,0 +1,95 @@
+//! `gimcodec convert`: a mesh to a lossless geometry image (.gim with its normal map and metadata, .exr, .png);
+//! `gimcodec check`: whether a mesh can become one, and optionally what converting it would cost.
+
+use super::{conversion_quality, convert_mesh, Source};
+use crate::cli::{ConvertArgs, GridSize, MeshArgs};
+use crate::output::{extension, refuse_overwriting_input, write_atomic};
+use anyhow::{bail, Context, Result};
+use gimcodec::{encode, export, EncodeOptions, Rate};
+use std::path::Path;
+
+pub fn run(a: ConvertArgs) -> Result<()> {
+    let ext = extension(&a.output, &["gim", "exr", "png"])?;
+    refuse_overwriting_input(&a.output, &[&a.mesh])?;
+    let normals = a.output.with_extension("normals.png");
+    refuse_overwriting_input(&normals, &[&a.mesh])?;
+    let GridSize::Fixed(n) = a.mesh_opts.size else {
+        bail!("convert needs a --size (2^k + 1, e.g. 257); auto is for encode with a budget or --psnr");
+    };
+    let src = Source::from_conversion(convert_mesh(&a.mesh, &a.mesh_opts, n)?);
+    let bytes = match ext.as_str() {
+        "exr" => export::write_exr(
+            n,
+            &src.image.positions(),
+            &src.image.frame,
+            src.sideband.as_ref(),
+        )?,
+        "png" => export::grid_png(&src.image.grid)?,
+        _ => encode(
+            &src.input(&src.metadata(true)),
+            &EncodeOptions::at(Rate::Lossless),
+        )?,
+    };
+    write_atomic(&a.output, &bytes)?;
+    // The normal map also goes out as a picture beside the output (it is inside the .gim as well).
+    if let Some(nm) = &src.normal_map {
+        write_atomic(&normals, &export::grid_png(nm)?)?;
+        eprintln!("normal map: {} ({}×{})", normals.display(), nm.n, nm.n);
+    }
+    eprintln!("{}: {} bytes", a.output.display(), bytes.len());
+    Ok(())
+}
+
+pub fn check(path: &Path, largest_component: bool, convert_size: Option<usize>) -> Result<()> {
+    let start = std::time::Instant::now();
+    let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
+    let (mesh, r) = gimcodec::mesh::clean(&raw);
+    let v = gimcodec::mesh::validate(&mesh, largest_component)
+        .with_context(|| format!("checking {}", path.display()))?;
+    outln!(
+        "{}: {} faces, {} vertices, {} edges, genus {}, {} boundary loops, Euler characteristic {}",
+        path.display(),
+        v.faces,
+        v.vertices,
+        v.edges,
+        v.genus,
+        v.boundary_loops,
+        v.euler
+    );
+    outln!(
+        "  cleaning: {} welded, {} unreferenced and {} degenerate dropped, {} duplicate faces dropped, {} zero-area faces kept",
+        r.welded,
+        r.unreferenced,
+        r.degenerate,
+        r.duplicate,
+        r.zero_area
+    );
+    outln!(
+        "  orientation: {} faces flipped{}; {:.2} s",
+        v.flipped_faces,
+        if v.dropped_faces > 0 {
+            format!("; {} faces of smaller components dropped", v.dropped_faces)
+        } else {
+            String::new()
+        },
+        start.elapsed().as_secs_f64()
+    );
+    if let Some(size) = convert_size {
+        let opts = MeshArgs {
+            size: GridSize::Fixed(size),
+            param: crate::cli::ParamArg::Stretch,
+            largest_component,
+            normal_map_size: 64,
+        };
+        let c =
+            gimcodec::convert::convert_mesh("", &raw, &opts.convert_options(size), &mut |_, _| {})
+                .with_context(|| format!("converting {}", path.display()))?;
+        outln!(
+            "  conversion at {size}×{size}: {} cut-paths, {}; {:.2} s",
+            c.conversion.cut_paths,
+            conversion_quality(&c),
+            c.seconds
+        );
+    }
+    Ok(())
+}

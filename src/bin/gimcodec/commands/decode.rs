@@ -1,0 +1,124 @@
+//! `gimcodec decode`: a .gim (whole or cut) to a mesh, a glTF asset, an EXR or a PNG, at any mip level.
+
+use super::write_mesh;
+use crate::cli::DecodeArgs;
+use crate::output::{extension, read_input, refuse_overwriting_input, write_atomic};
+use anyhow::{Context, Result};
+use gimcodec::export::{self, Gltf};
+use gimcodec::{decode, DecodeOptions, Limits};
+
+pub fn run(a: DecodeArgs) -> Result<()> {
+    let ext = extension(&a.output, &["obj", "ply", "glb", "gltf", "exr", "png"])?;
+    refuse_overwriting_input(&a.output, &[&a.input])?;
+    if let Some(p) = &a.normal_map {
+        extension(p, &["png"])?;
+        refuse_overwriting_input(p, &[&a.input])?;
+    }
+    let mut bytes = read_input(&a.input)?;
+    if let Some(m) = a.max_bytes {
+        bytes.truncate(m);
+    }
+    // Only glTF output and --normal-map use the normal map; a mesh or picture need not pay for decoding it.
+    let wants_normal_map = matches!(ext.as_str(), "glb" | "gltf") || a.normal_map.is_some();
+    let d = decode(
+        &bytes,
+        &DecodeOptions {
+            strict: a.strict,
+            normal_map: wants_normal_map,
+            limits: Limits {
+                max_n: a.max_n,
+                max_alloc: a.max_memory.saturating_mul(1 << 20),
+            },
+        },
+    )
+    .with_context(|| format!("decoding {}", a.input.display()))?;
+    for w in &d.warnings {
+        eprintln!("gimcodec: warning: {w}");
+    }
+    if d.sideband.is_none() && !a.no_fuse {
+        eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
+    }
+    let level = d.surface(!a.no_fuse).into_level(a.level)?;
+    if a.level > 0 {
+        eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
+    }
+    let out = match ext.as_str() {
+        "glb" | "gltf" => Some({
+            let asset = Gltf::new(&level, d.normal_map.as_ref())?;
+            eprintln!(
+                "glTF: {} vertices, {} triangles{}",
+                level.vertex_count(),
+                level.index_count() / 3,
+                match &d.normal_map {
+                    Some(m) => format!(", {0}×{0} tangent-space normal texture", m.n),
+                    None => ", no normal map in the file so no texture".into(),
+                }
+            );
+            if ext == "glb" {
+                asset.to_glb()
+            } else {
+                asset.to_gltf_json().into_bytes()
+            }
+        }),
+        "obj" | "ply" => {
+            let mesh = level.into_mesh();
+            if a.topology {
+                let t = mesh.topology();
+                eprintln!(
+                    "mesh: {} vertices, {} triangles, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
+                    t.vertices,
+                    t.faces,
+                    t.boundary_edges,
+                    t.boundary_loops,
+                    t.euler,
+                    t.genus().map(|g| format!(", genus {g}")).unwrap_or_default()
+                );
+            } else {
+                eprintln!(
+                    "mesh: {} vertices, {} triangles",
+                    mesh.positions.len(),
+                    mesh.triangles.len()
+                );
+            }
+            write_mesh(&a.output, &mesh, &ext)?;
+            None
+        }
+        "exr" => Some(export::write_exr(
+            level.n(),
+            level.positions(),
+            &d.image.frame,
+            level.sideband(),
+        )?),
+        _ => Some(export::grid_png(&level.image().grid)?),
+    };
+    if let Some(out) = out {
+        write_atomic(&a.output, &out)?;
+    }
+    if let Some(p) = &a.normal_map {
+        match &d.normal_map {
+            Some(nm) => write_atomic(p, &export::grid_png(nm)?)?,
+            None => eprintln!(
+                "gimcodec: note: the file has no normal map; {} not written",
+                p.display()
+            ),
+        }
+    }
+    eprintln!(
+        "{}: decoded {} of {} bytes{}, {} decisions{}",
+        a.output.display(),
+        bytes.len(),
+        std::fs::metadata(&a.input).map(|m| m.len()).unwrap_or(0),
+        if d.truncated {
+            " (cut file: progressive decode)"
+        } else {
+            ""
+        },
+        d.stats.decisions,
+        if d.stats.complete {
+            ", every bit plane"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}

@@ -1,0 +1,97 @@
+//! `gimcodec psnr`: the paper's metric between an original and a reconstruction; `gimcodec render`: a thumbnail.
+
+use super::{fmt_db, load_any_mesh};
+use crate::json::obj;
+use crate::output::{extension, refuse_overwriting_input, write_atomic};
+use anyhow::{bail, Result};
+use gimcodec::render::{render as draw, Shading};
+use gimcodec::Mesh;
+use std::path::Path;
+
+pub fn run(original: &Path, recon: &Path, samples: usize, seed: u64, json: bool) -> Result<()> {
+    let (a, _) = load_any_mesh(original)?;
+    let (b, meta) = load_any_mesh(recon)?;
+    if a.triangles.is_empty() || b.triangles.is_empty() {
+        bail!("both surfaces need triangles");
+    }
+    warn_if_other_source(&a, &meta);
+    let d = gimcodec::metric::surface_distance(&a, &b, samples, seed);
+    if json {
+        let v = obj([
+            ("psnr_db", d.psnr().into()),
+            ("rms", d.rms().into()),
+            ("rms_original_to_recon", d.rms_ab.into()),
+            ("rms_recon_to_original", d.rms_ba.into()),
+            ("hausdorff", d.hausdorff.into()),
+            ("diagonal", d.diagonal.into()),
+            ("samples", d.samples.into()),
+        ]);
+        outln!("{}", v.compact());
+        return Ok(());
+    }
+    outln!(
+        "PSNR {} (symmetric rms {:.6e} over diagonal {:.6})",
+        fmt_db(d.psnr()),
+        d.rms(),
+        d.diagonal
+    );
+    outln!(
+        "  rms original→reconstruction {:.6e}, reconstruction→original {:.6e}",
+        d.rms_ab,
+        d.rms_ba
+    );
+    outln!(
+        "  sampled Hausdorff {:.6e}; {} samples each way, seed {seed}",
+        d.hausdorff,
+        d.samples
+    );
+    Ok(())
+}
+
+/// A .gim records the faces and vertices of the mesh it was converted from: comparing it with another mesh is most
+/// likely a mistake, so say so (the metric is computed anyway).
+fn warn_if_other_source(original: &Mesh, meta: &[(String, String)]) {
+    let get = |k: &str| {
+        meta.iter()
+            .find(|(key, _)| key == k)
+            .and_then(|(_, v)| v.parse::<usize>().ok())
+    };
+    let (Some(faces), Some(vertices)) = (get("source.faces"), get("source.vertices")) else {
+        return;
+    };
+    let used = {
+        let mut seen = vec![false; original.positions.len()];
+        original
+            .triangles
+            .iter()
+            .flatten()
+            .for_each(|&v| seen[v as usize] = true);
+        seen.iter().filter(|&&s| s).count()
+    };
+    if faces != original.triangles.len() || vertices != used {
+        eprintln!(
+            "gimcodec: warning: the .gim was converted from a mesh of {faces} faces and {vertices} vertices; the \
+             original given has {} faces and {used} vertices",
+            original.triangles.len()
+        );
+    }
+}
+
+pub fn render(input: &Path, output: &Path, (w, h): (usize, usize), flat: bool) -> Result<()> {
+    extension(output, &["png"])?;
+    refuse_overwriting_input(output, &[input])?;
+    let (mesh, _) = load_any_mesh(input)?;
+    let shading = if flat {
+        Shading::Flat
+    } else {
+        Shading::Gouraud
+    };
+    let pic = draw(&mesh, w, h, shading);
+    write_atomic(output, &gimcodec::export::picture_png(&pic)?)?;
+    eprintln!(
+        "{}: {} triangles rendered at {w}×{h}",
+        output.display(),
+        mesh.triangles.len()
+    );
+    Ok(())
+}
