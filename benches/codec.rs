@@ -19,10 +19,7 @@ fn bench(c: &mut Criterion) {
         };
         g.throughput(Throughput::Elements((n * n) as u64));
         for (name, rate) in [("0.5bpp", Rate::Bpp(0.5)), ("lossless", Rate::Lossless)] {
-            let opts = EncodeOptions {
-                rate,
-                ..Default::default()
-            };
+            let opts = EncodeOptions::at(rate);
             g.bench_with_input(
                 BenchmarkId::new(format!("sphere.encode.{name}"), n),
                 &n,

@@ -55,10 +55,7 @@ fn main() {
             let load_s = t0.elapsed().as_secs_f64();
             let c = convert(
                 &v,
-                &ConvertOptions {
-                    param,
-                    ..Default::default()
-                },
+                &ConvertOptions::default().with_param(param),
                 &mut |_, _| {},
             )
             .expect("converts");

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 fn hostile(n: usize, payload: usize) -> Vec<u8> {
     let header = GeometryHeader {
-        version: gimcodec::container::header::FORMAT_VERSION,
+        version: gimcodec::container::FORMAT_VERSION,
         stream: StreamParams {
             n,
             bit_depth: 16,

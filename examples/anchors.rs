@@ -86,7 +86,7 @@ fn opj_at(ctx: &Ctx, image: &GeometryImage, budget: usize) -> Res<(usize, f64, P
     if !raw.exists() {
         let mut b = Vec::with_capacity(n * n * 6);
         for c in 0..3 {
-            for s in &image.grid.samples {
+            for s in image.grid.samples() {
                 b.extend_from_slice(&s[c].to_le_bytes());
             }
         }
@@ -209,10 +209,7 @@ fn main() -> Res<()> {
         let t = Instant::now();
         let c = gimcodec::convert::convert(
             &v,
-            &gimcodec::convert::ConvertOptions {
-                size,
-                ..Default::default()
-            },
+            &gimcodec::convert::ConvertOptions::default().with_size(size),
             &mut |_, _| {},
         )?;
         let ctx = Ctx {

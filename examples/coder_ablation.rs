@@ -6,8 +6,8 @@
 //! configuration and rate, and each configuration's mean difference from the default. `--default-only` runs just
 //! the default, to compare two builds of the coder.
 
-use gimcodec::coder::CoderOptions;
 use gimcodec::evaluate::{evaluate, Sampling};
+use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 const RATES_BPS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
@@ -70,13 +70,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for (k, (name, coder)) in configs.iter().enumerate() {
             print!("{name:<14}");
             for (i, r) in RATES_BPS.iter().enumerate() {
-                let opts = EncodeOptions {
-                    rate: Rate::Bpp(*r),
-                    coder: *coder,
-                    normal_share: 0.0,
-                };
+                let opts = EncodeOptions::at(Rate::Bpp(*r))
+                    .with_coder(*coder)
+                    .with_normal_share(0.0);
                 let bytes = encode(&input, &opts)?;
-                let sampling = Sampling { samples, seed: 3 };
+                let sampling = Sampling::new(samples, 3);
                 let db = evaluate(&original, &src.image, &bytes, sampling)?.mesh_psnr;
                 if k == 0 {
                     base.push(db);

@@ -16,11 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t = std::time::Instant::now();
     let (mesh, _) = clean(&load(&path)?);
     let v = validate(&mesh, true)?;
-    let opts = ConvertOptions {
-        size: n,
-        param,
-        ..Default::default()
-    };
+    let opts = ConvertOptions::default().with_size(n).with_param(param);
     let c = convert(&v, &opts, &mut |_, _| {})?;
     println!(
         "{}: faces {}, genus {}, loops {}, cut-paths {} ({} augment steps), sideband {}, L2 stretch {:.3}, efficiency {:.3}, times {:?}, total {:.2}s",

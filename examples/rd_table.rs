@@ -2,8 +2,8 @@
 //! `cargo run --release --example rd_table [n]`
 
 use gimcodec::analytic::Shape;
-use gimcodec::coder::CoderOptions;
 use gimcodec::image::image_psnr;
+use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 fn main() -> gimcodec::Result<()> {
@@ -23,14 +23,8 @@ fn main() -> gimcodec::Result<()> {
         };
         for bytes in [300usize, 600, 1200, 2400, 4800, 9600] {
             let psnr = |contexts| -> gimcodec::Result<f64> {
-                let opts = EncodeOptions {
-                    rate: Rate::Bytes(bytes),
-                    coder: CoderOptions {
-                        contexts,
-                        ..Default::default()
-                    },
-                    ..Default::default()
-                };
+                let opts = EncodeOptions::at(Rate::Bytes(bytes))
+                    .with_coder(CoderOptions::default().with_contexts(contexts));
                 let d = decode(&encode(&input, &opts)?, &DecodeOptions::default())?;
                 Ok(image_psnr(&image.grid, &d.image.grid))
             };
@@ -46,14 +40,8 @@ fn main() -> gimcodec::Result<()> {
             );
         }
         let lossless = |contexts| {
-            let opts = EncodeOptions {
-                rate: Rate::Lossless,
-                coder: CoderOptions {
-                    contexts,
-                    ..Default::default()
-                },
-                ..Default::default()
-            };
+            let opts = EncodeOptions::at(Rate::Lossless)
+                .with_coder(CoderOptions::default().with_contexts(contexts));
             encode(&input, &opts).map(|b| b.len())
         };
         println!(
@@ -72,14 +60,7 @@ fn main() -> gimcodec::Result<()> {
     };
     let (mut worst_gap, mut worst_ratio, mut count) = (0usize, 1.0f64, 0);
     for budget in (200..30_000).step_by(373) {
-        let len = encode(
-            &input,
-            &EncodeOptions {
-                rate: Rate::Bytes(budget),
-                ..Default::default()
-            },
-        )?
-        .len();
+        let len = encode(&input, &EncodeOptions::at(Rate::Bytes(budget)))?.len();
         assert!(len <= budget);
         worst_gap = worst_gap.max(budget - len);
         worst_ratio = worst_ratio.min(len as f64 / budget as f64);

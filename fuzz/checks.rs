@@ -12,14 +12,9 @@ use gimcodec::{Decoder, Limits};
 
 /// Small limits keep every input fast (decode time grows with n²) and refuse huge allocations.
 fn opts(strict: bool) -> DecodeOptions {
-    DecodeOptions {
-        strict,
-        limits: Limits {
-            max_n: 65,
-            max_alloc: 8 << 20,
-        },
-        ..Default::default()
-    }
+    DecodeOptions::default()
+        .with_strict(strict)
+        .with_limits(Limits::new(65, 8 << 20))
 }
 
 /// Container parse: chunks, order, CRCs, header and sideband, without coefficients; agrees with the decoder's
@@ -148,14 +143,7 @@ pub fn roundtrip(data: &[u8]) {
         },
     };
     let input = EncodeInput::new(&image);
-    let lossless = encode(
-        &input,
-        &EncodeOptions {
-            rate: Rate::Lossless,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let lossless = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();
     assert_eq!(
         decode_file(&lossless, &DecodeOptions::default())
             .unwrap()
@@ -164,13 +152,7 @@ pub fn roundtrip(data: &[u8]) {
         image.grid
     );
     let budget = 120 + usize::from(u16::from_le_bytes([data[2], data[3]]) % 4000);
-    if let Ok(f) = encode(
-        &input,
-        &EncodeOptions {
-            rate: Rate::Bytes(budget),
-            ..Default::default()
-        },
-    ) {
+    if let Ok(f) = encode(&input, &EncodeOptions::at(Rate::Bytes(budget))) {
         assert!(f.len() <= budget);
         decode_file(&f, &DecodeOptions::default()).unwrap();
     }

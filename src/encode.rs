@@ -36,6 +36,7 @@ pub enum Rate {
 /// | `coder.segment_bytes` | (library only) how often a streaming decoder gets a better image |
 /// | `normal_share` | `--normal-share F` |
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct EncodeOptions {
     pub rate: Rate,
     pub coder: CoderOptions,
@@ -83,6 +84,12 @@ impl EncodeOptions {
         Ok(())
     }
 }
+
+with_setters!(EncodeOptions {
+    with_rate => rate: Rate,
+    with_coder => coder: CoderOptions,
+    with_normal_share => normal_share: f64,
+});
 
 /// An encoder with fixed options, for encoding many surfaces alike.
 ///
@@ -183,10 +190,10 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         }
     }
     if let Some(nm) = input.normal_map {
-        if nm.bit_depth < 8 {
+        if nm.bit_depth() < 8 {
             return param(format!(
                 "normal maps need 8 or more bits, not {}",
-                nm.bit_depth
+                nm.bit_depth()
             ));
         }
     }
@@ -245,7 +252,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             } else {
                 0
             },
-            ..provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth)
+            ..provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth())
         },
         frame: input.image.frame,
         sideband: input.sideband.cloned(),
@@ -254,7 +261,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
     let mut normal_map = input.normal_map;
     let split = |normal_map: Option<&SampleGrid>| -> Result<(Option<usize>, Option<usize>)> {
         let normal_params =
-            normal_map.map(|nm| provisional(nm.n, copts.filter, None, nm.bit_depth));
+            normal_map.map(|nm| provisional(nm.n(), copts.filter, None, nm.bit_depth()));
         let fixed = container::fixed_size(&header, input.metadata, normal_params.as_ref());
         let Some(b) = budget else {
             return Ok((None, None));

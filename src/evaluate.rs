@@ -12,9 +12,16 @@ use std::time::Instant;
 
 /// How the metric samples the surfaces: area-uniform points on each, `samples` each way, from `seed`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct Sampling {
     pub samples: usize,
     pub seed: u64,
+}
+
+impl Sampling {
+    pub const fn new(samples: usize, seed: u64) -> Self {
+        Sampling { samples, seed }
+    }
 }
 
 impl Default for Sampling {

@@ -6,9 +6,9 @@ use crate::error::{param, Result};
 /// An n×n grid of three-channel unsigned samples of `bit_depth` bits, in raster order (index j·n + i).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SampleGrid {
-    pub n: usize,
-    pub bit_depth: u8,
-    pub samples: Vec<[u16; 3]>,
+    n: usize,
+    bit_depth: u8,
+    samples: Vec<[u16; 3]>,
 }
 
 impl SampleGrid {
@@ -38,13 +38,36 @@ impl SampleGrid {
         })
     }
 
-    pub fn get(&self, i: usize, j: usize) -> [u16; 3] {
-        self.samples[j * self.n + i]
+    /// Samples a side.
+    pub fn n(&self) -> usize {
+        self.n
     }
 
-    /// One channel as a plane in raster order.
-    pub fn channel(&self, c: usize) -> Vec<u16> {
-        self.samples.iter().map(|s| s[c]).collect()
+    pub fn bit_depth(&self) -> u8 {
+        self.bit_depth
+    }
+
+    /// The samples in raster order (index j·n + i), each below 2^bit_depth.
+    pub fn samples(&self) -> &[[u16; 3]] {
+        &self.samples
+    }
+
+    pub fn into_samples(self) -> Vec<[u16; 3]> {
+        self.samples
+    }
+
+    /// Moves the grid out, leaving an empty one (n = 0) that only a value about to be dropped may hold.
+    pub(crate) fn take(&mut self) -> SampleGrid {
+        let empty = SampleGrid {
+            n: 0,
+            bit_depth: self.bit_depth,
+            samples: Vec::new(),
+        };
+        std::mem::replace(self, empty)
+    }
+
+    pub fn get(&self, i: usize, j: usize) -> [u16; 3] {
+        self.samples[j * self.n + i]
     }
 
     /// CRC-32 of the samples in raster order, channels in order, each as u16 little-endian: the conformance hash
@@ -72,7 +95,7 @@ fn compact_scale_up(v: f64) -> f64 {
     f64::from(f32::from_bits(b))
 }
 
-pub fn max_sample(bit_depth: u8) -> u16 {
+pub(crate) fn max_sample(bit_depth: u8) -> u16 {
     ((1u32 << bit_depth) - 1) as u16
 }
 
@@ -167,10 +190,6 @@ impl Frame {
 
     pub fn to_world(&self, s: [u16; 3]) -> [f64; 3] {
         [0, 1, 2].map(|a| self.origin[a] + self.scale * f64::from(s[a]))
-    }
-
-    pub fn to_world_f(&self, s: [f64; 3]) -> [f64; 3] {
-        [0, 1, 2].map(|a| self.origin[a] + self.scale * s[a])
     }
 
     /// Nearest sample value of a world point, clamped to the representable range.

@@ -9,7 +9,7 @@
 //!
 //! - on the way in: [`mesh`] (the [`Mesh`] type; reading and checking meshes with feature `convert`) →
 //!   `convert` (cut → square parametrization → geometry image) → [`image`] (12-bit sample grids, the world frame)
-//!   → [`wavelet`] → [`coder`] (bit-plane quantization, context modelling) → [`entropy`] (range coder) →
+//!   → `wavelet` → `coder` (bit-plane quantization, context modelling) → `entropy` (range coder) →
 //!   [`container`] (chunks, headers, CRCs); [`encode`](mod@encode) drives it: [`Encoder`], [`encode()`];
 //! - on the way out: [`container`] → [`decode`](mod@decode) (the incremental [`Decoder`], [`decode()`]) →
 //!   [`reconstruct`] (fusing, remeshing, [`Surface`] with mip levels and engine buffers) → [`export`] (OBJ, PLY,
@@ -72,14 +72,36 @@
 //! ```
 #![forbid(unsafe_code)]
 
+/// Builder-style setters for the `#[non_exhaustive]` options structs: `with_field(value)` returns the options with
+/// that field set, so callers outside the crate write `Options::default().with_x(..)` and new fields can be added
+/// without breaking them.
+macro_rules! with_setters {
+    ($t:ty { $($setter:ident => $field:ident: $ty:ty),* $(,)? }) => {
+        impl $t {
+            $(
+                #[doc = concat!("These options with `", stringify!($field), "` set.")]
+                #[must_use]
+                pub fn $setter(mut self, value: $ty) -> Self {
+                    self.$field = value;
+                    self
+                }
+            )*
+        }
+    };
+}
+
 pub mod analytic;
-pub mod coder;
+mod coder;
 pub mod container;
 #[cfg(feature = "convert")]
 pub mod convert;
 pub mod decode;
 pub mod encode;
+// Kernels, public only to the benches (feature `benchmarks`, as image-png does).
+#[cfg(feature = "benchmarks")]
 pub mod entropy;
+#[cfg(not(feature = "benchmarks"))]
+mod entropy;
 pub mod error;
 pub mod evaluate;
 pub mod export;
@@ -91,10 +113,13 @@ pub mod reconstruct;
 pub mod render;
 pub mod sideband;
 pub mod stream;
+#[cfg(feature = "benchmarks")]
 pub mod wavelet;
+#[cfg(not(feature = "benchmarks"))]
+mod wavelet;
 
 pub use decode::{decode, DecodeOptions, Decoded, Decoder, Status};
-pub use encode::{encode, EncodeInput, EncodeOptions, Encoder, Rate};
+pub use encode::{encode, CoderOptions, EncodeInput, EncodeOptions, Encoder, Rate};
 pub use error::{Error, FormatError, Result};
 pub use image::{Frame, GeometryImage, SampleGrid};
 pub use limits::Limits;

@@ -72,7 +72,7 @@ pub fn folded_quads(n: usize, positions: &[[f64; 3]]) -> usize {
 }
 
 /// Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection §5.1.5).
-pub fn point_triangle_dist2(p: V3, a: V3, b: V3, c: V3) -> f64 {
+pub(crate) fn point_triangle_dist2(p: V3, a: V3, b: V3, c: V3) -> f64 {
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
     let (d1, d2) = (dot(ab, ap), dot(ac, ap));
     let closest = if d1 <= 0.0 && d2 <= 0.0 {
@@ -123,7 +123,7 @@ struct Node {
 }
 
 /// A bounding-volume hierarchy over a mesh's triangles for nearest-point queries.
-pub struct Bvh<'a> {
+pub(crate) struct Bvh<'a> {
     mesh: &'a Mesh,
     order: Vec<u32>,
     nodes: Vec<Node>,
@@ -275,7 +275,7 @@ impl Rng {
 }
 
 /// `count` area-uniform random points on a mesh.
-pub fn sample_surface(mesh: &Mesh, count: usize, seed: u64) -> Vec<V3> {
+pub(crate) fn sample_surface(mesh: &Mesh, count: usize, seed: u64) -> Vec<V3> {
     let mut cum = Vec::with_capacity(mesh.triangles.len());
     let mut total = 0.0;
     for t in &mesh.triangles {

@@ -371,7 +371,7 @@ impl Sideband {
 }
 
 /// Grid point (i, j) of border position t of an n×n grid (`spec/gim.md` §1).
-pub fn border_point(n: usize, t: u64) -> (usize, usize) {
+pub(crate) fn border_point(n: usize, t: u64) -> (usize, usize) {
     let m = (n - 1) as u64;
     let t = t % (4 * m);
     let (i, j) = match t / m {

@@ -3,6 +3,29 @@
 
 use crate::wavelet;
 
+// Owned segments are what the encoder makes and the writer takes; public to the benches only.
+#[cfg(feature = "benchmarks")]
+pub use segment::{segment_file_bytes, Segment};
+#[cfg(not(feature = "benchmarks"))]
+pub(crate) use segment::{segment_file_bytes, Segment};
+
+mod segment {
+    /// One coded segment: its decision count and its range-coded payload (the data of a `GDAT`/`nDAT` chunk).
+    #[derive(Debug, Clone, PartialEq, Eq)]
+    pub struct Segment {
+        pub decisions: u32,
+        pub payload: Vec<u8>,
+    }
+
+    /// Bytes a segment of `decisions` decisions and `payload` bytes takes in the file (`spec/gim.md` §2, §6.6): chunk
+    /// type, varint length, varint decision count, payload and CRC-32.
+    pub fn segment_file_bytes(decisions: u32, payload: usize) -> usize {
+        let varint_len = |v: u64| (64 - v.max(1).leading_zeros() as usize).div_ceil(7);
+        let data = varint_len(u64::from(decisions)) + payload;
+        1 + varint_len(data as u64) + data + 4
+    }
+}
+
 /// The wavelet filter of a stream (the `filter` stream field of `HEAD`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Filter {
@@ -49,9 +72,14 @@ pub struct StreamParams {
 }
 
 /// The largest number of bit planes a stream may have.
-pub const MAX_PLANES: u8 = 32;
+pub(crate) const MAX_PLANES: u8 = 32;
 
 impl StreamParams {
+    /// Samples a side of the low band after `levels` wavelet levels.
+    pub fn low_band_size(&self) -> usize {
+        wavelet::low_size(self.n, self.levels)
+    }
+
     pub fn validate(&self) -> std::result::Result<(), String> {
         if self.n < 2 {
             return Err(format!("n = {} is below 2", self.n));
@@ -100,21 +128,6 @@ impl StreamParams {
         }
         Ok(())
     }
-}
-
-/// One coded segment: its decision count and its range-coded payload (the data of a `GDAT`/`nDAT` chunk).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Segment {
-    pub decisions: u32,
-    pub payload: Vec<u8>,
-}
-
-/// Bytes a segment of `decisions` decisions and `payload` bytes takes in the file (`spec/gim.md` §2, §6.6): chunk
-/// type, varint length, varint decision count, payload and CRC-32.
-pub fn segment_file_bytes(decisions: u32, payload: usize) -> usize {
-    let varint_len = |v: u64| (64 - v.max(1).leading_zeros() as usize).div_ceil(7);
-    let data = varint_len(u64::from(decisions)) + payload;
-    1 + varint_len(data as u64) + data + 4
 }
 
 /// A segment as the decoder sees it: complete (CRC checked) or the cut prefix at the end of a truncated file.

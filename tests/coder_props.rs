@@ -1,8 +1,8 @@
 //! Property tests of the coder on arbitrary small images of any size n ≥ 2 (not only 2^k + 1): lossless is exact,
 //! a budget is never exceeded, and a prefix never decodes to more than the whole.
 
-use gimcodec::coder::CoderOptions;
 use gimcodec::image::{image_psnr, Frame, GeometryImage, SampleGrid};
+use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use proptest::prelude::*;
 
@@ -38,19 +38,15 @@ proptest! {
 
     #[test]
     fn lossless_round_trip_is_exact(image in arb_image(), contexts in any::<bool>()) {
-        let opts = EncodeOptions {
-            rate: Rate::Lossless,
-            coder: CoderOptions { contexts, ..Default::default() },
-            ..Default::default()
-        };
+        let opts = EncodeOptions::at(Rate::Lossless).with_coder(CoderOptions::default().with_contexts(contexts));
         let bytes = encode(&EncodeInput::new(&image), &opts).unwrap();
-        let d = decode(&bytes, &DecodeOptions { strict: true, ..Default::default() }).unwrap();
+        let d = decode(&bytes, &DecodeOptions::default().with_strict(true)).unwrap();
         prop_assert_eq!(&d.image.grid, &image.grid);
     }
 
     #[test]
     fn budgets_hold_and_prefixes_degrade_gracefully(image in arb_image(), budget in 120usize..1500) {
-        let opts = EncodeOptions { rate: Rate::Bytes(budget), ..Default::default() };
+        let opts = EncodeOptions::at(Rate::Bytes(budget));
         let bytes = encode(&EncodeInput::new(&image), &opts).unwrap();
         prop_assert!(bytes.len() <= budget);
         let full = decode(&bytes, &DecodeOptions::default()).unwrap();

@@ -6,11 +6,11 @@
 //! `cargo test --release --test conformance -- --ignored --nocapture`.
 
 use gimcodec::analytic::Shape;
-use gimcodec::coder::CoderOptions;
 use gimcodec::container::chunk::{
     split_chunks, type_name, write_chunk, END, HEAD, SIGNATURE, SIGNATURE_V1,
 };
 use gimcodec::container::GeometryHeader;
+use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Error, FormatError};
 use std::fmt::Write as _;
@@ -141,14 +141,8 @@ fn build(case: &Case) -> Vec<u8> {
         normal_map: nm.as_ref(),
         metadata: &meta,
     };
-    let opts = EncodeOptions {
-        rate: case.rate,
-        coder: CoderOptions {
-            contexts: case.contexts,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let opts = EncodeOptions::at(case.rate)
+        .with_coder(CoderOptions::default().with_contexts(case.contexts));
     let mut bytes = encode(&input, &opts).unwrap();
     if let Some(cut) = case.cut {
         bytes.truncate(cut);
@@ -303,10 +297,7 @@ fn analytic_corpus_files_decode_to_the_generator_output() {
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
         let d = decode(
             &std::fs::read(&path).unwrap(),
-            &DecodeOptions {
-                strict: true,
-                ..Default::default()
-            },
+            &DecodeOptions::default().with_strict(true),
         )
         .unwrap();
         let (image, sideband) = s.geometry_image(257).unwrap();
@@ -361,14 +352,7 @@ fn regenerate() {
             normal_map: Some(&nm),
             metadata: &meta,
         };
-        let bytes = encode(
-            &input,
-            &EncodeOptions {
-                rate: Rate::Lossless,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let bytes = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("corpus/{}-257.gim", s.name()));
         std::fs::write(path, bytes).unwrap();

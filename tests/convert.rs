@@ -6,7 +6,7 @@
 #![cfg(feature = "convert")]
 
 use gimcodec::analytic::Shape;
-use gimcodec::convert::{convert, shapes, ConvertOptions, ParamMethod};
+use gimcodec::convert::{convert, holed_slab, ConvertOptions, ParamMethod};
 use gimcodec::mesh::{validate, Mesh};
 use gimcodec::reconstruct::{fuse, remesh};
 use gimcodec::sideband::PathKind;
@@ -107,11 +107,7 @@ fn assert_levels_keep_topology(
 
 fn check(name: &str, mesh: &Mesh, n: usize) {
     let v = validate(mesh, false).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let opts = ConvertOptions {
-        size: n,
-        normal_map: 64,
-        ..Default::default()
-    };
+    let opts = ConvertOptions::default().with_size(n).with_normal_map(64);
     let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(c.stretch.flipped, 0, "{name}: flipped parametric triangles");
     assert!(
@@ -176,22 +172,20 @@ fn generated_meshes_of_every_topology_convert() {
     check("torus", &analytic_mesh(Shape::Torus, 17), 65);
     check("tube", &analytic_mesh(Shape::Tube, 17), 65);
     check("disk", &disk(12), 65);
-    check("double torus", &shapes::holed_slab(2, 3, 4), 129);
-    check("triple torus", &shapes::holed_slab(3, 2, 2), 129);
+    check("double torus", &holed_slab(2, 3, 4), 129);
+    check("triple torus", &holed_slab(3, 2, 2), 129);
 }
 
 #[test]
 fn stretch_beats_floater_on_the_double_torus() {
-    let v = validate(&shapes::holed_slab(2, 3, 4), false).unwrap();
+    let v = validate(&holed_slab(2, 3, 4), false).unwrap();
     let run = |param| {
         let c = convert(
             &v,
-            &ConvertOptions {
-                size: 129,
-                param,
-                normal_map: 32,
-                ..Default::default()
-            },
+            &ConvertOptions::default()
+                .with_size(129)
+                .with_param(param)
+                .with_normal_map(32),
             &mut |_, _| {},
         )
         .unwrap();
@@ -224,11 +218,9 @@ fn convert_at_257(
     name: &str,
     param: ParamMethod,
 ) -> gimcodec::convert::Conversion {
-    let opts = ConvertOptions {
-        param,
-        normal_map: 64,
-        ..Default::default()
-    };
+    let opts = ConvertOptions::default()
+        .with_param(param)
+        .with_normal_map(64);
     let c = convert(v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(c.stretch.flipped, 0, "{name}: flipped parameter triangles");
     c

@@ -36,13 +36,7 @@ fn files() -> Vec<(String, Vec<u8>)> {
 const MAX_ALLOC: u64 = 64 << 20;
 
 fn opts() -> DecodeOptions {
-    DecodeOptions {
-        limits: Limits {
-            max_n: 1025,
-            max_alloc: MAX_ALLOC,
-        },
-        ..Default::default()
-    }
+    DecodeOptions::default().with_limits(Limits::new(1025, MAX_ALLOC))
 }
 
 #[derive(Default)]
@@ -195,15 +189,8 @@ fn headers_claiming_enormous_sizes_are_refused_before_allocating() {
     .unwrap();
     let mut t = Tally::default();
     for limits in [Limits::default(), opts().limits] {
-        let (r, peak) = peak_during(|| {
-            decode(
-                &bytes,
-                &DecodeOptions {
-                    limits,
-                    ..Default::default()
-                },
-            )
-        });
+        let (r, peak) =
+            peak_during(|| decode(&bytes, &DecodeOptions::default().with_limits(limits)));
         let e = r.unwrap_err();
         assert!(matches!(e, gimcodec::Error::LimitsExceeded(_)), "{e}");
         assert!(peak < 1 << 20, "{peak} bytes allocated before refusing");

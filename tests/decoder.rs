@@ -81,10 +81,7 @@ fn byte_by_byte_equals_all_at_once_for_whole_cut_and_damaged_files() {
         }
         for v in &variants {
             for strict in [false, true] {
-                let opts = DecodeOptions {
-                    strict,
-                    ..Default::default()
-                };
+                let opts = DecodeOptions::default().with_strict(strict);
                 let whole = summary(&decode(v, &opts));
                 let bytewise = summary(&fed_in_pieces(v, &mut || 1, opts));
                 assert_eq!(
@@ -114,10 +111,7 @@ fn torus_file(n: usize, bytes: usize, segment_bytes: usize) -> Vec<u8> {
         normal_map: Some(&normals),
         ..EncodeInput::new(&image)
     };
-    let mut opts = EncodeOptions {
-        rate: Rate::Bytes(bytes),
-        ..Default::default()
-    };
+    let mut opts = EncodeOptions::at(Rate::Bytes(bytes));
     opts.coder.segment_bytes = segment_bytes;
     encode(&input, &opts).unwrap()
 }
@@ -251,13 +245,7 @@ fn header_sideband_chunks_and_levels_are_readable_before_decoding() {
         Decoder::from_reader(std::io::Cursor::new(&file), DecodeOptions::default()).unwrap();
     assert_eq!(summary(&from_reader.decode()), summary(&d.decode()));
     // A reader longer than the limit is refused as it is read.
-    let small = DecodeOptions {
-        limits: Limits {
-            max_alloc: 4000,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let small = DecodeOptions::default().with_limits(Limits::default().with_max_alloc(4000));
     let e = Decoder::from_reader(std::io::Cursor::new(&file), small).unwrap_err();
     assert!(matches!(e, gimcodec::Error::LimitsExceeded(_)), "{e}");
 }
@@ -265,13 +253,7 @@ fn header_sideband_chunks_and_levels_are_readable_before_decoding() {
 #[test]
 fn huge_headers_are_refused_before_allocation() {
     let file = common::coded(Shape::Torus, 65, Rate::Bytes(1500));
-    let opts = DecodeOptions {
-        limits: Limits {
-            max_n: 33,
-            max_alloc: 1 << 30,
-        },
-        ..Default::default()
-    };
+    let opts = DecodeOptions::default().with_limits(Limits::new(33, 1 << 30));
     let mut d = Decoder::new(opts);
     let e = d.feed(&file).unwrap_err();
     assert!(e.to_string().contains("over the limit of 33"), "{e}");

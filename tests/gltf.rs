@@ -49,14 +49,7 @@ fn smooth_surfaces_give_a_flat_tangent_space_texture_at_every_level() {
             normal_map: Some(&normals),
             ..EncodeInput::new(&image)
         };
-        let file = encode(
-            &input,
-            &EncodeOptions {
-                rate: Rate::Lossless,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let file = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();
         let d = decode(&file, &DecodeOptions::default()).unwrap();
         let surface = d.surface(true);
         for k in [0, 2] {

@@ -4,7 +4,7 @@
 
 use gimcodec::analytic::Shape;
 use gimcodec::image::{Frame, GeometryImage};
-use gimcodec::limits::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
+use gimcodec::Limits;
 use gimcodec::Rate;
 use gimcodec::{
     decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Error, SampleGrid, Surface,
@@ -22,7 +22,7 @@ fn decoding_to_a_mesh_needs_no_more_than_the_limits_count() {
         let file = common::coded(Shape::Torus, n, rate);
         let (ply, peak) = peak_during(|| {
             let d = decode(&file, &DecodeOptions::default()).unwrap();
-            let m = d.normal_map.as_ref().map_or(0, |g| g.n);
+            let m = d.normal_map.as_ref().map_or(0, |g| g.n());
             let mesh = Surface::from(d).into_level(0).unwrap().into_mesh();
             let mut ply = Vec::new();
             gimcodec::export::write_ply(&mesh, &mut ply).unwrap();
@@ -30,8 +30,7 @@ fn decoding_to_a_mesh_needs_no_more_than_the_limits_count() {
         });
         let (ply_bytes, m) = ply;
         assert!(ply_bytes > 0);
-        let counted =
-            (n * n) as u64 * GEOMETRY_BYTES_PER_SAMPLE + (m * m) as u64 * NORMAL_BYTES_PER_SAMPLE;
+        let counted = Limits::decode_bytes(n, (m > 0).then_some(m));
         assert!(
             peak as u64 <= counted,
             "{n}²: the decode peaked at {peak} bytes, the limits count {counted}"
@@ -66,16 +65,6 @@ fn a_small_file_claiming_a_huge_grid_is_refused_before_it_allocates() {
     }
     assert!(peak < 1 << 20, "refusing it allocated {peak} bytes");
     // Raised limits let the same file through.
-    let limits = Limits {
-        max_alloc: 1 << 30,
-        ..Limits::default()
-    };
-    assert!(decode(
-        &file,
-        &DecodeOptions {
-            limits,
-            ..Default::default()
-        }
-    )
-    .is_ok());
+    let limits = Limits::default().with_max_alloc(1 << 30);
+    assert!(decode(&file, &DecodeOptions::default().with_limits(limits)).is_ok());
 }

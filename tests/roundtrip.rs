@@ -2,16 +2,13 @@
 //! cut of a stream decodes, fused meshes are watertight with the right genus.
 
 use gimcodec::analytic::Shape;
-use gimcodec::coder::CoderOptions;
 use gimcodec::image::image_psnr;
 use gimcodec::reconstruct::{fuse, remesh};
+use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 fn encode_surface(s: Shape, n: usize, rate: Rate, contexts: bool) -> Vec<u8> {
-    let coder = CoderOptions {
-        contexts,
-        ..Default::default()
-    };
+    let coder = CoderOptions::default().with_contexts(contexts);
     encode_surface_with(s, n, rate, coder)
 }
 
@@ -21,11 +18,7 @@ fn encode_surface_with(s: Shape, n: usize, rate: Rate, coder: CoderOptions) -> V
         sideband: Some(&sideband),
         ..EncodeInput::new(&image)
     };
-    let opts = EncodeOptions {
-        rate,
-        coder,
-        ..Default::default()
-    };
+    let opts = EncodeOptions::at(rate).with_coder(coder);
     encode(&input, &opts).unwrap()
 }
 
@@ -35,14 +28,7 @@ fn lossless_is_bit_exact() {
         for n in [17, 65, 129] {
             let (image, _) = s.geometry_image(n).unwrap();
             let bytes = encode_surface(s, n, Rate::Lossless, true);
-            let d = decode(
-                &bytes,
-                &DecodeOptions {
-                    strict: true,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
+            let d = decode(&bytes, &DecodeOptions::default().with_strict(true)).unwrap();
             assert_eq!(d.image.grid, image.grid, "{} n={n}", s.name());
             assert!(d.stats.complete);
             assert_eq!(d.image.frame, image.frame);
@@ -91,11 +77,9 @@ fn contexts_beat_plain_models() {
             // Sample PSNR weighs tangential error like normal error, which local frames trade away on purpose: x,
             // y, z coding isolates what the contexts do.
             let psnr = |contexts| {
-                let coder = CoderOptions {
-                    contexts,
-                    frame_levels: 0,
-                    ..Default::default()
-                };
+                let coder = CoderOptions::default()
+                    .with_contexts(contexts)
+                    .with_frame_levels(0);
                 let d = decode(
                     &encode_surface_with(s, 129, Rate::Bytes(bytes), coder),
                     &DecodeOptions::default(),
@@ -137,10 +121,7 @@ fn every_cut_of_a_file_decodes() {
     }
     assert!(decode(
         &file[..file.len() - 1],
-        &DecodeOptions {
-            strict: true,
-            ..Default::default()
-        }
+        &DecodeOptions::default().with_strict(true)
     )
     .is_err());
 }
@@ -252,10 +233,7 @@ fn local_frames_lower_the_surface_distance() {
         let (image, sideband) = s.geometry_image(n).unwrap();
         let reference = remesh(n, &image.positions(), Some(&sideband.fuse_map()));
         let psnr = |frame_levels| {
-            let coder = CoderOptions {
-                frame_levels,
-                ..Default::default()
-            };
+            let coder = CoderOptions::default().with_frame_levels(frame_levels);
             let d = decode(
                 &encode_surface_with(s, n, Rate::Bytes(bytes), coder),
                 &DecodeOptions::default(),
@@ -305,25 +283,11 @@ fn normal_maps_travel_with_the_geometry() {
         normal_map: Some(&nm),
         ..EncodeInput::new(&image)
     };
-    let lossless = encode(
-        &input,
-        &EncodeOptions {
-            rate: Rate::Lossless,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let lossless = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();
     let d = decode(&lossless, &DecodeOptions::default()).unwrap();
     assert_eq!(d.normal_map.as_ref(), Some(&nm));
     assert_eq!(d.image.grid, image.grid);
-    let lossy = encode(
-        &input,
-        &EncodeOptions {
-            rate: Rate::Bytes(4000),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let lossy = encode(&input, &EncodeOptions::at(Rate::Bytes(4000))).unwrap();
     assert!(lossy.len() <= 4000 && lossy.len() >= 3960);
     let d = decode(&lossy, &DecodeOptions::default()).unwrap();
     let npsnr = image_psnr(&nm, d.normal_map.as_ref().unwrap());
@@ -332,11 +296,7 @@ fn normal_maps_travel_with_the_geometry() {
     for (bytes, share) in [(4000, 0.0), (300, 0.02)] {
         let f = encode(
             &input,
-            &EncodeOptions {
-                rate: Rate::Bytes(bytes),
-                normal_share: share,
-                ..Default::default()
-            },
+            &EncodeOptions::at(Rate::Bytes(bytes)).with_normal_share(share),
         )
         .unwrap();
         assert!(

@@ -6,7 +6,6 @@ use super::bands::Orientation;
 #[derive(Debug, Clone, Copy)]
 pub struct ContextLayout {
     pub contexts: bool,
-    pub nbands: usize,
     pub levels: usize,
     pub planes: usize,
     pub a_base: usize,
@@ -41,7 +40,6 @@ impl ContextLayout {
         let total = f_base + levels + 1;
         ContextLayout {
             contexts,
-            nbands,
             levels,
             planes,
             a_base,

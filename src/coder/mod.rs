@@ -20,6 +20,7 @@ pub const MAX_FRAME_LEVELS: usize = 31;
 
 /// Options of the coefficient coder.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct CoderOptions {
     pub filter: Filter,
     /// `None`: `wavelet::default_levels(n)`.
@@ -35,6 +36,17 @@ pub struct CoderOptions {
     /// Target payload bytes of one segment; segments are cut at decision boundaries once this is reached.
     pub segment_bytes: usize,
 }
+
+with_setters!(CoderOptions {
+    with_filter => filter: Filter,
+    with_levels => levels: Option<usize>,
+    with_step => step: f64,
+    with_recon_offset => recon_offset: u8,
+    with_contexts => contexts: bool,
+    with_frame_levels => frame_levels: usize,
+    with_tangent_weight => tangent_weight: u8,
+    with_segment_bytes => segment_bytes: usize,
+});
 
 impl Default for CoderOptions {
     fn default() -> Self {
@@ -624,7 +636,7 @@ pub fn encode_grid(
     opts: &CoderOptions,
     budget: Option<usize>,
 ) -> Result<(StreamParams, Vec<Segment>)> {
-    let n = grid.n;
+    let n = grid.n();
     let levels = opts.levels.unwrap_or_else(|| wavelet::default_levels(n));
     if levels > wavelet::max_levels(n) {
         return param(format!(
@@ -641,7 +653,7 @@ pub fn encode_grid(
         return param(format!("quantizer step {step} must be finite and positive"));
     }
     let len = n * n;
-    let centre = 1i32 << (grid.bit_depth - 1);
+    let centre = 1i32 << (grid.bit_depth() - 1);
     let frame_levels = if opts.filter == Filter::Cdf97 {
         opts.frame_levels.min(levels)
     } else {
@@ -654,7 +666,7 @@ pub fn encode_grid(
         let (qc, nc): (Vec<u32>, Vec<bool>) = match opts.filter {
             Filter::LeGall53 => {
                 let mut plane: Vec<i32> = grid
-                    .samples
+                    .samples()
                     .iter()
                     .map(|s| i32::from(s[c]) - centre)
                     .collect();
@@ -663,7 +675,7 @@ pub fn encode_grid(
             }
             Filter::Cdf97 => {
                 let mut plane: Vec<f64> = grid
-                    .samples
+                    .samples()
                     .iter()
                     .map(|s| f64::from(s[c]) - f64::from(centre))
                     .collect();
@@ -730,7 +742,7 @@ pub fn encode_grid(
     let planes = (32 - max_q.leading_zeros()) as u8;
     let params = StreamParams {
         n,
-        bit_depth: grid.bit_depth,
+        bit_depth: grid.bit_depth(),
         filter: opts.filter,
         levels,
         planes,
@@ -799,18 +811,6 @@ pub struct StreamStats {
     pub complete: bool,
 }
 
-/// Decodes segments (complete ones, possibly followed by one cut prefix) to a sample grid.
-pub fn decode_grid(
-    params: &StreamParams,
-    segments: &[SegmentRef<'_>],
-) -> Result<(SampleGrid, StreamStats)> {
-    let mut d = StreamDecoder::new(params)?;
-    for s in segments {
-        d.push(s)?;
-    }
-    Ok((d.grid()?, d.stats()))
-}
-
 /// An incremental decoder of one stream: segments go in one at a time, as they arrive, and the grid they give so
 /// far can be reconstructed at any point. Pushing all segments of a stream one by one and pushing them in one call
 /// give the same state, because the scan pauses exactly where a segment's decisions end.
@@ -846,10 +846,6 @@ impl StreamDecoder {
             segments: 0,
             ended: false,
         })
-    }
-
-    pub fn params(&self) -> &StreamParams {
-        &self.params
     }
 
     /// Decodes one segment: a complete one must hold exactly its decisions; a cut one (the end of a truncated file)

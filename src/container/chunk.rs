@@ -6,21 +6,21 @@ use crate::error::FormatError;
 pub const SIGNATURE: [u8; 4] = [b'G', b'I', b'M', super::header::FORMAT_VERSION];
 /// How a version-1 file starts (`\x89GIM\r\n\x1A\n`): refused with its own message.
 pub const SIGNATURE_V1: [u8; 8] = [0x89, b'G', b'I', b'M', 0x0D, 0x0A, 0x1A, 0x0A];
-pub const MAX_CHUNK_LEN: u64 = (1 << 31) - 1;
+pub(crate) const MAX_CHUNK_LEN: u64 = (1 << 31) - 1;
 /// Bytes of a chunk besides its data, for data of `len` bytes: type, length and CRC.
-pub fn chunk_overhead(len: usize) -> usize {
+pub(crate) fn chunk_overhead(len: usize) -> usize {
     1 + varint_len(len as u64) + 4
 }
 
 pub const END: u8 = 0x00;
 pub const HEAD: u8 = 0x01;
 pub const GDAT: u8 = 0x02;
-pub const META: u8 = 0x81;
-pub const NHDR: u8 = 0x82;
-pub const NDAT: u8 = 0x83;
+pub(crate) const META: u8 = 0x81;
+pub(crate) const NHDR: u8 = 0x82;
+pub(crate) const NDAT: u8 = 0x83;
 
 /// Bit 7 clear: a decoder that does not know the type must fail; set: it skips the chunk.
-pub fn is_critical(ty: u8) -> bool {
+pub(crate) fn is_critical(ty: u8) -> bool {
     ty & 0x80 == 0
 }
 
@@ -37,11 +37,11 @@ pub fn type_name(ty: u8) -> String {
 }
 
 /// Bytes of the LEB128 form of `v`.
-pub fn varint_len(v: u64) -> usize {
+pub(crate) fn varint_len(v: u64) -> usize {
     (64 - v.max(1).leading_zeros() as usize).div_ceil(7)
 }
 
-pub fn write_varint(out: &mut Vec<u8>, mut v: u64) {
+pub(crate) fn write_varint(out: &mut Vec<u8>, mut v: u64) {
     while v >= 0x80 {
         out.push((v as u8 & 0x7F) | 0x80);
         v >>= 7;
@@ -50,7 +50,7 @@ pub fn write_varint(out: &mut Vec<u8>, mut v: u64) {
 }
 
 /// What reading a varint found.
-pub enum Varint {
+pub(crate) enum Varint {
     /// The value and the bytes it took.
     Value(u64, usize),
     /// The bytes end inside it.
@@ -58,7 +58,7 @@ pub enum Varint {
 }
 
 /// Reads a LEB128 varint of at most `max_bytes` bytes in its shortest form.
-pub fn read_varint(b: &[u8], max_bytes: usize, what: &str) -> Result<Varint, FormatError> {
+pub(crate) fn read_varint(b: &[u8], max_bytes: usize, what: &str) -> Result<Varint, FormatError> {
     let mut v = 0u64;
     for (k, &byte) in b.iter().enumerate().take(max_bytes) {
         v |= u64::from(byte & 0x7F) << (7 * k);
@@ -132,7 +132,7 @@ pub fn split_chunks(bytes: &[u8]) -> Result<Vec<RawChunk<'_>>, FormatError> {
 
 /// Checks the signature at the start of `bytes`: `Ok(true)` when it is all there, `Ok(false)` when the bytes so
 /// far are only the start of one (of this version, or of version 1, which gets its own error once it is clear).
-pub fn check_signature(bytes: &[u8]) -> Result<bool, FormatError> {
+pub(crate) fn check_signature(bytes: &[u8]) -> Result<bool, FormatError> {
     let k = bytes.len().min(SIGNATURE.len());
     if bytes[..k] == SIGNATURE[..k] {
         return Ok(k == SIGNATURE.len());

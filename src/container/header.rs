@@ -11,7 +11,7 @@ pub const FORMAT_VERSION: u8 = 2;
 /// The largest n the format allows.
 pub const MAX_N: usize = 65537;
 /// The most charts a `HEAD` may declare (§3).
-pub const MAX_CHARTS: u64 = 65536;
+pub(crate) const MAX_CHARTS: u64 = 65536;
 
 /// The geometry header: stream parameters, the world frame and the sideband of the file's one chart.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,7 +130,7 @@ fn step_exponent(step: f64) -> Option<i8> {
 }
 
 /// Whether a step can be written (a power of two in range, or an f32).
-pub fn step_representable(step: f64) -> bool {
+pub(crate) fn step_representable(step: f64) -> bool {
     step_exponent(step).is_some() || f64::from(step as f32) == step
 }
 
@@ -290,10 +290,10 @@ impl GeometryHeader {
 }
 
 /// Attribute kind of an `nHDR` (§8): an object-space normal map.
-pub const ATTRIBUTE_NORMAL_MAP: u8 = 1;
+pub(crate) const ATTRIBUTE_NORMAL_MAP: u8 = 1;
 
 /// The normal-map header: kind, then the stream parameters of an m×m, 3-channel attribute image.
-pub fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
+pub(crate) fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
     let mut w = BitWriter::endian(vec![ATTRIBUTE_NORMAL_MAP], BigEndian);
     let _ = (|| -> std::io::Result<()> {
         write_n(&mut w, s.n)?;
@@ -304,7 +304,7 @@ pub fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
     w.into_writer()
 }
 
-pub fn parse_normal_header(d: &[u8]) -> Result<StreamParams, FormatError> {
+pub(crate) fn parse_normal_header(d: &[u8]) -> Result<StreamParams, FormatError> {
     let Some((&kind, rest)) = d.split_first() else {
         return Err(header_err("an empty nHDR"));
     };

@@ -2,14 +2,21 @@
 //! possibly hostile file into its parts without decoding coefficients.
 
 pub mod chunk;
-pub mod header;
+pub(crate) mod header;
+mod write;
+
+// The writer is the encoder's; the benches use it to build hostile files.
+#[cfg(feature = "benchmarks")]
+pub use write::{write_file, FileParts};
+#[cfg(not(feature = "benchmarks"))]
+pub(crate) use write::{write_file, FileParts};
 
 use crate::error::{Error, FormatError, Result};
 use crate::limits::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
 use crate::sideband::Sideband;
-use crate::stream::{Segment, SegmentRef, StreamParams};
+use crate::stream::{SegmentRef, StreamParams};
 use chunk::*;
-pub use header::GeometryHeader;
+pub use header::{GeometryHeader, FORMAT_VERSION};
 
 /// One chunk as `info` shows it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -73,7 +80,7 @@ fn order(msg: impl Into<String>) -> Error {
 
 /// What a chunk turned out to be, once the rules of §4 accepted it.
 #[derive(Debug, Clone, Copy)]
-pub enum Part<'a> {
+pub(crate) enum Part<'a> {
     Header,
     Metadata,
     Geometry(SegmentRef<'a>),
@@ -87,7 +94,7 @@ pub enum Part<'a> {
 /// The chunk-order rules of §4, applied one chunk at a time, so that a whole-file parse and an incremental decoder
 /// fed a byte at a time accept and refuse exactly the same files.
 #[derive(Debug, Clone)]
-pub struct ChunkRules {
+pub(crate) struct ChunkRules {
     strict: bool,
     limits: Limits,
     /// Bytes the streams accepted so far will need (`Limits::check_stream`).
@@ -367,16 +374,8 @@ fn parse_meta(d: &[u8]) -> Option<(String, String)> {
     Some((String::from_utf8(key.to_vec()).ok()?, value.to_string()))
 }
 
-/// The parts of a file to write.
-pub struct FileParts<'a> {
-    pub header: GeometryHeader,
-    pub metadata: &'a [(String, String)],
-    pub geometry: &'a [Segment],
-    pub normal: Option<(StreamParams, &'a [Segment])>,
-}
-
 /// Bytes of everything but the data segments: signature, headers (with the sideband), metadata and `END`.
-pub fn fixed_size(
+pub(crate) fn fixed_size(
     header: &GeometryHeader,
     metadata: &[(String, String)],
     normal: Option<&StreamParams>,
@@ -392,7 +391,7 @@ pub fn fixed_size(
     n
 }
 
-pub fn validate_metadata(metadata: &[(String, String)]) -> Result<()> {
+pub(crate) fn validate_metadata(metadata: &[(String, String)]) -> Result<()> {
     for (k, _) in metadata {
         if k.is_empty() || k.len() > 79 || !k.bytes().all(|b| (0x21..=0x7E).contains(&b)) {
             return Err(Error::Parameter(format!(
@@ -401,31 +400,4 @@ pub fn validate_metadata(metadata: &[(String, String)]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
-    let mut out = Vec::new();
-    out.extend_from_slice(&SIGNATURE);
-    write_chunk(&mut out, HEAD, &parts.header.to_bytes());
-    for (k, v) in parts.metadata {
-        let mut d = k.as_bytes().to_vec();
-        d.push(0);
-        d.extend_from_slice(v.as_bytes());
-        write_chunk(&mut out, META, &d);
-    }
-    let write_segments = |out: &mut Vec<u8>, ty, segs: &[Segment]| {
-        for s in segs {
-            let mut d = Vec::with_capacity(5 + s.payload.len());
-            write_varint(&mut d, u64::from(s.decisions));
-            d.extend_from_slice(&s.payload);
-            write_chunk(out, ty, &d);
-        }
-    };
-    write_segments(&mut out, GDAT, parts.geometry);
-    if let Some((p, segs)) = &parts.normal {
-        write_chunk(&mut out, NHDR, &header::normal_header_bytes(p));
-        write_segments(&mut out, NDAT, segs);
-    }
-    out.push(END);
-    out
 }

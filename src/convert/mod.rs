@@ -3,22 +3,24 @@
 //! the coarse grid, parametrize the interior with a stretch-minimizing map, and sample the n×n geometry image and a
 //! normal map.
 
-pub mod cut;
+mod cut;
 mod file;
-pub mod param;
-pub mod sample;
-pub mod shapes;
-pub mod square;
-pub mod topo;
+mod param;
+mod sample;
+mod shapes;
+mod square;
+mod topo;
 
 pub use file::{convert_file, convert_mesh, ConvertedMesh};
+pub use param::Stretch;
+pub use shapes::holed_slab;
 
 use crate::error::{param as param_err, ConvertError, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
 use crate::mesh::Validated;
 use crate::sideband::Sideband;
 use cut::Disk;
-use param::{Solver, Stretch};
+use param::Solver;
 use std::time::Instant;
 use topo::Topo;
 
@@ -40,6 +42,7 @@ pub enum ParamMethod {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ConvertOptions {
     /// Geometry image size n (2^k + 1).
     pub size: usize,
@@ -72,6 +75,17 @@ impl Default for ConvertOptions {
         }
     }
 }
+
+with_setters!(ConvertOptions {
+    with_size => size: usize,
+    with_param => param: ParamMethod,
+    with_coarse => coarse: usize,
+    with_normal_map => normal_map: usize,
+    with_max_augment => max_augment: usize,
+    with_stretch_iterations => stretch_iterations: usize,
+    with_seeds => seeds: usize,
+    with_largest_component => largest_component: bool,
+});
 
 /// Seconds spent in each stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

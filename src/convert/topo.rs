@@ -95,14 +95,6 @@ impl Topo {
         &self.adj[self.adj_start[v as usize] as usize..self.adj_start[v as usize + 1] as usize]
     }
 
-    pub fn he_from(&self, h: u32) -> u32 {
-        self.faces[(h / 3) as usize][(h % 3) as usize]
-    }
-
-    pub fn he_to(&self, h: u32) -> u32 {
-        self.faces[(h / 3) as usize][((h + 1) % 3) as usize]
-    }
-
     pub fn edge_len(&self, e: u32) -> f64 {
         let [a, b] = self.edges[e as usize];
         dist(self.positions[a as usize], self.positions[b as usize])

@@ -9,7 +9,7 @@
 //!
 //! let (image, sideband) = Shape::Torus.geometry_image(65)?;
 //! let input = EncodeInput { sideband: Some(&sideband), ..EncodeInput::new(&image) };
-//! let mut opts = EncodeOptions { rate: Rate::Bytes(3000), ..Default::default() };
+//! let mut opts = EncodeOptions::at(Rate::Bytes(3000));
 //! opts.coder.segment_bytes = 256; // a better image every 256 bytes
 //! let file = encode(&input, &opts)?;
 //!
@@ -29,7 +29,9 @@
 //! # Ok::<(), gimcodec::Error>(())
 //! ```
 
-use crate::coder::{StreamDecoder, StreamStats};
+pub use crate::coder::StreamStats;
+
+use crate::coder::StreamDecoder;
 use crate::container::chunk::{check_signature, chunk_at, type_name, RawChunk, SIGNATURE};
 use crate::container::{ChunkInfo, ChunkRules, GeometryHeader, Part};
 use crate::error::{Error, FormatError, Result};
@@ -508,6 +510,7 @@ fn accept(
 
 /// Decoder options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct DecodeOptions {
     /// Refuse cut files instead of decoding what arrived.
     pub strict: bool,
@@ -515,6 +518,12 @@ pub struct DecodeOptions {
     pub normal_map: bool,
     pub limits: Limits,
 }
+
+with_setters!(DecodeOptions {
+    with_strict => strict: bool,
+    with_normal_map => normal_map: bool,
+    with_limits => limits: Limits,
+});
 
 impl Default for DecodeOptions {
     fn default() -> Self {

@@ -46,10 +46,4 @@ impl BitModel {
         adapt(&mut self.slow, bit, warm.min(SLOW_RATE));
         self.count = self.count.saturating_add(1);
     }
-
-    /// Cost of coding `bit` in bits (for estimates; not used by the format).
-    pub fn cost(&self, bit: bool) -> f64 {
-        let p1 = f64::from(self.p1()) / 65536.0;
-        -(if bit { p1 } else { 1.0 - p1 }).log2()
-    }
 }

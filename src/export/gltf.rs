@@ -100,8 +100,8 @@ fn tangent_space_texture(
     normals: &[V3],
     tangents: &[V3],
 ) -> Vec<u8> {
-    let (n, m) = (level.n(), map.n);
-    let max = f64::from(crate::image::max_sample(map.bit_depth));
+    let (n, m) = (level.n(), map.n());
+    let max = f64::from(crate::image::max_sample(map.bit_depth()));
     let scale = (n - 1) as f64 / (m - 1) as f64;
     let mut rgb = Vec::with_capacity(3 * m * m);
     for b in 0..m {
@@ -130,7 +130,7 @@ fn tangent_space_texture(
             let nn = normalize(nn).unwrap_or([0.0, 0.0, 1.0]);
             let tt = orthonormal_tangent(nn, tt);
             let bb = cross(nn, tt);
-            let s = map.samples[b * m + a].map(|v| f64::from(v) / max * 2.0 - 1.0);
+            let s = map.samples()[b * m + a].map(|v| f64::from(v) / max * 2.0 - 1.0);
             let local = normalize([dot(s, tt), dot(s, bb), dot(s, nn)]).unwrap_or([0.0, 0.0, 1.0]);
             rgb.extend(local.map(|c| ((c + 1.0) / 2.0 * 255.0).round().clamp(0.0, 255.0) as u8));
         }
@@ -195,7 +195,7 @@ impl Gltf {
         let mut textures = String::new();
         let mut material_texture = String::new();
         if let Some(map) = normal_map {
-            let m = map.n;
+            let m = map.n();
             let mut uv = vec![0f32; 2 * count];
             level.write_texcoords(m, &mut uv)?;
             let v = view(&mut bin, &mut views, &f32_bytes(uv), Some(34962));

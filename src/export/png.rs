@@ -12,13 +12,13 @@ fn png_error(e: image::ImageError) -> Error {
 
 /// A grid as a PNG: 16-bit channels when `bit_depth` > 8, else 8-bit; values scaled to the full range.
 pub fn grid_png(grid: &SampleGrid) -> Result<Vec<u8>> {
-    let n = grid.n as u32;
-    let max = f64::from(max_sample(grid.bit_depth));
+    let n = grid.n() as u32;
+    let max = f64::from(max_sample(grid.bit_depth()));
     let mut out = Vec::new();
     let enc = image::codecs::png::PngEncoder::new(&mut out);
-    if grid.bit_depth > 8 {
+    if grid.bit_depth() > 8 {
         let data: Vec<u8> = grid
-            .samples
+            .samples()
             .iter()
             .flatten()
             .flat_map(|&v| ((f64::from(v) / max * 65535.0).round() as u16).to_ne_bytes())
@@ -27,7 +27,7 @@ pub fn grid_png(grid: &SampleGrid) -> Result<Vec<u8>> {
             .map_err(png_error)?;
     } else {
         let data: Vec<u8> = grid
-            .samples
+            .samples()
             .iter()
             .flatten()
             .map(|&v| (f64::from(v) / max * 255.0).round() as u8)

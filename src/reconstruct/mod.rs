@@ -5,8 +5,11 @@
 mod fuse;
 mod grid;
 
-pub use fuse::{average_mates, fuse};
-pub use grid::{grid_triangles, remesh, weld, weld_owned};
+pub use fuse::fuse;
+pub use grid::remesh;
+
+use fuse::average_mates;
+use grid::{grid_triangles, weld, weld_owned};
 
 use crate::error::{param, Result};
 use crate::image::{GeometryImage, SampleGrid};
@@ -118,10 +121,10 @@ impl Surface {
             for i in 0..nk {
                 let at = j * step * n + i * step;
                 positions.push(self.positions[at]);
-                samples.push(self.image.grid.samples[at]);
+                samples.push(self.image.grid.samples()[at]);
             }
         }
-        let grid = SampleGrid::new(nk, self.image.grid.bit_depth, samples)?;
+        let grid = SampleGrid::new(nk, self.image.grid.bit_depth(), samples)?;
         self.finish_level(k, grid, positions)
     }
 
@@ -130,18 +133,13 @@ impl Surface {
         if k != 0 {
             return self.level(k);
         }
-        let empty = SampleGrid {
-            n: 0,
-            bit_depth: self.image.grid.bit_depth,
-            samples: Vec::new(),
-        };
-        let grid = std::mem::replace(&mut self.image.grid, empty);
+        let grid = self.image.grid.take();
         let positions = std::mem::take(&mut self.positions);
         self.finish_level(0, grid, positions)
     }
 
     fn finish_level(&self, k: usize, grid: SampleGrid, positions: Vec<[f64; 3]>) -> Result<Level> {
-        let nk = grid.n;
+        let nk = grid.n();
         let sideband = self
             .sideband
             .as_ref()
@@ -161,7 +159,7 @@ impl Surface {
             sideband,
             fuse_map,
             triangles,
-            texture: self.normal_map.as_ref().map(|m| m.n),
+            texture: self.normal_map.as_ref().map(|m| m.n()),
         })
     }
 }

@@ -54,6 +54,8 @@ pub fn forward_97(plane: &mut [f64], n: usize, levels: usize) {
     }
 }
 
+/// `inverse_97_with` with its own scratch (the benches' and tests' form; the decoder reuses one scratch).
+#[cfg(any(test, feature = "benchmarks"))]
 pub fn inverse_97(plane: &mut [f64], n: usize, levels: usize) {
     inverse_97_with(plane, n, levels, &mut Scratch::default());
 }

@@ -238,13 +238,11 @@ pub struct MeshArgs {
 impl MeshArgs {
     /// The converter's options at size `n`.
     pub fn convert_options(&self, n: usize) -> gimcodec::convert::ConvertOptions {
-        gimcodec::convert::ConvertOptions {
-            size: n,
-            param: self.param.method(),
-            normal_map: self.normal_map_size,
-            largest_component: self.largest_component,
-            ..Default::default()
-        }
+        gimcodec::convert::ConvertOptions::default()
+            .with_size(n)
+            .with_param(self.param.method())
+            .with_normal_map(self.normal_map_size)
+            .with_largest_component(self.largest_component)
     }
 }
 

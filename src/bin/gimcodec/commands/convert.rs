@@ -34,7 +34,7 @@ pub fn run(a: ConvertArgs) -> Result<()> {
     // The normal map also goes out as a picture beside the output (it is inside the .gim as well).
     if let Some(nm) = &src.normal_map {
         write_atomic(&normals, &export::grid_png(nm)?)?;
-        eprintln!("normal map: {} ({}×{})", normals.display(), nm.n, nm.n);
+        eprintln!("normal map: {} ({}×{})", normals.display(), nm.n(), nm.n());
     }
     eprintln!("{}: {} bytes", a.output.display(), bytes.len());
     Ok(())

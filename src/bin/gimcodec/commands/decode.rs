@@ -22,14 +22,10 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     let wants_normal_map = matches!(ext.as_str(), "glb" | "gltf") || a.normal_map.is_some();
     let d = decode(
         &bytes,
-        &DecodeOptions {
-            strict: a.strict,
-            normal_map: wants_normal_map,
-            limits: Limits {
-                max_n: a.max_n,
-                max_alloc: a.max_memory.saturating_mul(1 << 20),
-            },
-        },
+        &DecodeOptions::default()
+            .with_strict(a.strict)
+            .with_normal_map(wants_normal_map)
+            .with_limits(Limits::new(a.max_n, a.max_memory.saturating_mul(1 << 20))),
     )
     .with_context(|| format!("decoding {}", a.input.display()))?;
     for w in &d.warnings {
@@ -50,7 +46,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
                 level.vertex_count(),
                 level.index_count() / 3,
                 match &d.normal_map {
-                    Some(m) => format!(", {0}×{0} tangent-space normal texture", m.n),
+                    Some(m) => format!(", {0}×{0} tangent-space normal texture", m.n()),
                     None => ", no normal map in the file so no texture".into(),
                 }
             );

@@ -134,16 +134,13 @@ pub fn run(out: &Path) -> Result<()> {
 /// The whole pipeline on a built-in mesh: a procedural genus-2 solid, converted, coded at several rates and measured
 /// with the paper's surface metric.
 fn mesh_demo(out: &Path) -> Result<()> {
-    let mesh = gimcodec::convert::shapes::holed_slab(2, 8, 12);
+    let mesh = gimcodec::convert::holed_slab(2, 8, 12);
     let v = gimcodec::mesh::validate(&mesh, false)?;
     let n = 257;
     let start = std::time::Instant::now();
     let c = gimcodec::convert::convert(
         &v,
-        &gimcodec::convert::ConvertOptions {
-            size: n,
-            ..Default::default()
-        },
+        &gimcodec::convert::ConvertOptions::default().with_size(n),
         &mut |_, _| {},
     )?;
     let secs = start.elapsed().as_secs_f64();
@@ -178,13 +175,7 @@ fn mesh_demo(out: &Path) -> Result<()> {
         ("16 KB", Rate::Bytes(16000)),
         ("lossless", Rate::Lossless),
     ] {
-        let bytes = match encode(
-            &input,
-            &EncodeOptions {
-                rate,
-                ..Default::default()
-            },
-        ) {
+        let bytes = match encode(&input, &EncodeOptions::at(rate)) {
             Ok(b) => b,
             Err(gimcodec::Error::BudgetTooSmall { .. }) => continue,
             Err(e) => return Err(e.into()),

@@ -10,10 +10,7 @@ use gimcodec::image::image_psnr;
 use gimcodec::{decode, encode, DecodeOptions, Rate};
 
 /// The metric's samples each way for the searches: enough to rank sizes and budgets to about 0.05 dB.
-const SEARCH_SAMPLING: Sampling = Sampling {
-    samples: 100_000,
-    seed: 1,
-};
+const SEARCH_SAMPLING: Sampling = Sampling::new(100_000, 1);
 
 pub fn run(a: EncodeArgs) -> Result<()> {
     extension(&a.output, &["gim"])?;
@@ -53,10 +50,7 @@ pub fn run(a: EncodeArgs) -> Result<()> {
     let secs = start.elapsed().as_secs_f64();
     write_atomic(&a.output, &bytes)?;
     let n = src.image.n();
-    let opts = DecodeOptions {
-        normal_map: false,
-        ..Default::default()
-    };
+    let opts = DecodeOptions::default().with_normal_map(false);
     let check = decode(&bytes, &opts)?;
     eprintln!(
         "{}: {} bytes, {:.4} bits/sample, {n}×{n}, image PSNR {}, {:.3} s",

@@ -22,13 +22,7 @@ pub fn run(surface: ShapeArg, n: usize, output: &Path, normal_map: Option<usize>
                 normal_map: nm.as_ref(),
                 metadata: &meta,
             };
-            encode(
-                &input,
-                &EncodeOptions {
-                    rate: Rate::Lossless,
-                    ..Default::default()
-                },
-            )?
+            encode(&input, &EncodeOptions::at(Rate::Lossless))?
         }
     };
     write_atomic(output, &bytes)?;

@@ -148,8 +148,8 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         "  transform     {}, {} levels, low band {}×{}",
         s.filter.name(),
         s.levels,
-        gimcodec::wavelet::low_size(s.n, s.levels),
-        gimcodec::wavelet::low_size(s.n, s.levels)
+        s.low_band_size(),
+        s.low_band_size()
     );
     outln!(
         "  coder         {} bit planes, step {}, reconstruction offset {}, {}",

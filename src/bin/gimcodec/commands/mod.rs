@@ -91,10 +91,7 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
             vertices: None,
         });
     }
-    let opts = DecodeOptions {
-        normal_map,
-        ..Default::default()
-    };
+    let opts = DecodeOptions::default().with_normal_map(normal_map);
     let d =
         gimcodec::decode(&bytes, &opts).with_context(|| format!("decoding {}", path.display()))?;
     if d.truncated {

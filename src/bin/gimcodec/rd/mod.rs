@@ -117,12 +117,10 @@ pub fn run(a: RdArgs) -> Result<()> {
         for &size in &a.sizes {
             for (pname, method) in &params {
                 bar.set_message(format!("{name} {size} {pname}"));
-                let opts = ConvertOptions {
-                    size,
-                    param: method.method(),
-                    normal_map: 64,
-                    ..Default::default()
-                };
+                let opts = ConvertOptions::default()
+                    .with_size(size)
+                    .with_param(method.method())
+                    .with_normal_map(64);
                 let c = convert(&v, &opts, &mut |_, _| {})?;
                 stats.push(ConversionStats {
                     mesh: name.clone(),
@@ -144,7 +142,7 @@ pub fn run(a: RdArgs) -> Result<()> {
                     let samples = conv
                         .image
                         .grid
-                        .samples
+                        .samples()
                         .iter()
                         .map(|v| v.map(|c| c >> 4))
                         .collect();

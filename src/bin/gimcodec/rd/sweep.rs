@@ -121,10 +121,7 @@ pub(super) fn sweep(
             },
         };
         let encode_s = t0.elapsed().as_secs_f64();
-        let sampling = Sampling {
-            samples: a.samples,
-            seed: 1,
-        };
+        let sampling = Sampling::new(a.samples, 1);
         let e = match evaluate(original, &conv.image, &file, sampling) {
             Ok(e) => e,
             Err(gimcodec::Error::Format(_)) if mode == "prefix" => return Ok(None), // a cut inside the header

@@ -1,0 +1,42 @@
+//! Writing a file from its parts (`spec/gim.md` §2): signature, `HEAD`, `mETA`s, `GDAT`s, `nHDR` and `nDAT`s,
+//! `END`.
+
+use super::chunk::{write_chunk, write_varint, END, GDAT, HEAD, META, NDAT, NHDR, SIGNATURE};
+use super::header::{self, GeometryHeader};
+use crate::stream::{Segment, StreamParams};
+
+/// The parts of a file to write.
+pub struct FileParts<'a> {
+    pub header: GeometryHeader,
+    pub metadata: &'a [(String, String)],
+    pub geometry: &'a [Segment],
+    pub normal: Option<(StreamParams, &'a [Segment])>,
+}
+
+/// The bytes of a whole file.
+pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
+    let mut out = Vec::new();
+    out.extend_from_slice(&SIGNATURE);
+    write_chunk(&mut out, HEAD, &parts.header.to_bytes());
+    for (k, v) in parts.metadata {
+        let mut d = k.as_bytes().to_vec();
+        d.push(0);
+        d.extend_from_slice(v.as_bytes());
+        write_chunk(&mut out, META, &d);
+    }
+    let write_segments = |out: &mut Vec<u8>, ty, segs: &[Segment]| {
+        for s in segs {
+            let mut d = Vec::with_capacity(5 + s.payload.len());
+            write_varint(&mut d, u64::from(s.decisions));
+            d.extend_from_slice(&s.payload);
+            write_chunk(out, ty, &d);
+        }
+    };
+    write_segments(&mut out, GDAT, parts.geometry);
+    if let Some((p, segs)) = &parts.normal {
+        write_chunk(&mut out, NHDR, &header::normal_header_bytes(p));
+        write_segments(&mut out, NDAT, segs);
+    }
+    out.push(END);
+    out
+}
