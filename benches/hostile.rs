@@ -3,7 +3,7 @@
 //! certain, so almost no bytes are consumed and the scan runs through every plane of every coefficient — the worst
 //! case of the O(planes · 3n²) bound that `Limits::max_n` controls. Prints seconds per n.
 //!
-//! `cargo bench --bench hostile`
+//! `cargo bench --features benchmarks --bench hostile`
 
 use gimcodec::container::{write_file, FileParts, GeometryHeader};
 use gimcodec::image::Frame;
