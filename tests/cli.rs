@@ -3,6 +3,8 @@
 
 #![cfg(feature = "cli")]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -269,7 +271,7 @@ fn check_reports_topology_and_refuses_non_manifold_meshes() {
         text.contains("4 faces") && text.contains("genus 0") && text.contains("0 boundary loops"),
         "{text}"
     );
-    let spot = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/spot.obj");
+    let spot = common::corpus_mesh_path("spot.obj");
     let o = gim(&["check", s(&spot), "--convert", "65"]);
     ok(&o);
     let text = String::from_utf8_lossy(&o.stdout);
@@ -281,8 +283,7 @@ fn check_reports_topology_and_refuses_non_manifold_meshes() {
     );
     let e = fails_cleanly(&gim(&["check", s(&spot), "--convert", "100"]));
     assert!(e.contains("2^k + 1"), "{e}");
-    let cow = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/bad/cow.obj");
-    assert!(cow.exists(), "{} is missing", cow.display());
+    let cow = common::corpus_mesh_path("bad/cow.obj");
     let e = fails_cleanly(&gim(&["check", s(&cow)]));
     assert!(
         e.contains("vertex-manifold") && e.contains("first: vertex"),

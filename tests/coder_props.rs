@@ -56,6 +56,10 @@ proptest! {
         let cut = (bytes.len() * 2 / 3).max(head.offset + head.size);
         let half = decode(&bytes[..cut], &DecodeOptions::default()).unwrap();
         prop_assert!(half.stats.decisions <= full.stats.decisions);
-        let _ = image_psnr(&image.grid, &half.image.grid);
+        // Gracefully: the prefix is an image of the same grid, no better than the whole file (an embedded stream's
+        // later decisions refine, they do not undo).
+        prop_assert_eq!(half.image.n(), image.n());
+        let (p_half, p_full) = (image_psnr(&image.grid, &half.image.grid), image_psnr(&image.grid, &full.image.grid));
+        prop_assert!(p_half <= p_full + 0.5, "prefix {} dB, whole {} dB", p_half, p_full);
     }
 }

@@ -2,8 +2,9 @@
 //! to the decoder's output shows up here), and `x_*.gim` files fail with the error the manifest names. The analytic
 //! corpus files decode to exactly what the generator makes.
 //!
-//! Regenerate everything (after a deliberate format change) with
-//! `cargo test --release --test conformance -- --ignored --nocapture`.
+//! The encoder is held separately to `encoder-lock.txt` (CRC-32 of what it writes for each case): an encoder change
+//! updates that list (`-- --ignored lock_encoder`) and leaves the decoder's goldens alone. Regenerate everything
+//! (after a deliberate format change) with `cargo test --release --test conformance -- --ignored regenerate`.
 
 use gimcodec::analytic::Shape;
 use gimcodec::container::chunk::{
@@ -278,16 +279,53 @@ fn conformance_files_decode_to_their_hashes() {
     }
 }
 
-#[test]
-fn the_encoder_still_writes_the_conformance_files() {
+/// The encoder's lock: CRC-32 of the bytes it writes for each conformance case. Separate from the decoder's
+/// golden files, so an encoder change (a better rate control, say) updates this list and leaves the conformance
+/// files, and what decoders are held to, as they are.
+const ENCODER_LOCK: &str = "encoder-lock.txt";
+
+fn encoder_lock() -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(dir().join(ENCODER_LOCK))
+        .unwrap_or_else(|e| panic!("corpus/conformance/{ENCODER_LOCK}: {e}"));
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let (name, crc) = l.split_once(' ').expect("name crc");
+            (name.to_string(), crc.trim().to_string())
+        })
+        .collect()
+}
+
+fn encoder_lock_text() -> String {
+    let mut o = String::from(
+        "# CRC-32 of the encoder's output for each conformance case (tests/conformance.rs). Update after a deliberate\n\
+         # encoder change: cargo test --release --test conformance -- --ignored lock_encoder\n",
+    );
     for case in cases() {
-        let on_disk = std::fs::read(dir().join(case.name)).unwrap();
-        assert!(
-            build(&case) == on_disk,
-            "{}: the encoder's output changed; regenerate deliberately",
-            case.name
+        let _ = writeln!(o, "{} {:08x}", case.name, crc32fast::hash(&build(&case)));
+    }
+    o
+}
+
+#[test]
+fn the_encoder_still_writes_what_it_is_locked_to() {
+    let lock = encoder_lock();
+    assert_eq!(lock.len(), cases().len(), "{ENCODER_LOCK} lists every case");
+    for (case, (name, crc)) in cases().iter().zip(&lock) {
+        assert_eq!(case.name, name);
+        let got = format!("{:08x}", crc32fast::hash(&build(case)));
+        assert_eq!(
+            &got, crc,
+            "{name}: the encoder's output changed; if deliberate, run \
+             `cargo test --release --test conformance -- --ignored lock_encoder`"
         );
     }
+}
+
+#[test]
+#[ignore = "writes corpus/conformance/encoder-lock.txt; run deliberately"]
+fn lock_encoder() {
+    std::fs::write(dir().join(ENCODER_LOCK), encoder_lock_text()).unwrap();
 }
 
 #[test]
@@ -333,6 +371,7 @@ fn regenerate() {
         let _ = writeln!(manifest, "{name} {kind} must fail: {e}");
     }
     std::fs::write(dir().join("manifest.txt"), manifest).unwrap();
+    std::fs::write(dir().join(ENCODER_LOCK), encoder_lock_text()).unwrap();
     for s in Shape::ALL {
         let (image, sideband) = s.geometry_image(257).unwrap();
         let nm = s.normal_map(512, 8).unwrap();

@@ -5,6 +5,9 @@
 
 #![cfg(feature = "convert")]
 
+mod common;
+
+use common::corpus_mesh;
 use gimcodec::analytic::Shape;
 use gimcodec::convert::{convert, holed_slab, ConvertOptions, ParamMethod};
 use gimcodec::mesh::{validate, Mesh};
@@ -201,17 +204,6 @@ fn stretch_beats_floater_on_the_double_torus() {
     assert!(s_l2 < f_l2 && s_psnr > f_psnr);
 }
 
-fn corpus() -> std::path::PathBuf {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
-    assert!(p.is_dir(), "{} is missing", p.display());
-    p
-}
-
-fn corpus_mesh(dir: &std::path::Path, name: &str) -> gimcodec::mesh::Validated {
-    let (mesh, _) = gimcodec::mesh::clean(&gimcodec::mesh::load(&dir.join(name)).unwrap());
-    validate(&mesh, false).unwrap()
-}
-
 /// A 257² conversion (64² normal map) that must succeed with no flipped parameter triangle.
 fn convert_at_257(
     v: &gimcodec::mesh::Validated,
@@ -230,7 +222,6 @@ fn convert_at_257(
 /// lossless 257² PSNR ≥ 70 dB on spot, bunny and horse, ≥ 65 dB on rocker-arm, and stretch beats Floater everywhere.
 #[test]
 fn corpus_meshes_convert_above_the_quality_bar() {
-    let dir = corpus();
     for (name, floor) in [
         ("spot.obj", 70.0),
         ("fertility.obj", 60.0),
@@ -238,7 +229,7 @@ fn corpus_meshes_convert_above_the_quality_bar() {
         ("stanford-bunny.obj", 70.0),
         ("horse.ply", 70.0),
     ] {
-        let v = corpus_mesh(&dir, name);
+        let v = corpus_mesh(name);
         let run = |param| {
             let c = convert_at_257(&v, name, param);
             assert_levels_keep_topology(name, &c.image, &c.sideband, &v);
@@ -274,9 +265,8 @@ fn corpus_meshes_convert_above_the_quality_bar() {
 #[test]
 fn bounding_the_worst_stretch_removes_folds_where_it_is_kept() {
     use gimcodec::metric::{folded_quads, surface_distance};
-    let dir = corpus();
     for (name, kept) in [("stanford-bunny.obj", true), ("spot.obj", false)] {
-        let v = corpus_mesh(&dir, name);
+        let v = corpus_mesh(name);
         let run = |param| {
             let c = convert_at_257(&v, name, param);
             let m = remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));

@@ -4,18 +4,13 @@
 
 #![cfg(feature = "convert")]
 
-use gimcodec::mesh::{clean, load, validate, MeshError};
-use std::path::{Path, PathBuf};
+mod common;
 
-fn corpus() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
-    assert!(p.is_dir(), "{} is missing", p.display());
-    p
-}
+use common::corpus_mesh_path;
+use gimcodec::mesh::{clean, load, validate, MeshError};
 
 #[test]
 fn corpus_meshes_validate_with_their_stated_topology() {
-    let dir = corpus();
     // file, faces, vertices, genus, boundary loops (from corpus/meshes/README.md)
     let table = [
         ("spot.obj", 5856, 2930, 0, 0),
@@ -27,7 +22,7 @@ fn corpus_meshes_validate_with_their_stated_topology() {
     ];
     for (name, faces, vertices, genus, loops) in table {
         let t = std::time::Instant::now();
-        let raw = load(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let raw = load(&corpus_mesh_path(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (mesh, report) = clean(&raw);
         let v = validate(&mesh, false).unwrap_or_else(|e| panic!("{name}: {e}"));
         eprintln!(
@@ -49,8 +44,7 @@ fn corpus_meshes_validate_with_their_stated_topology() {
 
 #[test]
 fn the_non_manifold_cow_is_refused_by_name() {
-    let dir = corpus();
-    let (mesh, _) = clean(&load(&dir.join("bad/cow.obj")).unwrap());
+    let (mesh, _) = clean(&load(&corpus_mesh_path("bad/cow.obj")).unwrap());
     match validate(&mesh, false) {
         Err(e @ MeshError::NonManifoldVertex { count: 1, .. }) => eprintln!("cow: {e}"),
         other => panic!("cow must fail as a non-manifold vertex, got {other:?}"),

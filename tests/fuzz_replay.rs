@@ -97,6 +97,11 @@ fn fuzz_corpora_replay_cleanly() {
 fn fuzz_findings_stay_fixed() {
     let n = replay("tests/fuzz_findings");
     eprintln!("replayed {n} findings");
+    // tests/fuzz_findings/README.md lists four; a replay of none would pass on a missing folder.
+    assert!(
+        n >= 4,
+        "only {n} fuzz findings found in tests/fuzz_findings"
+    );
 }
 
 #[test]

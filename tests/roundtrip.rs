@@ -1,6 +1,8 @@
 //! Round trips on the analytic surfaces: lossless is bit-exact, quality rises with rate, budgets are hit, every
 //! cut of a stream decodes, fused meshes are watertight with the right genus.
 
+mod common;
+
 use gimcodec::analytic::Shape;
 use gimcodec::image::image_psnr;
 use gimcodec::reconstruct::{fuse, remesh};
@@ -8,18 +10,7 @@ use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
 fn encode_surface(s: Shape, n: usize, rate: Rate, contexts: bool) -> Vec<u8> {
-    let coder = CoderOptions::default().with_contexts(contexts);
-    encode_surface_with(s, n, rate, coder)
-}
-
-fn encode_surface_with(s: Shape, n: usize, rate: Rate, coder: CoderOptions) -> Vec<u8> {
-    let (image, sideband) = s.geometry_image(n).unwrap();
-    let input = EncodeInput {
-        sideband: Some(&sideband),
-        ..EncodeInput::new(&image)
-    };
-    let opts = EncodeOptions::at(rate).with_coder(coder);
-    encode(&input, &opts).unwrap()
+    common::coded_with(s, n, rate, CoderOptions::default().with_contexts(contexts))
 }
 
 #[test]
@@ -81,7 +72,7 @@ fn contexts_beat_plain_models() {
                     .with_contexts(contexts)
                     .with_frame_levels(0);
                 let d = decode(
-                    &encode_surface_with(s, 129, Rate::Bytes(bytes), coder),
+                    &common::coded_with(s, 129, Rate::Bytes(bytes), coder),
                     &DecodeOptions::default(),
                 )
                 .unwrap();
@@ -102,6 +93,11 @@ fn every_cut_of_a_file_decodes() {
     let file = encode_surface(Shape::Sphere, 33, Rate::Bytes(1500), true);
     let (image, _) = Shape::Sphere.geometry_image(33).unwrap();
     let mut last_decisions = 0;
+    let mut worst_psnr = f64::INFINITY;
+    let full_psnr = image_psnr(
+        &image.grid,
+        &decode(&file, &DecodeOptions::default()).unwrap().image.grid,
+    );
     let head = gimcodec::container::chunk::split_chunks(&file).unwrap()[0];
     let header_end = head.offset + head.size;
     for cut in 0..=file.len() {
@@ -117,8 +113,16 @@ fn every_cut_of_a_file_decodes() {
         );
         last_decisions = d.stats.decisions;
         assert_eq!(d.truncated, cut < file.len());
-        let _ = image_psnr(&image.grid, &d.image.grid);
+        // Every prefix is an image of the surface (nothing decodes to garbage) and none beats the whole file.
+        let psnr = image_psnr(&image.grid, &d.image.grid);
+        assert!(
+            psnr <= full_psnr + 1e-9,
+            "cut {cut}: {psnr} dB over the whole file's {full_psnr}"
+        );
+        worst_psnr = worst_psnr.min(psnr);
     }
+    assert!(worst_psnr > 10.0, "a prefix decoded to {worst_psnr} dB");
+    assert!(full_psnr > worst_psnr + 20.0, "{full_psnr} vs {worst_psnr}");
     assert!(decode(
         &file[..file.len() - 1],
         &DecodeOptions::default().with_strict(true)
@@ -235,7 +239,7 @@ fn local_frames_lower_the_surface_distance() {
         let psnr = |frame_levels| {
             let coder = CoderOptions::default().with_frame_levels(frame_levels);
             let d = decode(
-                &encode_surface_with(s, n, Rate::Bytes(bytes), coder),
+                &common::coded_with(s, n, Rate::Bytes(bytes), coder),
                 &DecodeOptions::default(),
             )
             .unwrap();
