@@ -68,3 +68,59 @@ fn a_small_file_claiming_a_huge_grid_is_refused_before_it_allocates() {
     let limits = Limits::default().with_max_alloc(1 << 30);
     assert!(decode(&file, &DecodeOptions::default().with_limits(limits)).is_ok());
 }
+
+/// A writer that only counts, standing in for the output file.
+struct CountingSink(usize);
+
+impl std::io::Write for CountingSink {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.0 += b.len();
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The other outputs the CLI writes: a glTF binary with its normal-map texture, and an EXR of the level's positions.
+#[cfg(all(feature = "gltf", feature = "exr"))]
+#[test]
+fn decoding_to_gltf_or_exr_needs_no_more_than_the_limits_count() {
+    let n = 257;
+    let (image, sideband) = Shape::Torus.geometry_image(n).unwrap();
+    let nm = Shape::Torus.normal_map(256, 8).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        normal_map: Some(&nm),
+        ..EncodeInput::new(&image)
+    };
+    let file = encode(&input, &EncodeOptions::at(Rate::Bpp(2.0))).unwrap();
+    let counted = Limits::decode_bytes(n, Some(256));
+    let (glb, peak_glb) = peak_during(|| {
+        let d = decode(&file, &DecodeOptions::default()).unwrap();
+        // As `gimcodec decode -o x.glb` does it: the normal map kept, the samples given to the surface, the asset
+        // streamed to the file.
+        let normal_map = d.normal_map.clone();
+        let level = d.into_surface(true).into_level(0).unwrap();
+        let asset = gimcodec::export::Gltf::new(&level, normal_map.as_ref()).unwrap();
+        let mut out = CountingSink(0);
+        asset.write_glb(&mut out).unwrap();
+        out.0
+    });
+    let (exr, peak_exr) = peak_during(|| {
+        let d = decode(&file, &DecodeOptions::default().with_normal_map(false)).unwrap();
+        let frame = d.image.frame;
+        let level = Surface::from(d).into_level(0).unwrap();
+        gimcodec::export::write_exr(n, level.positions(), &frame, level.sideband())
+            .unwrap()
+            .len()
+    });
+    assert!(glb > 0 && exr > 0);
+    eprintln!("257² with a 256² normal map: glb peak {peak_glb} B, exr peak {peak_exr} B, counted {counted} B");
+    for (what, peak) in [("glb", peak_glb), ("exr", peak_exr)] {
+        assert!(
+            peak as u64 <= counted,
+            "{what}: the decode peaked at {peak} bytes, the limits count {counted}"
+        );
+    }
+}

@@ -572,6 +572,15 @@ impl Decoded {
         }
     }
 
+    /// `surface` without copying the decoded parts.
+    pub fn into_surface(self, fuse_cut: bool) -> Surface {
+        if fuse_cut {
+            Surface::new(self.image, self.sideband, self.normal_map)
+        } else {
+            Surface::unfused(self.image, self.sideband, self.normal_map)
+        }
+    }
+
     pub fn meta(&self, key: &str) -> Option<&str> {
         self.metadata
             .iter()

@@ -140,21 +140,40 @@ fn tangent_space_texture(
 
 /// Appends `data` to the buffer as one view (4-byte aligned); returns its index.
 fn view(bin: &mut Vec<u8>, views: &mut Vec<String>, data: &[u8], target: Option<u32>) -> usize {
+    view_of(bin, views, target, |bin| bin.extend_from_slice(data))
+}
+
+/// `view` of what `fill` appends, written straight into the buffer (no copy of each attribute on the way).
+fn view_of(
+    bin: &mut Vec<u8>,
+    views: &mut Vec<String>,
+    target: Option<u32>,
+    fill: impl FnOnce(&mut Vec<u8>),
+) -> usize {
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
+    let start = bin.len();
+    fill(bin);
     let target = target.map_or(String::new(), |t| format!(r#","target":{t}"#));
     views.push(format!(
-        r#"{{"buffer":0,"byteOffset":{},"byteLength":{}{target}}}"#,
-        bin.len(),
-        data.len()
+        r#"{{"buffer":0,"byteOffset":{start},"byteLength":{}{target}}}"#,
+        bin.len() - start
     ));
-    bin.extend_from_slice(data);
     views.len() - 1
 }
 
-fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
-    v.into_iter().flat_map(f32::to_le_bytes).collect()
+/// A view of little-endian f32 values.
+fn f32_view(
+    bin: &mut Vec<u8>,
+    views: &mut Vec<String>,
+    values: impl IntoIterator<Item = f32>,
+) -> usize {
+    view_of(bin, views, Some(34962), |bin| {
+        for v in values {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+    })
 }
 
 impl Gltf {
@@ -163,31 +182,29 @@ impl Gltf {
         if level.vertex_count() > u32::MAX as usize {
             return Err(Error::Parameter("too many vertices for u32 indices".into()));
         }
-        let buffers = level.buffers();
         let normals = vertex_normals(level);
-        let mut bin = Vec::new();
+        // Sized once: positions and normals, texture coordinates, tangents and the texture (at most its raw size,
+        // roughly), indices; growing by doubling would hold two buffers at its peak.
+        let count = level.vertex_count();
+        let texture = normal_map.map_or(0, |m| count * (8 + 16) + 3 * m.n() * m.n() + 1024);
+        let mut bin = Vec::with_capacity(count * 24 + texture + level.index_count() * 4 + 16);
         let mut views = Vec::new();
         let mut accessors = Vec::new();
-        let count = level.vertex_count();
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-        for p in buffers.positions.chunks_exact(3) {
+        for p in level.positions() {
             for c in 0..3 {
-                lo[c] = lo[c].min(p[c]);
-                hi[c] = hi[c].max(p[c]);
+                lo[c] = lo[c].min(p[c] as f32);
+                hi[c] = hi[c].max(p[c] as f32);
             }
         }
-        let v = view(
-            &mut bin,
-            &mut views,
-            &f32_bytes(buffers.positions.iter().copied()),
-            Some(34962),
-        );
+        let positions = level.positions().iter().flat_map(|p| p.map(|c| c as f32));
+        let v = f32_view(&mut bin, &mut views, positions);
         accessors.push(format!(
             r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC3","min":[{},{},{}],"max":[{},{},{}]}}"#,
             lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
         ));
         let normal_f32 = normals.iter().flat_map(|n| n.map(|c| c as f32));
-        let v = view(&mut bin, &mut views, &f32_bytes(normal_f32), Some(34962));
+        let v = f32_view(&mut bin, &mut views, normal_f32);
         accessors.push(format!(
             r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC3"}}"#
         ));
@@ -198,7 +215,7 @@ impl Gltf {
             let m = map.n();
             let mut uv = vec![0f32; 2 * count];
             level.write_texcoords(m, &mut uv)?;
-            let v = view(&mut bin, &mut views, &f32_bytes(uv), Some(34962));
+            let v = f32_view(&mut bin, &mut views, uv);
             accessors.push(format!(
                 r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC2"}}"#
             ));
@@ -206,7 +223,7 @@ impl Gltf {
             let t4 = tangents
                 .iter()
                 .flat_map(|t| [t[0] as f32, t[1] as f32, t[2] as f32, 1.0]);
-            let v = view(&mut bin, &mut views, &f32_bytes(t4), Some(34962));
+            let v = f32_view(&mut bin, &mut views, t4);
             accessors.push(format!(
                 r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC4"}}"#
             ));
@@ -222,16 +239,15 @@ impl Gltf {
             );
             material_texture = r#","normalTexture":{"index":0,"texCoord":0}"#.into();
         }
-        let indices: Vec<u8> = buffers
-            .indices
-            .iter()
-            .flat_map(|i| i.to_le_bytes())
-            .collect();
-        let v = view(&mut bin, &mut views, &indices, Some(34963));
+        let v = view_of(&mut bin, &mut views, Some(34963), |bin| {
+            for i in level.triangles().iter().flatten() {
+                bin.extend_from_slice(&i.to_le_bytes());
+            }
+        });
         let index_accessor = accessors.len();
         accessors.push(format!(
             r#"{{"bufferView":{v},"componentType":5125,"count":{},"type":"SCALAR"}}"#,
-            buffers.indices.len()
+            level.index_count()
         ));
         while !bin.len().is_multiple_of(4) {
             bin.push(0);
@@ -255,6 +271,14 @@ impl Gltf {
 
     /// The binary container: header, JSON chunk, BIN chunk.
     pub fn to_glb(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.bin.len() + self.json_without_buffer_uri.len() + 28);
+        self.write_glb(&mut out)
+            .expect("writing to a Vec cannot fail");
+        out
+    }
+
+    /// `to_glb` streamed to `w`, without a copy of the buffer in memory.
+    pub fn write_glb<W: std::io::Write>(&self, mut w: W) -> std::io::Result<()> {
         let mut json = self
             .json_without_buffer_uri
             .replace("BUFFER_URI", "")
@@ -263,17 +287,15 @@ impl Gltf {
             json.push(b' ');
         }
         let total = 12 + 8 + json.len() + 8 + self.bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&json);
-        out.extend_from_slice(&(self.bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&self.bin);
-        out
+        w.write_all(b"glTF")?;
+        w.write_all(&2u32.to_le_bytes())?;
+        w.write_all(&(total as u32).to_le_bytes())?;
+        w.write_all(&(json.len() as u32).to_le_bytes())?;
+        w.write_all(b"JSON")?;
+        w.write_all(&json)?;
+        w.write_all(&(self.bin.len() as u32).to_le_bytes())?;
+        w.write_all(b"BIN\0")?;
+        w.write_all(&self.bin)
     }
 
     /// A self-contained `.gltf`: JSON with the buffer as a base64 data URI.

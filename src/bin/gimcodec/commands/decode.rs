@@ -2,7 +2,9 @@
 
 use super::write_mesh;
 use crate::cli::DecodeArgs;
-use crate::output::{extension, read_input, refuse_overwriting_input, write_atomic};
+use crate::output::{
+    extension, read_input, refuse_overwriting_input, write_atomic, write_atomic_with,
+};
 use anyhow::{Context, Result};
 use gimcodec::export::{self, Gltf};
 use gimcodec::{decode, DecodeOptions, Limits};
@@ -34,28 +36,32 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     if d.sideband.is_none() && !a.no_fuse {
         eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
     }
-    let level = d.surface(!a.no_fuse).into_level(a.level)?;
+    // What is printed and written besides the level, kept before the decoded samples go to the surface.
+    let (normal_map, frame, stats, truncated) =
+        (d.normal_map.clone(), d.image.frame, d.stats, d.truncated);
+    let level = d.into_surface(!a.no_fuse).into_level(a.level)?;
     if a.level > 0 {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
     }
     let out = match ext.as_str() {
-        "glb" | "gltf" => Some({
-            let asset = Gltf::new(&level, d.normal_map.as_ref())?;
+        "glb" | "gltf" => {
+            let asset = Gltf::new(&level, normal_map.as_ref())?;
             eprintln!(
                 "glTF: {} vertices, {} triangles{}",
                 level.vertex_count(),
                 level.index_count() / 3,
-                match &d.normal_map {
+                match &normal_map {
                     Some(m) => format!(", {0}×{0} tangent-space normal texture", m.n()),
                     None => ", no normal map in the file so no texture".into(),
                 }
             );
             if ext == "glb" {
-                asset.to_glb()
+                write_atomic_with(&a.output, |w| asset.write_glb(w))?;
+                None
             } else {
-                asset.to_gltf_json().into_bytes()
+                Some(asset.to_gltf_json().into_bytes())
             }
-        }),
+        }
         "obj" | "ply" => {
             let mesh = level.into_mesh();
             if a.topology {
@@ -82,7 +88,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         "exr" => Some(export::write_exr(
             level.n(),
             level.positions(),
-            &d.image.frame,
+            &frame,
             level.sideband(),
         )?),
         _ => Some(export::grid_png(&level.image().grid)?),
@@ -91,7 +97,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         write_atomic(&a.output, &out)?;
     }
     if let Some(p) = &a.normal_map {
-        match &d.normal_map {
+        match &normal_map {
             Some(nm) => write_atomic(p, &export::grid_png(nm)?)?,
             None => eprintln!(
                 "gimcodec: note: the file has no normal map; {} not written",
@@ -104,13 +110,13 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         a.output.display(),
         bytes.len(),
         std::fs::metadata(&a.input).map(|m| m.len()).unwrap_or(0),
-        if d.truncated {
+        if truncated {
             " (cut file: progressive decode)"
         } else {
             ""
         },
-        d.stats.decisions,
-        if d.stats.complete {
+        stats.decisions,
+        if stats.complete {
             ", every bit plane"
         } else {
             ""
