@@ -8,7 +8,8 @@
 
 use gimcodec::analytic::Shape;
 use gimcodec::container::chunk::{
-    split_chunks, type_name, write_chunk, END, HEAD, SIGNATURE, SIGNATURE_V1,
+    split_chunks, type_name, write_chunk, END, GDAT, HEAD, META, NDAT, NHDR, SIGNATURE,
+    SIGNATURE_V1,
 };
 use gimcodec::container::GeometryHeader;
 use gimcodec::CoderOptions;
@@ -219,6 +220,79 @@ fn failures() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     out
 }
 
+/// Files with damaged or misplaced ancillary chunks (§2.1 "Order and damage"): they decode, with warnings, to what the
+/// manifest lists — the geometry untouched, the normal map kept or dropped whole, never decoded from damaged data.
+fn damaged() -> Vec<(&'static str, Vec<u8>, &'static str)> {
+    let (image, sideband) = Shape::Torus.geometry_image(33).unwrap();
+    let nm = Shape::Torus.normal_map(64, 8).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        normal_map: Some(&nm),
+        ..EncodeInput::new(&image)
+    };
+    let opts = EncodeOptions::at(Rate::Bytes(3000))
+        .with_coder(CoderOptions::default().with_segment_bytes(256));
+    let good = encode(&input, &opts).unwrap();
+    let chunks = split_chunks(&good).unwrap();
+    let first = |ty: u8| chunks.iter().position(|c| c.ty == ty).unwrap();
+    let (gdat, nhdr) = (first(GDAT), first(NHDR));
+    assert!(
+        chunks[gdat + 1].ty == GDAT && chunks[nhdr + 2].ty == NDAT,
+        "several segments each"
+    );
+    // The file with `extra` inserted after chunk `k`.
+    let insert_after = |k: usize, extra: &[u8]| {
+        let at = chunks[k].offset + chunks[k].size;
+        let mut out = good[..at].to_vec();
+        out.extend_from_slice(extra);
+        out.extend_from_slice(&good[at..]);
+        out
+    };
+    let mut meta = Vec::new();
+    write_chunk(&mut meta, META, b"late\0after the geometry data");
+    let mut unknown = Vec::new();
+    write_chunk(&mut unknown, 0xC5, b"a future ancillary chunk");
+    let mut both = insert_after(nhdr + 1, &unknown);
+    let at = chunks[gdat].offset + chunks[gdat].size;
+    both.splice(at..at, unknown.iter().copied());
+    let mut bad_crc = good.clone();
+    let second = &chunks[nhdr + 2];
+    bad_crc[second.offset + second.size - 1] ^= 0x01;
+    // The normal-map group again, before END.
+    let group = &good[chunks[nhdr].offset..chunks[chunks.len() - 1].offset];
+    let second_group = insert_after(chunks.len() - 2, group);
+    vec![
+        (
+            "w_meta_after_gdat.gim",
+            insert_after(gdat, &meta),
+            "an mETA after the first GDAT: skipped",
+        ),
+        (
+            "w_unknown_ancillary_in_runs.gim",
+            both,
+            "unknown ancillary chunks between GDATs and between nDATs: skipped, the runs go on",
+        ),
+        (
+            "w_ndat_bad_crc.gim",
+            bad_crc,
+            "the second nDAT's CRC is wrong: the normal map is dropped whole, the geometry decodes",
+        ),
+        (
+            "w_second_normal_map.gim",
+            second_group,
+            "a second normal-map group: skipped with its nDATs",
+        ),
+    ]
+}
+
+/// The manifest's hash field of a decoded file: the geometry's conformance hash, then the normal map's or `none`.
+fn hashes(d: &gimcodec::Decoded) -> String {
+    let nm = d.normal_map.as_ref().map_or("none".to_string(), |m| {
+        format!("{:08x}", m.conformance_hash())
+    });
+    format!("{:08x}/{nm}", d.image.grid.conformance_hash())
+}
+
 fn error_kind(e: &Error) -> String {
     match e {
         Error::Format(f) => match f {
@@ -262,7 +336,7 @@ fn manifest() -> Vec<(String, String, String)> {
 #[test]
 fn conformance_files_decode_to_their_hashes() {
     let m = manifest();
-    assert!(m.len() >= cases().len() + failures().len());
+    assert_eq!(m.len(), cases().len() + damaged().len() + failures().len());
     for (name, expect, _) in m {
         let bytes = std::fs::read(dir().join(&name)).unwrap();
         let r = decode(&bytes, &DecodeOptions::default());
@@ -273,8 +347,14 @@ fn conformance_files_decode_to_their_hashes() {
             assert_eq!(error_kind(&e), expect, "{name}: {e}");
         } else {
             let d = r.unwrap_or_else(|e| panic!("{name}: {e}"));
-            let hash = format!("{:08x}", d.image.grid.conformance_hash());
-            assert_eq!(hash, expect, "{name}: decoded samples changed");
+            assert_eq!(hashes(&d), expect, "{name}: decoded samples changed");
+            // Damaged files say what was skipped; sound ones have nothing to say.
+            assert_eq!(
+                !d.warnings.is_empty(),
+                name.starts_with("w_"),
+                "{name}: {:?}",
+                d.warnings
+            );
         }
     }
 }
@@ -350,18 +430,22 @@ fn analytic_corpus_files_decode_to_the_generator_output() {
 fn regenerate() {
     let mut manifest = String::from(
         "# gimcodec conformance set, format version 2. Regenerate: cargo test --release --test conformance -- --ignored\n\
-         # name  crc32-of-decoded-samples (spec/gim.md §6.5) | expected error  description\n",
+         # name  crc32-of-decoded-geometry/normal-map-samples (spec/gim.md §6.5; none: no normal map) | expected error  description\n",
     );
     for case in cases() {
         let bytes = build(&case);
         std::fs::write(dir().join(case.name), &bytes).unwrap();
         let d = decode(&bytes, &DecodeOptions::default()).unwrap();
+        let _ = writeln!(manifest, "{} {} {}", case.name, hashes(&d), case.what);
+    }
+    for (name, bytes, what) in damaged() {
+        std::fs::write(dir().join(name), &bytes).unwrap();
+        let d = decode(&bytes, &DecodeOptions::default()).unwrap();
         let _ = writeln!(
             manifest,
-            "{} {:08x} {}",
-            case.name,
-            d.image.grid.conformance_hash(),
-            case.what
+            "{name} {} {what}: {}",
+            hashes(&d),
+            d.warnings.join("; ")
         );
     }
     for (name, bytes, kind) in failures() {

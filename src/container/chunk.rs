@@ -15,9 +15,9 @@ pub(crate) fn chunk_overhead(len: usize) -> usize {
 pub const END: u8 = 0x00;
 pub const HEAD: u8 = 0x01;
 pub const GDAT: u8 = 0x02;
-pub(crate) const META: u8 = 0x81;
-pub(crate) const NHDR: u8 = 0x82;
-pub(crate) const NDAT: u8 = 0x83;
+pub const META: u8 = 0x81;
+pub const NHDR: u8 = 0x82;
+pub const NDAT: u8 = 0x83;
 
 /// Bit 7 clear: a decoder that does not know the type must fail; set: it skips the chunk.
 pub(crate) fn is_critical(ty: u8) -> bool {

@@ -46,11 +46,13 @@ pub struct GimFile<'a> {
 #[derive(Debug, PartialEq, Eq, PartialOrd, Ord, Clone, Copy)]
 enum Stage {
     Start,
+    /// After `HEAD` (and any `mETA`), before the first data chunk.
     Header,
     Geometry,
-    AfterGeometry,
+    /// Inside the normal-map group that is read.
     Normal,
-    AfterNormal,
+    /// Inside an attribute group that was skipped or dropped: its `nDAT`s are skipped with it.
+    SkippedGroup,
     End,
 }
 
@@ -89,6 +91,8 @@ pub(crate) enum Part<'a> {
     End,
     /// An ancillary chunk that was skipped (the reason is in `warnings`).
     Skipped,
+    /// A damaged `nDAT`: the normal map is dropped, segments already accepted included (§10).
+    NormalDropped,
 }
 
 /// The chunk-order rules of §4, applied one chunk at a time, so that a whole-file parse and an incremental decoder
@@ -104,6 +108,8 @@ pub(crate) struct ChunkRules {
     pub sideband: Option<Sideband>,
     pub metadata: Vec<(String, String)>,
     pub normal: Option<StreamParams>,
+    /// A normal-map group was read (even if it was dropped later): any later group is skipped.
+    normal_taken: bool,
     /// Ancillary chunks that were skipped, and why.
     pub warnings: Vec<String>,
 }
@@ -119,6 +125,7 @@ impl ChunkRules {
             sideband: None,
             metadata: Vec::new(),
             normal: None,
+            normal_taken: false,
             warnings: Vec::new(),
         }
     }
@@ -151,7 +158,9 @@ impl ChunkRules {
         }
     }
 
-    /// Applies the rules to one complete chunk.
+    /// Applies the rules to one complete chunk (§2.1, §10). Critical chunks out of place are errors; ancillary ones
+    /// that are unknown, damaged or out of place are skipped and do not end a run of data chunks; a damaged `nDAT`
+    /// drops the normal map, and every `nHDR` starts an attribute group whose `nDAT`s share its fate.
     pub fn accept<'a>(&mut self, c: &RawChunk<'a>) -> Result<Part<'a>> {
         debug_assert!(c.complete);
         let name = type_name(c.ty);
@@ -163,21 +172,16 @@ impl ChunkRules {
             if critical {
                 return Err(FormatError::Crc { chunk: name }.into());
             }
-            self.warnings.push(format!(
+            if c.ty == NDAT && self.stage == Stage::Normal {
+                return Ok(self.drop_normal(format!("nDAT at offset {} has a bad CRC", c.offset)));
+            }
+            return Ok(self.skip(format!(
                 "skipped ancillary chunk {name} at offset {}: CRC mismatch",
                 c.offset
-            ));
-            return Ok(Part::Skipped);
+            )));
         }
         if self.stage == Stage::Start && c.ty != HEAD {
             return Err(order(format!("the first chunk is {name}, not HEAD")));
-        }
-        // A data run ends at the first chunk of another type.
-        if self.stage == Stage::Geometry && c.ty != GDAT {
-            self.stage = Stage::AfterGeometry;
-        }
-        if self.stage == Stage::Normal && c.ty != NDAT {
-            self.stage = Stage::AfterNormal;
         }
         Ok(match c.ty {
             HEAD => {
@@ -202,46 +206,61 @@ impl ChunkRules {
                     Part::Metadata
                 }
                 Some(_) => self.skip(format!(
-                    "skipped mETA at offset {}: after the geometry data",
+                    "skipped mETA at offset {}: after the first data chunk",
                     c.offset
                 )),
                 None => self.skip(format!("skipped malformed mETA at offset {}", c.offset)),
             },
             GDAT => {
                 if !matches!(self.stage, Stage::Header | Stage::Geometry) {
-                    return Err(order("GDAT chunks are not consecutive"));
+                    return Err(order("a GDAT chunk after the attribute groups"));
                 }
                 let s = segment(c.data, true)?.expect("a complete chunk");
                 self.stage = Stage::Geometry;
                 Part::Geometry(s)
             }
             NHDR => {
-                if self.normal.is_some()
-                    || self.stage < Stage::AfterGeometry && self.stage != Stage::Header
-                {
-                    return Ok(
-                        self.skip(format!("skipped nHDR at offset {}: out of place", c.offset))
-                    );
+                // A new group: whatever it holds, the previous group and the geometry run are over.
+                self.stage = Stage::SkippedGroup;
+                if self.normal_taken {
+                    return Ok(self.skip(format!(
+                        "skipped the attribute group at offset {}: the file's normal map came earlier",
+                        c.offset
+                    )));
                 }
                 match header::parse_normal_header(c.data) {
-                    Ok(p) => {
-                        self.limits.check_stream(
-                            p.n,
-                            NORMAL_BYTES_PER_SAMPLE,
-                            self.accounted,
-                            "normal map (with the geometry image)",
-                        )?;
-                        self.normal = Some(p);
-                        self.stage = Stage::Normal;
-                        Part::NormalHeader
-                    }
-                    Err(e) => self.skip(format!("skipped nHDR at offset {}: {e}", c.offset)),
+                    Ok(p) => match self.limits.check_stream(
+                        p.n,
+                        NORMAL_BYTES_PER_SAMPLE,
+                        self.accounted,
+                        "normal map (with the geometry image)",
+                    ) {
+                        Ok(_) => {
+                            self.normal = Some(p);
+                            self.normal_taken = true;
+                            self.stage = Stage::Normal;
+                            Part::NormalHeader
+                        }
+                        Err(e) => self.skip(format!(
+                            "skipped the normal map at offset {}: {e}",
+                            c.offset
+                        )),
+                    },
+                    Err(e) => self.skip(format!(
+                        "skipped the attribute group at offset {}: {e}",
+                        c.offset
+                    )),
                 }
             }
-            NDAT => match segment(c.data, true) {
-                Ok(Some(s)) if self.stage == Stage::Normal && s.decisions > 0 => Part::Normal(s),
+            NDAT => match (self.stage, segment(c.data, true)) {
+                (Stage::Normal, Ok(Some(s))) if s.decisions > 0 => Part::Normal(s),
+                (Stage::Normal, _) => {
+                    self.drop_normal(format!("nDAT at offset {} is malformed", c.offset))
+                }
+                // The group's nHDR was skipped, with a warning.
+                (Stage::SkippedGroup, _) => Part::Skipped,
                 _ => self.skip(format!(
-                    "skipped nDAT at offset {}: out of place or malformed",
+                    "skipped nDAT at offset {}: outside an attribute group",
                     c.offset
                 )),
             },
@@ -255,6 +274,14 @@ impl ChunkRules {
                 c.offset
             )),
         })
+    }
+
+    /// A damaged `nDAT`: the normal map goes, and the rest of its group is skipped.
+    fn drop_normal<'a>(&mut self, why: String) -> Part<'a> {
+        self.normal = None;
+        self.stage = Stage::SkippedGroup;
+        self.skip(format!("dropped the normal map: {why}"));
+        Part::NormalDropped
     }
 
     fn skip<'a>(&mut self, warning: String) -> Part<'a> {
@@ -331,6 +358,7 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         match rules.accept(c)? {
             Part::Geometry(s) => geometry.push(s),
             Part::Normal(s) => normal_segments.push(s),
+            Part::NormalDropped => normal_segments.clear(),
             _ => {}
         }
         end = c.offset + c.size;
@@ -400,4 +428,57 @@ pub(crate) fn validate_metadata(metadata: &[(String, String)]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analytic::Shape;
+    use crate::encode::{encode, EncodeInput, EncodeOptions, Rate};
+    use crate::stream::Filter;
+
+    /// A normal map over the limits is skipped, not fatal: the geometry still decodes (§10).
+    #[test]
+    fn a_normal_map_over_the_limits_is_skipped() {
+        let (image, sideband) = Shape::Torus.geometry_image(33).unwrap();
+        let input = EncodeInput {
+            sideband: Some(&sideband),
+            ..EncodeInput::new(&image)
+        };
+        let good = encode(&input, &EncodeOptions::at(Rate::Bytes(1500))).unwrap();
+        let huge = StreamParams {
+            n: 8193,
+            bit_depth: 8,
+            filter: Filter::Cdf97,
+            levels: crate::wavelet::default_levels(8193),
+            planes: 8,
+            step: 1.0 / 16.0,
+            recon_offset: 160,
+            contexts: true,
+            frame_levels: 0,
+            tangent_weight: 7,
+        };
+        let mut group = Vec::new();
+        write_chunk(&mut group, NHDR, &header::normal_header_bytes(&huge));
+        write_chunk(&mut group, NDAT, &[1, 0, 0, 0, 0]);
+        let end = good.len() - 1;
+        let mut file = good[..end].to_vec();
+        file.extend_from_slice(&group);
+        file.push(END);
+        let d = crate::decode(&file, &Default::default()).unwrap();
+        assert!(d.normal_map.is_none());
+        assert_eq!(
+            d.image,
+            crate::decode(&good, &Default::default()).unwrap().image
+        );
+        assert!(
+            d.warnings
+                .iter()
+                .any(|w| w.contains("skipped the normal map") && w.contains("limit")),
+            "{:?}",
+            d.warnings
+        );
+        let f = parse(&file, false, &Limits::default()).unwrap();
+        assert!(f.normal.is_none());
+    }
 }

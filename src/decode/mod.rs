@@ -503,6 +503,8 @@ fn accept(
         }
         Part::Geometry(s) => queue.push_back(Queued::new(false, &s)),
         Part::Normal(s) if normal.is_some() => queue.push_back(Queued::new(true, &s)),
+        // Queued normal-map segments are dropped with it: `drain` skips them once `normal` is `None`.
+        Part::NormalDropped => *normal = None,
         _ => {}
     }
     Ok(())
