@@ -39,10 +39,6 @@ pub fn write_exr(
         "{:?} {:?} {:?} {:?}",
         frame.origin[0], frame.origin[1], frame.origin[2], frame.scale
     );
-    attrs.other.insert(
-        Text::from(FRAME_ATTR),
-        AttributeValue::Text(Text::from(f.as_str())),
-    );
     let layer = Layer::new(
         (n, n),
         attrs,
@@ -53,8 +49,16 @@ pub fn write_exr(
             chan(2, "Z"),
         ])),
     );
+    // The frame goes with the image's attributes and the sideband with the layer's: the exr crate keeps each set in
+    // a HashMap and writes it in the map's order, so two custom attributes in one set would come out in a different
+    // order from run to run.
+    let mut image = Image::from_layer(layer);
+    image.attributes.other.insert(
+        Text::from(FRAME_ATTR),
+        AttributeValue::Text(Text::from(f.as_str())),
+    );
     let mut buf = Cursor::new(Vec::new());
-    Image::from_layer(layer)
+    image
         .write()
         .to_buffered(&mut buf)
         .map_err(|e| bad(format!("cannot encode the EXR image: {e}")))?;
@@ -92,9 +96,18 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
     let positions: Vec<[f64; 3]> = (0..n * n)
         .map(|k| [x[k], y[k], z[k]].map(f64::from))
         .collect();
-    let text = |key: &str| match layer.attributes.other.get(&Text::from(key)) {
-        Some(AttributeValue::Text(t)) => Some(t.to_string()),
-        _ => None,
+    // Either set: gimcodec before 0.2 wrote both attributes with the layer.
+    let text = |key: &str| {
+        let key = Text::from(key);
+        match layer
+            .attributes
+            .other
+            .get(&key)
+            .or(image.attributes.other.get(&key))
+        {
+            Some(AttributeValue::Text(t)) => Some(t.to_string()),
+            _ => None,
+        }
     };
     let sideband = match text(SIDEBAND_ATTR) {
         Some(hex) => {
@@ -144,4 +157,24 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
         None => GeometryImage::from_positions(n, &positions, 12)?,
     };
     Ok((image, sideband))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analytic::Shape;
+
+    #[test]
+    fn the_same_image_always_writes_the_same_bytes_and_reads_back() {
+        let (image, sideband) = Shape::Torus.geometry_image(17).unwrap();
+        let write = || write_exr(17, &image.positions(), &image.frame, Some(&sideband)).unwrap();
+        let first = write();
+        // Attribute order once depended on a HashMap's random seed: eight writes would have differed.
+        for _ in 0..7 {
+            assert!(write() == first);
+        }
+        let (back, sb) = read_exr(&first).unwrap();
+        assert_eq!(back, image);
+        assert_eq!(sb.as_ref(), Some(&sideband));
+    }
 }
