@@ -70,8 +70,10 @@ fn a_small_file_claiming_a_huge_grid_is_refused_before_it_allocates() {
 }
 
 /// A writer that only counts, standing in for the output file.
+#[cfg(all(feature = "gltf", feature = "exr"))]
 struct CountingSink(usize);
 
+#[cfg(all(feature = "gltf", feature = "exr"))]
 impl std::io::Write for CountingSink {
     fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
         self.0 += b.len();
