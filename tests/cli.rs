@@ -446,6 +446,8 @@ fn rd_render_and_target_quality() {
     for f in [
         "rd.svg",
         "rd.png",
+        "rd-ablation.svg",
+        "rd-ablation.png",
         "thumbs/rd-t33-original.png",
         "thumbs/rd-t33-400B.png",
         "thumbs/rd-t33-lossless.png",
@@ -629,4 +631,92 @@ fn decode_limits_refuse_big_grids_in_one_line() {
     ]));
     assert!(e.contains("max_alloc"), "{e}");
     assert!(!out.exists(), "a refused decode left {}", out.display());
+}
+
+/// `rd --anchors`: with OpenJPEG and Draco on PATH (CI installs them), their rows and the report's comparison; with
+/// neither, one line per missing program and the gimcodec-only report.
+#[test]
+fn rd_anchors_with_and_without_the_tools() {
+    let g = tmp("anch-t33.gim");
+    ok(&gim(&["generate", "torus", "--size", "33", "-o", s(&g)]));
+    let obj = tmp("anch-t33.obj");
+    ok(&gim(&["decode", s(&g), "-o", s(&obj)]));
+    let rd = |out: &Path, path: Option<&Path>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_gimcodec"));
+        c.args(["rd", s(&obj), "--out", s(out), "--anchors", "--sizes", "65"])
+            .args(["--bytes", "600,1200", "--samples", "3000"]);
+        if let Some(p) = path {
+            c.env("PATH", p);
+        }
+        c.output().expect("run gimcodec")
+    };
+    // Without the tools: an empty PATH.
+    let empty = tmp("anch-empty-path");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = tmp("anch-without");
+    let o = rd(&out, Some(&empty));
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    for tool in [
+        "opj_compress",
+        "opj_decompress",
+        "draco_encoder",
+        "draco_decoder",
+    ] {
+        assert_eq!(
+            err.lines()
+                .filter(|l| l.contains(tool) && l.contains("not on PATH"))
+                .count(),
+            1,
+            "{tool}: {err}"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("rd.csv")).unwrap();
+    assert!(
+        !csv.contains(",openjpeg,") && !csv.contains(",draco,"),
+        "{csv}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("65 stretch context") && !report.contains("Against the anchors"));
+    // With them.
+    let out = tmp("anch-with");
+    let o = rd(&out, None);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("not on PATH"),
+        "the anchor tools must be installed for this test (Debian: apt-get install libopenjp2-tools draco): {err}"
+    );
+    let csv = std::fs::read_to_string(out.join("rd.csv")).unwrap();
+    let rows = |coder: &str| {
+        csv.lines()
+            .filter(|l| l.contains(&format!(",{coder},anchor,")))
+            .count()
+    };
+    // OpenJPEG at both budgets (and at those of 0.1, 0.25, 0.5 and 1 bit per sample that its smallest codestream
+    // fits); Draco at qp 6 to 14.
+    for target in ["600", "1200"] {
+        assert!(
+            csv.lines()
+                .any(|l| l.contains(",openjpeg,anchor,") && l.split(',').nth(5) == Some(target)),
+            "{csv}"
+        );
+    }
+    assert!(rows("openjpeg") >= 2);
+    assert_eq!(rows("draco"), 9, "{csv}");
+    for line in csv.lines().filter(|l| l.contains(",anchor,")) {
+        let f: Vec<&str> = line.split(',').collect();
+        let psnr: f64 = f[8].parse().unwrap();
+        assert!(psnr > 20.0, "an anchor decoded to garbage: {line}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("Against the anchors")
+            && report.contains("Draco on the original mesh")
+            && report.contains("OpenJPEG on the same 65² stretch image"),
+        "{report}"
+    );
+    for f in ["rd.png", "rd.svg", "rd-ablation.png", "rd-ablation.svg"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
 }

@@ -2,6 +2,7 @@
 //! measured with the paper's metric, dedicated encodes and prefixes of one embedded stream side by side, written as
 //! rd.csv, rd.json, rd.svg, rd.png, thumbnails and a report.md. `sweep` measures, `plot` draws, `report` writes.
 
+mod anchors;
 mod plot;
 mod report;
 mod sweep;
@@ -64,6 +65,29 @@ pub struct RdArgs {
     /// Worker threads for the rate points (results do not depend on it).
     #[arg(long, default_value_t = 1, value_parser = parse_positive)]
     jobs: usize,
+    /// Also measure OpenJPEG on the same geometry images at the same bytes (and at 0.1, 0.25, 0.5 and 1 bit per
+    /// sample) and Draco on the original meshes at quantization bits 6–14, with whole-process times; a missing tool
+    /// is named in one line and left out.
+    #[arg(long)]
+    anchors: bool,
+}
+
+/// The rates at which OpenJPEG and gimcodec are compared in the report, in bits per grid sample.
+pub const ANCHOR_BPS: [f64; 4] = [0.1, 0.25, 0.5, 1.0];
+
+/// Whole-process decode times of one mesh: gimcodec and OpenJPEG at 1 bit per sample, gimcodec at Draco qp8's PSNR
+/// and Draco qp8 (medians of five runs).
+pub struct DecodeTimes {
+    pub mesh: String,
+    pub gim_1bps: Option<f64>,
+    pub openjpeg_1bps: Option<f64>,
+    pub gim_at_qp8: Option<f64>,
+    pub draco_qp8: Option<f64>,
+}
+
+/// Bytes of a budget of `bps` bits per sample at n×n.
+pub fn bps_bytes(bps: f64, n: usize) -> usize {
+    (bps * (n * n) as f64 / 8.0).round() as usize
 }
 
 pub fn run(a: RdArgs) -> Result<()> {
@@ -75,6 +99,9 @@ pub fn run(a: RdArgs) -> Result<()> {
     }
     std::fs::create_dir_all(a.out.join("thumbs"))
         .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let tools = a.anchors.then(anchors::Tools::find);
+    let sampling = gimcodec::evaluate::Sampling::new(a.samples, 1);
+    let mut times: Vec<DecodeTimes> = Vec::new();
     let params: Vec<(String, ParamArg)> = a
         .params
         .iter()
@@ -107,14 +134,41 @@ pub fn run(a: RdArgs) -> Result<()> {
             &a.out.join(format!("thumbs/{name}-original.png")),
             &thumb(&v.mesh)?,
         )?;
-        let targets: Vec<usize> = if a.bytes.is_empty() {
+        let mesh_targets: Vec<usize> = if a.bytes.is_empty() {
             bpv.iter()
                 .map(|b| (b * v.vertices as f64 / 8.0).round() as usize)
                 .collect()
         } else {
             a.bytes.clone()
         };
+        let work = std::env::temp_dir().join(format!("gimcodec-rd-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&work)
+            .with_context(|| format!("cannot create {}", work.display()))?;
+        let mut draco_rows = Vec::new();
+        if tools.is_some_and(|t| t.draco) {
+            bar.set_message(format!("{name} Draco"));
+            for qp in anchors::DRACO_QP {
+                let mut d = anchors::draco(&work, &v.mesh, qp, sampling)?;
+                d.row.mesh = name.clone();
+                d.row.bpv = d.row.bytes as f64 * 8.0 / v.vertices as f64;
+                draco_rows.push(d);
+            }
+        }
+        let mut timing = DecodeTimes {
+            mesh: name.clone(),
+            gim_1bps: None,
+            openjpeg_1bps: None,
+            gim_at_qp8: None,
+            draco_qp8: None,
+        };
         for &size in &a.sizes {
+            // With the anchors, gimcodec is also coded at the rates the report compares with OpenJPEG.
+            let mut targets = mesh_targets.clone();
+            if a.anchors {
+                targets.extend(ANCHOR_BPS.map(|r| bps_bytes(r, size)));
+                targets.sort_unstable();
+                targets.dedup();
+            }
             for (pname, method) in &params {
                 bar.set_message(format!("{name} {size} {pname}"));
                 let opts = ConvertOptions::default()
@@ -189,10 +243,51 @@ pub fn run(a: RdArgs) -> Result<()> {
                     }
                     rows.extend(points);
                 }
+                if tools.is_some_and(|t| t.openjpeg) {
+                    bar.set_message(format!("{name} {size} {pname} OpenJPEG"));
+                    let dir = work.join(format!("{size}-{pname}"));
+                    std::fs::create_dir_all(&dir)?;
+                    for &target in &targets {
+                        if let Some(mut o) =
+                            anchors::openjpeg(&dir, &conv.image, &v.mesh, target, sampling)?
+                        {
+                            o.row.mesh = name.clone();
+                            o.row.param = pname.clone();
+                            o.row.bpv = o.row.bytes as f64 * 8.0 / v.vertices as f64;
+                            if first && target == bps_bytes(1.0, size) {
+                                timing.openjpeg_1bps = Some(anchors::time_process(5, || {
+                                    let mut c = std::process::Command::new("opj_decompress");
+                                    c.arg("-i")
+                                        .arg(&o.file)
+                                        .arg("-o")
+                                        .arg(dir.join("timed.rawl"));
+                                    c
+                                })?);
+                            }
+                            rows.push(o.row);
+                        }
+                    }
+                }
+                if first && a.anchors {
+                    timed_gimcodec(&work, &conv, &rows, &draco_rows, &name, size, &mut timing)?;
+                }
                 done_configs += 1;
                 bar.set_position((done_configs * 100 / total_configs) as u64);
             }
         }
+        if let Some(d) = draco_rows.iter().find(|d| d.row.param == "qp8") {
+            timing.draco_qp8 = Some(anchors::time_process(5, || {
+                let mut c = std::process::Command::new("draco_decoder");
+                c.arg("-i")
+                    .arg(&d.file)
+                    .arg("-o")
+                    .arg(work.join("timed.ply"));
+                c
+            })?);
+        }
+        rows.extend(draco_rows.into_iter().map(|d| d.row));
+        times.push(timing);
+        std::fs::remove_dir_all(&work).ok();
     }
     bar.finish_and_clear();
     write_atomic(&a.out.join("rd.csv"), report::csv(&rows).as_bytes())?;
@@ -201,15 +296,60 @@ pub fn run(a: RdArgs) -> Result<()> {
         report::conversions_csv(&stats).as_bytes(),
     )?;
     write_atomic(&a.out.join("rd.json"), report::json(&rows).as_bytes())?;
-    let svg = plot::plot_svg(&rows, &mesh_names);
-    write_atomic(&a.out.join("rd.svg"), svg.as_bytes())?;
-    write_atomic(
-        &a.out.join("rd.png"),
-        &picture_png(&plot::plot_png(&rows, &mesh_names))?,
-    )?;
-    let report = report::report_md(&a, &rows, &stats, &mesh_names);
+    for (figure, stem) in [
+        (plot::Figure::Anchors, "rd"),
+        (plot::Figure::Ablation, "rd-ablation"),
+    ] {
+        let svg = plot::plot_svg(&rows, &mesh_names, figure)?;
+        write_atomic(&a.out.join(format!("{stem}.svg")), svg.as_bytes())?;
+        let png = plot::plot_png(&rows, &mesh_names, figure)?;
+        write_atomic(&a.out.join(format!("{stem}.png")), &png)?;
+    }
+    let report = report::report_md(&a, &rows, &stats, &mesh_names, &times);
     write_atomic(&a.out.join("report.md"), report.as_bytes())?;
     crate::output::stdout_line(format_args!("{}", report));
     eprintln!("wrote {} points to {}", rows.len(), a.out.display());
+    Ok(())
+}
+
+/// Whole-process `gimcodec decode` times of the first configuration's files: at 1 bit per sample, and at the bytes
+/// its dedicated curve needs to reach Draco qp8's PSNR (interpolated, then encoded).
+fn timed_gimcodec(
+    work: &std::path::Path,
+    conv: &Converted,
+    rows: &[Row],
+    draco: &[anchors::Anchor],
+    name: &str,
+    size: usize,
+    timing: &mut DecodeTimes,
+) -> Result<()> {
+    let exe = std::env::current_exe().context("cannot find the gimcodec executable to time")?;
+    let time_decode = |bytes: usize, label: &str| -> Result<Option<f64>> {
+        let file = match gimcodec::encode(
+            &conv.input(),
+            &gimcodec::EncodeOptions::at(gimcodec::Rate::Bytes(bytes)),
+        ) {
+            Ok(f) => f,
+            Err(gimcodec::Error::BudgetTooSmall { .. }) => return Ok(None),
+            Err(e) => return Err(e.into()),
+        };
+        let path = work.join(format!("timed-{label}.gim"));
+        std::fs::write(&path, &file)?;
+        Ok(Some(anchors::time_process(5, || {
+            let mut c = std::process::Command::new(&exe);
+            c.arg("decode")
+                .arg(&path)
+                .arg("-o")
+                .arg(work.join("timed.ply"));
+            c
+        })?))
+    };
+    timing.gim_1bps = time_decode(bps_bytes(1.0, size), "1bps")?;
+    let curve = report::dedicated_curve(rows, name, size);
+    if let Some(d) = draco.iter().find(|d| d.row.param == "qp8") {
+        if let Some(b) = report::bytes_to_reach(&curve, d.row.psnr) {
+            timing.gim_at_qp8 = time_decode(b.ceil() as usize, "qp8")?;
+        }
+    }
     Ok(())
 }

@@ -1,7 +1,14 @@
-//! The plots of `gimcodec rd`: one panel per mesh, bytes against mesh PSNR, as SVG and as a PNG picture.
+//! The plots of `gimcodec rd`, drawn with plotters: per mesh one panel of file size against mesh PSNR, with
+//! gimcodec's first configuration, its prefix curve and the anchors (`rd.svg`, `rd.png`), and the other
+//! configurations in a figure of their own (`rd-ablation.svg`, `rd-ablation.png`). Titles, axis labels, units and a
+//! legend outside the data are in both; the PNG's text comes from an embedded DejaVu Sans.
 
+use super::report::first_config;
 use super::sweep::{config_name, Row};
-use std::fmt::Write as _;
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
 
 /// Curves per mesh: (config name, dashed, points sorted by bytes).
 /// A plotted curve: its label, whether it is dashed, and its (KB, dB) points.
@@ -11,7 +18,7 @@ pub(super) fn curves(rows: &[Row], mesh: &str) -> Vec<Curve> {
     let mut names: Vec<(String, &'static str)> = Vec::new();
     for r in rows
         .iter()
-        .filter(|r| r.mesh == mesh && r.mode != "lossless")
+        .filter(|r| r.mesh == mesh && r.mode != "lossless" && r.mode != "anchor")
     {
         let key = (config_name(r.size, &r.param, &r.coder), r.mode);
         if !names.contains(&key) {
@@ -42,196 +49,362 @@ pub(super) fn curves(rows: &[Row], mesh: &str) -> Vec<Curve> {
         .collect()
 }
 
-const COLORS: [&str; 8] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+/// Which figure.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Figure {
+    /// gimcodec's first configuration, its prefix curve, OpenJPEG and Draco.
+    Anchors,
+    /// Every configuration's dedicated encodes.
+    Ablation,
+}
+
+const PANEL: (u32, u32) = (460, 330);
+const COLUMNS: usize = 3;
+const TITLE_HEIGHT: u32 = 44;
+const LEGEND_ROW: u32 = 26;
+
+/// Distinct colours (the Tableau 10 palette), in the order curves get them.
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
 ];
-const RGB: [[u8; 3]; 8] = [
-    [31, 119, 180],
-    [214, 39, 40],
-    [44, 160, 44],
-    [255, 127, 14],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [23, 190, 207],
-];
-const PANEL: (f64, f64) = (420.0, 300.0);
 
-/// Panel geometry shared by the SVG and PNG plots: x = log10(KB), y = dB.
-pub(super) struct Axes {
-    x0: f64,
-    x1: f64,
-    y0: f64,
-    y1: f64,
+#[derive(Clone, Copy)]
+enum Marker {
+    Circle,
+    Square,
+    Triangle,
+    None,
 }
 
-pub(super) fn axes(rows: &[Row], mesh: &str) -> Axes {
-    let pts: Vec<(f64, f64)> = curves(rows, mesh).into_iter().flat_map(|c| c.2).collect();
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for (x, y) in pts {
-        x0 = x0.min(x.log10());
-        x1 = x1.max(x.log10());
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    if !x0.is_finite() {
-        return Axes {
-            x0: -1.0,
-            x1: 2.0,
-            y0: 30.0,
-            y1: 90.0,
-        };
-    }
-    Axes {
-        x0: x0.floor(),
-        x1: x1.ceil().max(x0.floor() + 1.0),
-        y0: (y0 / 5.0).floor() * 5.0,
-        y1: (y1 / 5.0).ceil() * 5.0,
-    }
+/// One curve of a panel: (KB, dB) points sorted by size.
+struct Series {
+    label: String,
+    color: RGBColor,
+    dashed: bool,
+    marker: Marker,
+    points: Vec<(f64, f64)>,
 }
 
-pub(super) fn to_px(ax: &Axes, ox: f64, oy: f64, x: f64, y: f64) -> (f64, f64) {
-    let (l, r, t, b) = (50.0, 10.0, 25.0, 35.0);
-    let px = ox + l + (x.log10() - ax.x0) / (ax.x1 - ax.x0) * (PANEL.0 - l - r);
-    let py = oy + t + (ax.y1 - y) / (ax.y1 - ax.y0).max(1e-9) * (PANEL.1 - t - b);
-    (px, py)
+/// Points of the rows that `keep` selects, as (KB, dB) sorted by size.
+fn points(rows: &[Row], keep: impl Fn(&Row) -> bool) -> Vec<(f64, f64)> {
+    let mut pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| keep(r) && r.psnr.is_finite() && r.bytes > 0)
+        .map(|r| (r.bytes as f64 / 1000.0, r.psnr))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
 }
 
-pub(super) fn plot_svg(rows: &[Row], meshes: &[String]) -> String {
-    let cols = 2.min(meshes.len().max(1));
-    let nrows = meshes.len().div_ceil(cols);
-    let (w, h) = (PANEL.0 * cols as f64, PANEL.1 * nrows as f64);
-    let mut o = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
-    for (k, mesh) in meshes.iter().enumerate() {
-        let (ox, oy) = ((k % cols) as f64 * PANEL.0, (k / cols) as f64 * PANEL.1);
-        let ax = axes(rows, mesh);
-        let _ = writeln!(
-            o,
-            "<text x=\"{}\" y=\"{}\" font-size=\"13\" font-weight=\"bold\">{mesh}</text>",
-            ox + 50.0,
-            oy + 16.0
-        );
-        // Grid and ticks.
-        let mut e = ax.x0;
-        while e <= ax.x1 + 1e-9 {
-            let (px, _) = to_px(&ax, ox, oy, 10f64.powf(e), ax.y0);
-            let (_, top) = to_px(&ax, ox, oy, 1.0, ax.y1);
-            let (_, bot) = to_px(&ax, ox, oy, 1.0, ax.y0);
-            let _ = writeln!(o, "<line x1=\"{px:.1}\" y1=\"{top:.1}\" x2=\"{px:.1}\" y2=\"{bot:.1}\" stroke=\"#ddd\"/><text x=\"{px:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>", bot + 14.0, 10f64.powf(e));
-            e += 1.0;
-        }
-        let mut y = ax.y0;
-        while y <= ax.y1 + 1e-9 {
-            let (left, py) = to_px(&ax, ox, oy, 10f64.powf(ax.x0), y);
-            let (right, _) = to_px(&ax, ox, oy, 10f64.powf(ax.x1), y);
-            let _ = writeln!(o, "<line x1=\"{left:.1}\" y1=\"{py:.1}\" x2=\"{right:.1}\" y2=\"{py:.1}\" stroke=\"#ddd\"/><text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{y}</text>", left - 4.0, py + 4.0);
-            y += 5.0;
-        }
-        let _ = writeln!(
-            o,
-            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">KB (log)</text>",
-            ox + PANEL.0 / 2.0,
-            oy + PANEL.1 - 4.0
-        );
-        let _ = writeln!(o, "<text x=\"{}\" y=\"{}\" transform=\"rotate(-90 {} {})\" text-anchor=\"middle\">PSNR dB</text>", ox + 12.0, oy + PANEL.1 / 2.0, ox + 12.0, oy + PANEL.1 / 2.0);
-        for (ci, (label, dashed, pts)) in curves(rows, mesh).iter().enumerate() {
-            let color = COLORS[ci % COLORS.len()];
-            let path: Vec<String> = pts
-                .iter()
-                .map(|&(x, y)| {
-                    let (px, py) = to_px(&ax, ox, oy, x, y);
-                    format!("{px:.1},{py:.1}")
-                })
-                .collect();
-            let _ = writeln!(
-                o,
-                "<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"1.6\"{} points=\"{}\"/>",
-                if *dashed {
-                    " stroke-dasharray=\"4 3\""
-                } else {
-                    ""
-                },
-                path.join(" ")
-            );
-            let _ = writeln!(
-                o,
-                "<text x=\"{}\" y=\"{}\" fill=\"{color}\">{label}</text>",
-                ox + 60.0,
-                oy + 38.0 + 13.0 * ci as f64
-            );
-        }
-    }
-    o.push_str("</svg>\n");
-    o
-}
-
-/// The same plot as a PNG: curves, grid and axes (labels are in the SVG and the report).
-pub(super) fn plot_png(rows: &[Row], meshes: &[String]) -> gimcodec::render::Picture {
-    let cols = 2.min(meshes.len().max(1));
-    let nrows = meshes.len().div_ceil(cols);
-    let (w, h) = (
-        (PANEL.0 * cols as f64) as usize,
-        (PANEL.1 * nrows as f64) as usize,
-    );
-    let mut pic = gimcodec::render::Picture {
-        width: w,
-        height: h,
-        rgb: vec![255; w * h * 3],
+/// The curves of one mesh's panel in `figure`; the same labels and styles for every mesh, so one legend serves all.
+fn series(rows: &[Row], mesh: &str, figure: Figure) -> Vec<Series> {
+    let Some((size, param, coder)) = first_config(rows, mesh) else {
+        return Vec::new();
     };
-    let line = |pic: &mut gimcodec::render::Picture,
-                (x0, y0): (f64, f64),
-                (x1, y1): (f64, f64),
-                c: [u8; 3],
-                dashed: bool| {
-        let steps = ((x1 - x0).abs().max((y1 - y0).abs()) * 2.0).ceil().max(1.0) as usize;
-        for s in 0..=steps {
-            if dashed && (s / 8) % 2 == 1 {
-                continue;
-            }
-            let t = s as f64 / steps as f64;
-            let (x, y) = (
-                (x0 + t * (x1 - x0)).round() as i64,
-                (y0 + t * (y1 - y0)).round() as i64,
-            );
-            for (dx, dy) in [(0, 0), (1, 0), (0, 1)] {
-                let (px, py) = (x + dx, y + dy);
-                if px >= 0 && py >= 0 && (px as usize) < pic.width && (py as usize) < pic.height {
-                    let k = 3 * (py as usize * pic.width + px as usize);
-                    pic.rgb[k..k + 3].copy_from_slice(&c);
+    let first = |r: &Row| r.size == size && r.param == param;
+    match figure {
+        Figure::Anchors => vec![
+            Series {
+                label: format!("gimcodec {size}² {param} {coder}"),
+                color: PALETTE[0],
+                dashed: false,
+                marker: Marker::Circle,
+                points: points(rows, |r| {
+                    r.mesh == mesh && r.mode == "dedicated" && first(r) && r.coder == coder
+                }),
+            },
+            Series {
+                label: "gimcodec, prefixes of one stream".into(),
+                color: PALETTE[4],
+                dashed: true,
+                marker: Marker::None,
+                points: points(rows, |r| {
+                    r.mesh == mesh && r.mode == "prefix" && first(r) && r.coder == coder
+                }),
+            },
+            Series {
+                label: format!("OpenJPEG, same {size}² image"),
+                color: PALETTE[1],
+                dashed: false,
+                marker: Marker::Square,
+                points: points(rows, |r| {
+                    r.mesh == mesh && r.coder == "openjpeg" && first(r)
+                }),
+            },
+            Series {
+                label: "Draco, qp 6–14".into(),
+                color: PALETTE[2],
+                dashed: false,
+                marker: Marker::Triangle,
+                points: points(rows, |r| r.mesh == mesh && r.coder == "draco"),
+            },
+        ],
+        Figure::Ablation => {
+            let mut configs: Vec<(usize, String, String)> = Vec::new();
+            for r in rows.iter().filter(|r| r.mode == "dedicated") {
+                let c = (r.size, r.param.clone(), r.coder.clone());
+                if !configs.contains(&c) {
+                    configs.push(c);
                 }
             }
-        }
-    };
-    for (k, mesh) in meshes.iter().enumerate() {
-        let (ox, oy) = ((k % cols) as f64 * PANEL.0, (k / cols) as f64 * PANEL.1);
-        let ax = axes(rows, mesh);
-        let grey = [215, 215, 215];
-        let mut e = ax.x0;
-        while e <= ax.x1 + 1e-9 {
-            let a = to_px(&ax, ox, oy, 10f64.powf(e), ax.y0);
-            let b = to_px(&ax, ox, oy, 10f64.powf(e), ax.y1);
-            line(&mut pic, a, b, grey, false);
-            e += 1.0;
-        }
-        let mut y = ax.y0;
-        while y <= ax.y1 + 1e-9 {
-            let a = to_px(&ax, ox, oy, 10f64.powf(ax.x0), y);
-            let b = to_px(&ax, ox, oy, 10f64.powf(ax.x1), y);
-            line(&mut pic, a, b, grey, false);
-            y += 5.0;
-        }
-        for (ci, (_, dashed, pts)) in curves(rows, mesh).iter().enumerate() {
-            for w2 in pts.windows(2) {
-                let a = to_px(&ax, ox, oy, w2[0].0, w2[0].1);
-                let b = to_px(&ax, ox, oy, w2[1].0, w2[1].1);
-                line(&mut pic, a, b, RGB[ci % RGB.len()], *dashed);
-            }
+            configs
+                .iter()
+                .enumerate()
+                .map(|(k, (size, param, coder))| Series {
+                    label: config_name(*size, param, coder),
+                    color: PALETTE[k % PALETTE.len()],
+                    dashed: coder != "context",
+                    marker: if param == "stretch" {
+                        Marker::Circle
+                    } else {
+                        Marker::Square
+                    },
+                    points: points(rows, |r| {
+                        r.mesh == mesh
+                            && r.mode == "dedicated"
+                            && r.size == *size
+                            && &r.param == param
+                            && &r.coder == coder
+                    }),
+                })
+                .collect()
         }
     }
-    pic
+}
+
+/// DejaVu Sans for the PNG's text (plotters draws it with ab_glyph; the SVG names the family).
+fn register_font() -> Result<()> {
+    static FONT: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *ONCE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the embedded plot font does not load"))
+    }
+}
+
+fn figure_size(meshes: usize, legend_rows: u32) -> (u32, u32) {
+    let cols = COLUMNS.min(meshes.max(1));
+    let rows = meshes.max(1).div_ceil(cols) as u32;
+    (
+        PANEL.0 * cols as u32,
+        TITLE_HEIGHT + PANEL.1 * rows + LEGEND_ROW * legend_rows + 16,
+    )
+}
+
+fn legend_rows(entries: usize, width: u32) -> u32 {
+    let per_row = (width / 300).max(1) as usize;
+    entries.div_ceil(per_row).max(1) as u32
+}
+
+/// The whole figure onto `root`.
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    rows: &[Row],
+    meshes: &[String],
+    figure: Figure,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the plot: {e:?}");
+    root.fill(&WHITE).map_err(err)?;
+    let (w, _) = root.dim_in_pixel();
+    let title = match figure {
+        Figure::Anchors => "Mesh PSNR against file size: gimcodec, OpenJPEG and Draco",
+        Figure::Ablation => "Mesh PSNR against file size: gimcodec's configurations",
+    };
+    let (top, rest) = root.split_vertically(TITLE_HEIGHT);
+    top.draw(&Text::new(
+        title,
+        (14, 12),
+        ("sans-serif", 20).into_font().color(&BLACK),
+    ))
+    .map_err(err)?;
+    let legend: Vec<Series> = meshes
+        .iter()
+        .map(|m| series(rows, m, figure))
+        .find(|s| !s.is_empty())
+        .unwrap_or_default();
+    let legend_height = LEGEND_ROW * legend_rows(legend.len(), w) + 16;
+    let (_, rh) = rest.dim_in_pixel();
+    let (panels, legend_area) = rest.split_vertically(rh - legend_height);
+    let cols = COLUMNS.min(meshes.len().max(1));
+    let nrows = meshes.len().max(1).div_ceil(cols);
+    let areas = panels.split_evenly((nrows, cols));
+    for (mesh, area) in meshes.iter().zip(areas.iter()) {
+        let curves = series(rows, mesh, figure);
+        let all: Vec<(f64, f64)> = curves
+            .iter()
+            .flat_map(|c| c.points.iter().copied())
+            .collect();
+        if all.is_empty() {
+            continue;
+        }
+        let (x0, x1) = all
+            .iter()
+            .fold((f64::INFINITY, 0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+        let (y0, y1) = all
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.1), b.max(p.1))
+            });
+        let (x0, x1) = (x0 / 1.3, x1 * 1.3);
+        let (y0, y1) = ((y0 / 5.0).floor() * 5.0, (y1 / 5.0).ceil() * 5.0 + 1.0);
+        let mut chart = ChartBuilder::on(area)
+            .caption(mesh, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(38)
+            .y_label_area_size(46)
+            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("file size (KB, log scale)")
+            .y_desc("mesh PSNR (dB)")
+            .x_label_formatter(&|v| {
+                if *v >= 10.0 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.1}")
+                }
+            })
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_labels(6)
+            .x_max_light_lines(1)
+            .y_max_light_lines(1)
+            .light_line_style(RGBColor(240, 240, 240))
+            .label_style(("sans-serif", 12))
+            .axis_desc_style(("sans-serif", 13))
+            .draw()
+            .map_err(err)?;
+        for c in &curves {
+            if c.points.is_empty() {
+                continue;
+            }
+            let style = c.color.stroke_width(2);
+            if c.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(c.points.iter().copied(), 7, 5, style))
+                    .map_err(err)?;
+            } else {
+                chart
+                    .draw_series(LineSeries::new(c.points.iter().copied(), style))
+                    .map_err(err)?;
+            }
+            let filled = c.color.filled();
+            match c.marker {
+                Marker::Circle => chart
+                    .draw_series(c.points.iter().map(|&p| Circle::new(p, 3, filled)))
+                    .map(|_| ()),
+                Marker::Square => {
+                    chart
+                        .draw_series(c.points.iter().map(|&p| {
+                            EmptyElement::at(p) + Rectangle::new([(-3, -3), (3, 3)], filled)
+                        }))
+                        .map(|_| ())
+                }
+                Marker::Triangle => chart
+                    .draw_series(c.points.iter().map(|&p| TriangleMarker::new(p, 5, filled)))
+                    .map(|_| ()),
+                Marker::None => Ok(()),
+            }
+            .map_err(err)?;
+        }
+    }
+    // The legend, outside every panel's data.
+    let per_row = (w / 300).max(1) as usize;
+    for (k, c) in legend.iter().enumerate() {
+        let (x, y) = (
+            16 + (k % per_row) as i32 * 300,
+            8 + (k / per_row) as i32 * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2,
+        );
+        let style = c.color.stroke_width(2);
+        if c.dashed {
+            for s in 0..3 {
+                legend_area
+                    .draw(&PathElement::new(
+                        vec![(x + s * 11, y), (x + s * 11 + 7, y)],
+                        style,
+                    ))
+                    .map_err(err)?;
+            }
+        } else {
+            legend_area
+                .draw(&PathElement::new(vec![(x, y), (x + 30, y)], style))
+                .map_err(err)?;
+        }
+        let label = match figure {
+            // The first configuration is each mesh's own; name it without the size.
+            Figure::Anchors => c.label.clone(),
+            Figure::Ablation => format!(
+                "{} ({})",
+                c.label,
+                if c.dashed { "dashed" } else { "solid" }
+            ),
+        };
+        legend_area
+            .draw(&Text::new(
+                label,
+                (x + 38, y - 8),
+                ("sans-serif", 13).into_font().color(&BLACK),
+            ))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// The figure as SVG.
+pub(super) fn plot_svg(rows: &[Row], meshes: &[String], figure: Figure) -> Result<String> {
+    register_font()?;
+    let legend = series_count(rows, meshes, figure);
+    let (w, h) = figure_size(
+        meshes.len(),
+        legend_rows(legend, figure_size(meshes.len(), 1).0),
+    );
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
+        draw(&root, rows, meshes, figure)?;
+    }
+    Ok(out)
+}
+
+/// The figure as PNG bytes.
+pub(super) fn plot_png(rows: &[Row], meshes: &[String], figure: Figure) -> Result<Vec<u8>> {
+    register_font()?;
+    let legend = series_count(rows, meshes, figure);
+    let (w, h) = figure_size(
+        meshes.len(),
+        legend_rows(legend, figure_size(meshes.len(), 1).0),
+    );
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw(&root, rows, meshes, figure)?;
+    }
+    Ok(gimcodec::export::picture_png(&gimcodec::render::Picture {
+        width: w as usize,
+        height: h as usize,
+        rgb,
+    })?)
+}
+
+fn series_count(rows: &[Row], meshes: &[String], figure: Figure) -> usize {
+    meshes
+        .iter()
+        .map(|m| series(rows, m, figure).len())
+        .max()
+        .unwrap_or(1)
 }

@@ -2,25 +2,38 @@
 
 use super::plot::curves;
 use super::sweep::{config_name, ConversionStats, Row};
-use super::RdArgs;
+use super::{DecodeTimes, RdArgs};
 use crate::json::{obj, Json};
 use std::fmt::Write as _;
 
+/// A CSV number: `inf` for an exact (lossless) PSNR, empty where the value does not apply (Draco's image PSNR).
 pub(super) fn fmt_num(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.4}")
+    } else if v.is_nan() {
+        String::new()
     } else {
         "inf".into()
     }
 }
 
+/// A CSV field, quoted when it holds a comma, a quote or a line break (a mesh's file name may).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Every row; gimcodec's times are in-process (encode; decode to samples), the anchors' whole processes.
 pub(super) fn csv(rows: &[Row]) -> String {
     let mut o = String::from("mesh,size,param,coder,mode,target_bytes,bytes,bits_per_vertex,mesh_psnr_db,image_psnr_db,encode_s,decode_s\n");
     for r in rows {
         let _ = writeln!(
             o,
             "{},{},{},{},{},{},{},{:.4},{},{},{:.5},{:.5}",
-            r.mesh,
+            csv_field(&r.mesh),
             r.size,
             r.param,
             r.coder,
@@ -45,7 +58,7 @@ pub(super) fn conversions_csv(stats: &[ConversionStats]) -> String {
         let _ = writeln!(
             o,
             "{},{},{},{},{},{},{},{},{:.4}",
-            c.mesh,
+            csv_field(&c.mesh),
             c.size,
             c.param,
             c.cut_paths,
@@ -93,17 +106,237 @@ pub(super) fn json(rows: &[Row]) -> String {
 /// Bytes at which a curve reaches `db`, interpolated in log(bytes) between measured points; `≤ N` when even the
 /// first measured point is above it, `—` when no point reaches it.
 pub(super) fn bytes_at(pts: &[(f64, f64)], db: f64) -> String {
-    if let Some(w) = pts.windows(2).find(|w| w[0].1 < db && w[1].1 >= db) {
-        let t = (db - w[0].1) / (w[1].1 - w[0].1);
-        return format!(
-            "{:.0}",
-            1000.0 * 10f64.powf(w[0].0.log10() + t * (w[1].0.log10() - w[0].0.log10()))
-        );
-    }
-    match pts.first() {
-        Some(p) if p.1 >= db => format!("≤ {:.0}", p.0 * 1000.0),
+    match (bytes_to_reach(pts, db), pts.first()) {
+        (Some(_), Some(p)) if p.1 >= db => format!("≤ {:.0}", p.0 * 1000.0),
+        (Some(kb), _) => format!("{:.0}", kb * 1000.0),
         _ => "—".into(),
     }
+}
+
+/// Where a curve of (size, dB) points sorted by size reaches `db`, interpolated in log(size); its first point when
+/// that is already above; `None` when no point reaches it.
+pub(super) fn bytes_to_reach(pts: &[(f64, f64)], db: f64) -> Option<f64> {
+    if let Some(w) = pts.windows(2).find(|w| w[0].1 < db && w[1].1 >= db) {
+        let t = (db - w[0].1) / (w[1].1 - w[0].1);
+        return Some(10f64.powf(w[0].0.log10() + t * (w[1].0.log10() - w[0].0.log10())));
+    }
+    pts.first().filter(|p| p.1 >= db).map(|p| p.0)
+}
+
+/// The report's "gimcodec" for a mesh: the sweep's first configuration (size, parametrization, coder).
+pub(super) fn first_config(rows: &[Row], mesh: &str) -> Option<(usize, String, String)> {
+    rows.iter()
+        .find(|r| r.mesh == mesh && r.mode == "dedicated")
+        .map(|r| (r.size, r.param.clone(), r.coder.clone()))
+}
+
+/// (bytes, dB) of the first configuration's dedicated encodes of `mesh` at `size`, by bytes.
+pub(super) fn dedicated_curve(rows: &[Row], mesh: &str, size: usize) -> Vec<(f64, f64)> {
+    let Some((_, param, coder)) = first_config(rows, mesh) else {
+        return Vec::new();
+    };
+    let mut pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| {
+            r.mesh == mesh
+                && r.mode == "dedicated"
+                && r.size == size
+                && r.param == param
+                && r.coder == coder
+                && r.psnr.is_finite()
+        })
+        .map(|r| (r.bytes as f64, r.psnr))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pts
+}
+
+/// A Draco row of `mesh` at `qp`.
+fn draco_row<'a>(rows: &'a [Row], mesh: &str, qp: u32) -> Option<&'a Row> {
+    let param = format!("qp{qp}");
+    rows.iter()
+        .find(|r| r.mesh == mesh && r.coder == "draco" && r.param == param)
+}
+
+/// gimcodec's PSNR minus OpenJPEG's on the same image at `bps` bits per sample (the first configuration).
+fn over_openjpeg(rows: &[Row], mesh: &str, bps: f64) -> Option<f64> {
+    let (size, param, coder) = first_config(rows, mesh)?;
+    let target = super::bps_bytes(bps, size);
+    let at = |c: &str, mode: &str| {
+        rows.iter()
+            .find(|r| {
+                r.mesh == mesh
+                    && r.size == size
+                    && r.param == param
+                    && r.coder == c
+                    && r.mode == mode
+                    && r.target == target
+            })
+            .map(|r| r.psnr)
+    };
+    Some(at(&coder, "dedicated")? - at("openjpeg", "anchor")?)
+}
+
+fn ms(t: Option<f64>) -> String {
+    t.map_or("—".into(), |t| format!("{:.1} ms", t * 1e3))
+}
+
+fn ratio(a: Option<f64>, b: Option<f64>) -> String {
+    match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => format!("{:.2}×", a / b),
+        _ => "—".into(),
+    }
+}
+
+/// The anchors in the report: a summary over the meshes, then (per mesh, in `anchors_section`) the points.
+fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> String {
+    let mut o = String::from(
+        "## Against the anchors
+
+",
+    );
+    o.push_str("gimcodec (each mesh's first configuration below, fused) against OpenJPEG coding the same 12-bit geometry image at the same bytes (`opj_compress -I -mct 0`, levels as gimcodec's, meshed on the grid, unfused; codestream bytes) and Draco coding the original mesh (`draco_encoder -qp Q -cl 10`). *bytes at Draco's PSNR*: what gimcodec's dedicated curve needs to reach Draco's PSNR (interpolated in log bytes), and its share of Draco's bytes. Decode times are whole processes to a mesh file (OpenJPEG to raw samples), medians of five runs.
+
+");
+    let bps: Vec<String> = super::ANCHOR_BPS.iter().map(|b| format!("{b}")).collect();
+    let _ = writeln!(
+        o,
+        "| mesh | Draco qp8 | gimcodec at qp8's PSNR | Draco qp10 | gimcodec at qp10's PSNR | dB over OpenJPEG at {} b/s | decode: gimcodec / opj_decompress at 1 b/s | gimcodec / draco_decoder at qp8's PSNR |",
+        bps.join(" / ")
+    );
+    o.push_str(
+        "|---|---:|---:|---:|---:|---:|---:|---:|
+",
+    );
+    for mesh in meshes {
+        let Some((size, ..)) = first_config(rows, mesh) else {
+            continue;
+        };
+        let curve = dedicated_curve(rows, mesh, size);
+        let draco = |qp| match draco_row(rows, mesh, qp) {
+            Some(d) => {
+                let need = bytes_to_reach(&curve, d.psnr);
+                (
+                    format!("{} B, {:.2} dB", d.bytes, d.psnr),
+                    need.map_or("not reached".into(), |b| {
+                        format!("{b:.0} B ({:.2})", b / d.bytes as f64)
+                    }),
+                )
+            }
+            None => ("—".into(), "—".into()),
+        };
+        let (d8, g8) = draco(8);
+        let (d10, g10) = draco(10);
+        let deltas: Vec<String> = super::ANCHOR_BPS
+            .iter()
+            .map(|&b| over_openjpeg(rows, mesh, b).map_or("—".into(), |d| format!("{d:+.2}")))
+            .collect();
+        let t = times.iter().find(|t| &t.mesh == mesh);
+        let (vs_opj, vs_draco) = match t {
+            Some(t) => (
+                format!(
+                    "{} / {} ({})",
+                    ms(t.gim_1bps),
+                    ms(t.openjpeg_1bps),
+                    ratio(t.gim_1bps, t.openjpeg_1bps)
+                ),
+                format!(
+                    "{} / {} ({})",
+                    ms(t.gim_at_qp8),
+                    ms(t.draco_qp8),
+                    ratio(t.gim_at_qp8, t.draco_qp8)
+                ),
+            ),
+            None => ("—".into(), "—".into()),
+        };
+        let _ = writeln!(
+            o,
+            "| {mesh} | {d8} | {g8} | {d10} | {g10} | {} | {vs_opj} | {vs_draco} |",
+            deltas.join(" / ")
+        );
+    }
+    o.push('\n');
+    o
+}
+
+/// One mesh's anchor points: OpenJPEG beside gimcodec at every rate both were coded at, and Draco's sweep.
+fn anchors_section(rows: &[Row], mesh: &str) -> String {
+    let mut o = String::new();
+    let Some((size, param, coder)) = first_config(rows, mesh) else {
+        return o;
+    };
+    let opj: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.mesh == mesh && r.coder == "openjpeg" && r.size == size && r.param == param)
+        .collect();
+    if !opj.is_empty() {
+        let _ = writeln!(
+            o,
+            "OpenJPEG on the same {size}² {param} image ({coder} gimcodec beside it):
+"
+        );
+        o.push_str("| target bytes | gimcodec bytes | gimcodec dB | OpenJPEG bytes | OpenJPEG dB | difference | OpenJPEG encode / decode |
+|---:|---:|---:|---:|---:|---:|---:|
+");
+        for r in opj {
+            let g = rows.iter().find(|g| {
+                g.mesh == mesh
+                    && g.mode == "dedicated"
+                    && g.size == size
+                    && g.param == param
+                    && g.coder == coder
+                    && g.target == r.target
+            });
+            let (gb, gd, diff) = g.map_or(("—".into(), "—".into(), "—".into()), |g| {
+                (
+                    g.bytes.to_string(),
+                    format!("{:.2}", g.psnr),
+                    format!("{:+.2}", g.psnr - r.psnr),
+                )
+            });
+            let _ = writeln!(
+                o,
+                "| {} | {gb} | {gd} | {} | {:.2} | {diff} | {:.1} / {:.1} ms |",
+                r.target,
+                r.bytes,
+                r.psnr,
+                r.encode_s * 1e3,
+                r.decode_s * 1e3
+            );
+        }
+        o.push('\n');
+    }
+    let draco: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.mesh == mesh && r.coder == "draco")
+        .collect();
+    if !draco.is_empty() {
+        let curve = dedicated_curve(rows, mesh, size);
+        o.push_str(
+            "Draco on the original mesh:
+
+| quantization | bytes | bits/vertex | PSNR | gimcodec bytes at that PSNR | encode / decode |
+|---|---:|---:|---:|---:|---:|
+",
+        );
+        for r in draco {
+            let need = bytes_to_reach(&curve, r.psnr).map_or("not reached".into(), |b| {
+                format!("{b:.0} ({:.2} of Draco's)", b / r.bytes as f64)
+            });
+            let _ = writeln!(
+                o,
+                "| {} | {} | {:.2} | {:.2} dB | {need} | {:.1} / {:.1} ms |",
+                r.param,
+                r.bytes,
+                r.bpv,
+                r.psnr,
+                r.encode_s * 1e3,
+                r.decode_s * 1e3
+            );
+        }
+        o.push('\n');
+    }
+    o
 }
 
 pub(super) fn report_md(
@@ -111,12 +344,20 @@ pub(super) fn report_md(
     rows: &[Row],
     stats: &[ConversionStats],
     meshes: &[String],
+    times: &[DecodeTimes],
 ) -> String {
+    let anchored = rows.iter().any(|r| r.mode == "anchor");
     let mut o = String::from("# Rate-distortion report\n\n");
     let cmd: Vec<String> = std::env::args().collect();
     let _ = writeln!(o, "Generated by `{}` (gimcodec {}). Every number below was measured by that run; nothing is typed by hand.\n", cmd.join(" "), env!("CARGO_PKG_VERSION"));
     let _ = writeln!(o, "PSNR = 20·log10(bbox diagonal / d), d = symmetric rms surface distance ({} area-uniform samples each way). File bytes include headers and sideband; geometry only (no normal map). *prefix* = the first N bytes of one long embedded encode.\n", a.samples);
-    o.push_str("![rate-distortion](rd.svg)\n\n");
+    o.push_str("![rate-distortion against the anchors](rd.png)\n\n");
+    if anchored {
+        o.push_str(&anchors_summary(rows, meshes, times));
+    }
+    o.push_str(
+        "Ablations (other sizes, parametrizations and coders): ![ablations](rd-ablation.png)\n\n",
+    );
     o.push_str("Conversions (`conversions.csv`): stretch of the parametrization (normalized; L∞ is the worst triangle), triangles flipped in the parameter domain, and folded quads of the lossless image, unfused (cells where both diagonal splits face opposite ways).\n\n| mesh | size | param | cut-paths | L2 stretch | L∞ stretch | flipped | folded quads |\n|---|---:|---|---:|---:|---:|---:|---:|\n");
     for c in stats {
         let _ = writeln!(
@@ -137,9 +378,13 @@ pub(super) fn report_md(
     for mesh in meshes {
         let _ = writeln!(o, "## {mesh}\n");
         let _ = writeln!(o, "| original | geometry image | normal map |\n|---|---|---|\n| ![](thumbs/{mesh}-original.png) | ![](thumbs/{mesh}-gim.png) | ![](thumbs/{mesh}-normals.png) |\n");
+        o.push_str(&anchors_section(rows, mesh));
         let configs: Vec<String> = {
             let mut c: Vec<String> = Vec::new();
-            for r in rows.iter().filter(|r| &r.mesh == mesh) {
+            for r in rows
+                .iter()
+                .filter(|r| &r.mesh == mesh && r.mode != "anchor")
+            {
                 let n = config_name(r.size, &r.param, &r.coder);
                 if !c.contains(&n) {
                     c.push(n);

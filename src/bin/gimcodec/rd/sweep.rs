@@ -31,6 +31,16 @@ pub(super) struct Converted {
     pub sideband: Sideband,
 }
 
+impl Converted {
+    /// The geometry image with its sideband and nothing else (the normal map would take part of every budget).
+    pub fn input(&self) -> EncodeInput<'_> {
+        EncodeInput {
+            sideband: Some(&self.sideband),
+            ..EncodeInput::new(&self.image)
+        }
+    }
+}
+
 /// How well one conversion samples its mesh (issue 10's fold metric).
 #[derive(Clone, Debug)]
 pub(super) struct ConversionStats {
