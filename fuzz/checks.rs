@@ -5,7 +5,7 @@
 
 use gimcodec::container::parse as parse_file;
 use gimcodec::image::{Frame, GeometryImage, SampleGrid};
-use gimcodec::mesh::{clean, read_mesh, validate, MeshFormat};
+use gimcodec::mesh::{clean, read_mesh, repair, validate, MeshError, MeshFormat};
 use gimcodec::Sideband;
 use gimcodec::{decode as decode_file, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Decoder, Limits};
@@ -176,5 +176,13 @@ pub fn mesh_import(data: &[u8]) {
         }
         let (m, _) = clean(&mesh);
         let _ = validate(&m, pick & 0x80 != 0);
+        // Repair leaves no edge with more than two triangles and no pinch vertex: what validation then refuses is
+        // only what repair cannot fix (components, orientation, non-finite coordinates).
+        let (fixed, _) = repair(&m);
+        if let Err(e @ (MeshError::NonManifoldEdge { .. } | MeshError::NonManifoldVertex { .. })) =
+            validate(&fixed, pick & 0x80 != 0)
+        {
+            panic!("repair left {e}")
+        }
     }
 }

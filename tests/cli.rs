@@ -283,8 +283,16 @@ fn check_reports_topology_and_refuses_non_manifold_meshes() {
     );
     let e = fails_cleanly(&gim(&["check", s(&spot), "--convert", "100"]));
     assert!(e.contains("2^k + 1"), "{e}");
+    // The pinched cow: repaired by default (and said so), refused with --strict.
     let cow = common::corpus_mesh_path("bad/cow.obj");
-    let e = fails_cleanly(&gim(&["check", s(&cow)]));
+    let o = gim(&["check", s(&cow)]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("repair: 1 vertex copies") && text.contains("genus 0"),
+        "{text}"
+    );
+    let e = fails_cleanly(&gim(&["check", s(&cow), "--strict"]));
     assert!(
         e.contains("vertex-manifold") && e.contains("first: vertex"),
         "{e}"

@@ -42,6 +42,45 @@ fn corpus_meshes_validate_with_their_stated_topology() {
     }
 }
 
+/// The real-world assets repair: the pinched cow to one genus-0 part; the teapot (a pinch) and suzanne (eyes
+/// touching the head along an edge) to manifold parts whose largest is the body or the head. Without repair each is
+/// refused with the error naming its problem.
+#[test]
+fn real_world_assets_repair_to_manifold_parts() {
+    use gimcodec::mesh::repair;
+    for (name, largest, split, nonmanifold, faces, genus, loops, refused) in [
+        ("bad/cow.obj", false, 1, 0, 5804, 0, 0, "pinch"),
+        ("teapot.obj", true, 1, 0, 3160, 0, 1, "pinch"),
+        (
+            "suzanne.obj",
+            true,
+            4,
+            1,
+            854,
+            0,
+            2,
+            "more than two triangles",
+        ),
+    ] {
+        let (mesh, _) = clean(&load(&corpus_mesh_path(name)).unwrap());
+        let e = validate(&mesh, largest).unwrap_err();
+        assert!(e.to_string().contains(refused), "{name}: {e}");
+        let (fixed, report) = repair(&mesh);
+        assert_eq!(
+            (report.split_vertices, report.nonmanifold_edges),
+            (split, nonmanifold),
+            "{name}: {}",
+            report.summary()
+        );
+        let v = validate(&fixed, largest).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            (v.faces, v.genus, v.boundary_loops),
+            (faces, genus, loops),
+            "{name}"
+        );
+    }
+}
+
 #[test]
 fn the_non_manifold_cow_is_refused_by_name() {
     let (mesh, _) = clean(&load(&corpus_mesh_path("bad/cow.obj")).unwrap());

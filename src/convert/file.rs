@@ -3,7 +3,7 @@
 
 use super::{convert, Conversion, ConvertOptions, Progress};
 use crate::error::Result;
-use crate::mesh::{clean, load, validate, CleanReport, Mesh, Validated};
+use crate::mesh::{clean, load, repair, validate, CleanReport, Mesh, RepairReport, Validated};
 use crate::metric::{folded_quads, surface_distance};
 use crate::reconstruct::remesh;
 use std::path::Path;
@@ -18,7 +18,9 @@ pub struct ConvertedMesh {
     /// What the metadata records as `source` (the file name).
     pub source: String,
     pub cleaning: CleanReport,
-    /// The cleaned, checked original: what coded files of it are measured against.
+    /// What repair changed (nothing when `ConvertOptions::repair` is off).
+    pub repair: RepairReport,
+    /// The cleaned, repaired, checked original: what coded files of it are measured against.
     pub original: Validated,
     pub conversion: Conversion,
     /// The paper's PSNR of the lossless image's fused mesh against the original (200,000 samples each way).
@@ -53,6 +55,11 @@ impl ConvertedMesh {
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
+        .chain(
+            self.repair
+                .changed()
+                .then(|| ("source.repaired".to_string(), self.repair.summary())),
+        )
         .collect()
     }
 }
@@ -74,7 +81,8 @@ pub fn convert_file(
     Ok(c)
 }
 
-/// Cleans, checks (keeping the largest component when `opts.largest_component` says so) and converts `raw`.
+/// Cleans, repairs (unless `opts.repair` is off), checks (keeping the largest component when
+/// `opts.largest_component` says so) and converts `raw`.
 pub fn convert_mesh(
     source: &str,
     raw: &Mesh,
@@ -83,6 +91,11 @@ pub fn convert_mesh(
 ) -> Result<ConvertedMesh> {
     let start = Instant::now();
     let (mesh, cleaning) = clean(raw);
+    let (mesh, repaired) = if opts.repair {
+        repair(&mesh)
+    } else {
+        (mesh, RepairReport::default())
+    };
     let original = validate(&mesh, opts.largest_component)?;
     let conversion = convert(&original, opts, progress)?;
     let n = conversion.image.n();
@@ -93,6 +106,7 @@ pub fn convert_mesh(
     Ok(ConvertedMesh {
         source: source.to_string(),
         cleaning,
+        repair: repaired,
         original,
         conversion,
         remesh_psnr,

@@ -59,6 +59,9 @@ pub struct ConvertOptions {
     pub seeds: usize,
     /// `convert_file` and `convert_mesh` keep the largest connected component instead of refusing several.
     pub largest_component: bool,
+    /// `convert_file` and `convert_mesh` repair the mesh first (`mesh::repair`: near vertices welded, pinch vertices
+    /// and non-manifold edges split); without it such a mesh is refused, as `--strict` does.
+    pub repair: bool,
 }
 
 impl Default for ConvertOptions {
@@ -72,6 +75,7 @@ impl Default for ConvertOptions {
             stretch_iterations: 40,
             seeds: 4,
             largest_component: false,
+            repair: true,
         }
     }
 }
@@ -85,6 +89,7 @@ with_setters!(ConvertOptions {
     with_stretch_iterations => stretch_iterations: usize,
     with_seeds => seeds: usize,
     with_largest_component => largest_component: bool,
+    with_repair => repair: bool,
 });
 
 /// Seconds spent in each stage.

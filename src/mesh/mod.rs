@@ -8,12 +8,16 @@ mod clean;
 #[cfg(feature = "convert")]
 mod import;
 #[cfg(feature = "convert")]
+mod repair;
+#[cfg(feature = "convert")]
 mod validate;
 
 #[cfg(feature = "convert")]
 pub use clean::{clean, CleanReport};
 #[cfg(feature = "convert")]
 pub use import::{load, read_mesh, MeshFormat};
+#[cfg(feature = "convert")]
+pub use repair::{repair, RepairReport, WELD_TOLERANCE};
 #[cfg(feature = "convert")]
 pub use validate::{validate, Validated};
 

@@ -154,10 +154,23 @@ pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshE
             .filter(|&f| comp.find(f as u32) == keep)
             .map(|f| mesh.triangles[f])
             .collect();
-        let (sub, _) = super::clean(&Mesh {
-            positions: mesh.positions.clone(),
-            triangles: kept,
-        });
+        // Only the vertices the kept faces use, renumbered; no welding, which would undo a repair's split of a
+        // pinch vertex whose fans are both in this component.
+        // (Numbered in the original order, as cleaning numbers them.)
+        let mut index = vec![u32::MAX; mesh.positions.len()];
+        for t in &kept {
+            for &v in t {
+                index[v as usize] = 0;
+            }
+        }
+        let mut sub = Mesh::default();
+        for (v, i) in index.iter_mut().enumerate() {
+            if *i == 0 {
+                *i = sub.positions.len() as u32;
+                sub.positions.push(mesh.positions[v]);
+            }
+        }
+        sub.triangles = kept.iter().map(|t| t.map(|v| index[v as usize])).collect();
         let mut v = validate(&sub, false)?;
         v.dropped_faces = nf - sub.triangles.len();
         return Ok(v);

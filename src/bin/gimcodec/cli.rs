@@ -79,6 +79,9 @@ pub enum Command {
         /// Keep the largest connected component instead of failing on several.
         #[arg(long)]
         largest_component: bool,
+        /// Refuse a mesh that needs repair instead of repairing it (and saying what was done).
+        #[arg(long)]
+        strict: bool,
         /// Also convert at N×N (e.g. 257) and report the parametrization's stretch, flipped parameter triangles
         /// and folded quads; nothing is written.
         #[arg(long, value_name = "N", value_parser = parse_grid_size)]
@@ -230,6 +233,10 @@ pub struct MeshArgs {
     /// Keep the largest connected component instead of failing on several.
     #[arg(long)]
     pub largest_component: bool,
+    /// Refuse a mesh that needs repair (pinch vertices, non-manifold edges, vertices within 1e-6 of the diagonal)
+    /// instead of repairing it.
+    #[arg(long)]
+    pub strict: bool,
     /// Normal-map resolution.
     #[arg(long, default_value_t = 512)]
     pub normal_map_size: usize,
@@ -243,6 +250,7 @@ impl MeshArgs {
             .with_param(self.param.method())
             .with_normal_map(self.normal_map_size)
             .with_largest_component(self.largest_component)
+            .with_repair(!self.strict)
     }
 }
 

@@ -51,8 +51,9 @@ fn main() {
         Command::Check {
             mesh,
             largest_component,
+            strict,
             convert,
-        } => convert::check(&mesh, largest_component, convert),
+        } => convert::check(&mesh, largest_component, strict, convert),
         Command::Convert(a) => convert::run(a),
         Command::Render {
             input,

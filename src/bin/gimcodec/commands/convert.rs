@@ -40,10 +40,20 @@ pub fn run(a: ConvertArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn check(path: &Path, largest_component: bool, convert_size: Option<usize>) -> Result<()> {
+pub fn check(
+    path: &Path,
+    largest_component: bool,
+    strict: bool,
+    convert_size: Option<usize>,
+) -> Result<()> {
     let start = std::time::Instant::now();
     let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
     let (mesh, r) = gimcodec::mesh::clean(&raw);
+    let (mesh, repair) = if strict {
+        (mesh, gimcodec::mesh::RepairReport::default())
+    } else {
+        gimcodec::mesh::repair(&mesh)
+    };
     let v = gimcodec::mesh::validate(&mesh, largest_component)
         .with_context(|| format!("checking {}", path.display()))?;
     outln!(
@@ -64,6 +74,9 @@ pub fn check(path: &Path, largest_component: bool, convert_size: Option<usize>) 
         r.duplicate,
         r.zero_area
     );
+    if !strict {
+        outln!("  repair: {}", repair.summary());
+    }
     outln!(
         "  orientation: {} faces flipped{}; {:.2} s",
         v.flipped_faces,
@@ -79,6 +92,7 @@ pub fn check(path: &Path, largest_component: bool, convert_size: Option<usize>) 
             size: GridSize::Fixed(size),
             param: crate::cli::ParamArg::Stretch,
             largest_component,
+            strict,
             normal_map_size: 64,
         };
         let c =

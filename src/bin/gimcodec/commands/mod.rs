@@ -130,6 +130,9 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
     .with_context(|| format!("converting {}", path.display()))?;
     bar.finish_and_clear();
     let (v, r) = (&c.original, &c.cleaning);
+    if c.repair.changed() {
+        eprintln!("{}: repaired: {}", path.display(), c.repair.summary());
+    }
     eprintln!(
         "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
         path.display(),

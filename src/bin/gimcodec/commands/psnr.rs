@@ -56,7 +56,11 @@ fn warn_if_other_source(original: &Mesh, meta: &[(String, String)]) {
             .find(|(key, _)| key == k)
             .and_then(|(_, v)| v.parse::<usize>().ok())
     };
-    let (Some(faces), Some(vertices)) = (get("source.faces"), get("source.vertices")) else {
+    // A repaired source has other counts than the file it came from; nothing to compare then.
+    let repaired = meta.iter().any(|(k, _)| k == "source.repaired");
+    let (Some(faces), Some(vertices), false) =
+        (get("source.faces"), get("source.vertices"), repaired)
+    else {
         return;
     };
     let used = {
