@@ -144,3 +144,17 @@ impl Mesh {
             .sum()
     }
 }
+
+/// The unit tetrahedron, outward: the smallest closed mesh, for the unit tests of this module's parts.
+#[cfg(all(test, feature = "convert"))]
+pub(crate) fn tetrahedron() -> Mesh {
+    Mesh {
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
+        triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    }
+}

@@ -3,6 +3,7 @@
 //! split, so that every edge has at most two triangles and every vertex one fan of them. Everything done is counted:
 //! nothing is repaired silently. What cannot be repaired (a Möbius strip) is left to validation to refuse.
 
+use super::validate::edge_groups;
 use super::{clean, CleanReport, Mesh};
 use std::collections::HashMap;
 
@@ -65,7 +66,9 @@ fn snap_close(positions: &mut [[f64; 3]], tol: f64) -> usize {
         return 0;
     }
     let cell = |p: [f64; 3]| p.map(|c| (c / tol).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    // Kept vertices by cell: the first of each cell in `head`, the others chained through `next`.
+    let mut head: HashMap<[i64; 3], u32> = HashMap::with_capacity(positions.len());
+    let mut next = vec![u32::MAX; positions.len()];
     let mut moved = 0;
     for i in 0..positions.len() {
         let p = positions[i];
@@ -74,27 +77,29 @@ fn snap_close(positions: &mut [[f64; 3]], tol: f64) -> usize {
         'search: for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &k in list {
-                            let q = positions[k as usize];
-                            let d2: f64 = (0..3).map(|a| (p[a] - q[a]) * (p[a] - q[a])).sum();
-                            if d2 <= tol * tol {
-                                found = Some(q);
-                                break 'search;
-                            }
+                    let mut k = head.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).copied();
+                    while let Some(at) = k {
+                        let q = positions[at as usize];
+                        let d2: f64 = (0..3).map(|a| (p[a] - q[a]) * (p[a] - q[a])).sum();
+                        if d2 <= tol * tol {
+                            found = Some(q);
+                            break 'search;
                         }
+                        k = Some(next[at as usize]).filter(|&n| n != u32::MAX);
                     }
                 }
             }
         }
         match found {
             Some(q) => {
-                if q != p {
-                    positions[i] = q;
-                }
+                positions[i] = q;
                 moved += 1;
             }
-            None => grid.entry(c).or_default().push(i as u32),
+            None => {
+                if let Some(old) = head.insert(c, i as u32) {
+                    next[i] = old;
+                }
+            }
         }
     }
     moved
@@ -114,42 +119,33 @@ fn split_fans(mesh: &mut Mesh) -> (usize, usize) {
     (nonmanifold, copies)
 }
 
-/// The faces at one undirected edge, each with whether it traverses the edge from the lower vertex index.
-type EdgeFaces = Vec<(u32, bool)>;
+/// One face's use of an undirected edge, as `validate::edge_groups` lists them: (low vertex, high vertex, face,
+/// position k of the edge t[k] → t[k+1] in the face).
+type EdgeUse = (u32, u32, u32, u8);
 
-/// Faces across each undirected edge.
-fn edge_faces(mesh: &Mesh) -> HashMap<(u32, u32), EdgeFaces> {
-    let mut edges: HashMap<(u32, u32), EdgeFaces> =
-        HashMap::with_capacity(mesh.triangles.len() * 2);
-    for (f, t) in mesh.triangles.iter().enumerate() {
-        for e in 0..3 {
-            let (a, b) = (t[e], t[(e + 1) % 3]);
-            edges
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push((f as u32, a < b));
-        }
-    }
-    edges
+/// Whether face `f` runs its edge `k` from the lower vertex index to the higher.
+fn forward(mesh: &Mesh, &(_, _, f, k): &EdgeUse) -> bool {
+    let t = mesh.triangles[f as usize];
+    t[k as usize] < t[(k as usize + 1) % 3]
 }
 
 /// The last resort of `split_fans`: per-triangle vertex copies at edges that still have more than two triangles.
 fn cut_remaining_nonmanifold(mesh: &mut Mesh) -> usize {
     let mut copies = 0;
-    let mut bad: Vec<((u32, u32), EdgeFaces)> = edge_faces(mesh)
-        .into_iter()
-        .filter(|(_, f)| f.len() > 2)
-        .collect();
-    bad.sort_unstable_by_key(|(e, _)| *e);
-    for ((a, b), faces) in bad {
+    let edges = edge_groups(mesh);
+    for faces in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        if faces.len() <= 2 {
+            continue;
+        }
+        let (a, b) = (faces[0].0, faces[0].1);
         // Keep a pair that traverses the edge both ways (one consistent sheet), cut every other triangle loose.
-        let keep_fwd = faces.iter().position(|x| x.1);
-        let keep_bwd = faces.iter().position(|x| !x.1);
-        let keep: Vec<usize> = match (keep_fwd, keep_bwd) {
-            (Some(x), Some(y)) => vec![x, y],
-            _ => vec![0, 1],
+        let keep_fwd = faces.iter().position(|x| forward(mesh, x));
+        let keep_bwd = faces.iter().position(|x| !forward(mesh, x));
+        let keep = match (keep_fwd, keep_bwd) {
+            (Some(x), Some(y)) => [x, y],
+            _ => [0, 1],
         };
-        for (k, &(f, _)) in faces.iter().enumerate() {
+        for (k, &(_, _, f, _)) in faces.iter().enumerate() {
             if keep.contains(&k) {
                 continue;
             }
@@ -170,30 +166,17 @@ fn cut_remaining_nonmanifold(mesh: &mut Mesh) -> usize {
 
 fn split_fans_once(mesh: &mut Mesh) -> (usize, usize) {
     let nf = mesh.triangles.len();
-    let edges = edge_faces(mesh);
-    // neighbour[3f + e]: the face joined to f across its edge e.
+    // neighbour[3f + k]: the face joined to f across its edge k.
     let mut neighbour = vec![u32::MAX; 3 * nf];
     let mut nonmanifold = 0;
-    for (&(a, b), faces) in &edges {
-        let pair = match faces.len() {
-            2 => Some((faces[0].0, faces[1].0)),
-            1 => None,
-            _ => {
-                nonmanifold += 1;
-                None
+    for faces in edge_groups(mesh).chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        match faces {
+            [(_, _, f, kf), (_, _, g, kg)] => {
+                neighbour[3 * *f as usize + *kf as usize] = *g;
+                neighbour[3 * *g as usize + *kg as usize] = *f;
             }
-        };
-        if let Some((f, g)) = pair {
-            for (x, y) in [(f, g), (g, f)] {
-                let t = mesh.triangles[x as usize];
-                let e = (0..3)
-                    .find(|&e| {
-                        let (p, q) = (t[e], t[(e + 1) % 3]);
-                        (p.min(q), p.max(q)) == (a, b)
-                    })
-                    .expect("the face has the edge");
-                neighbour[3 * x as usize + e] = y;
-            }
+            [_] => {}
+            _ => nonmanifold += 1,
         }
     }
     // Faces around each vertex, grouped into fans by a small union-find.
@@ -304,19 +287,11 @@ pub fn repair(mesh: &Mesh) -> (Mesh, RepairReport) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::validate;
+    use crate::mesh::{tetrahedron, validate};
 
     /// Two tetrahedra touching at one vertex: a pinch.
     fn bowtie() -> Mesh {
-        let mut m = Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        };
+        let mut m = tetrahedron();
         // The point reflection of the tetrahedron through vertex 0, winding reversed to stay outward.
         for k in 1..4 {
             let p = m.positions[k];
@@ -344,16 +319,8 @@ mod tests {
     #[test]
     fn a_fin_on_an_edge_gets_its_own_edge_copy() {
         // A closed tetrahedron with a third triangle hanging on edge 0–1.
-        let mut m = Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-                [0.5, -1.0, 0.5],
-            ],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        };
+        let mut m = tetrahedron();
+        m.positions.push([0.5, -1.0, 0.5]);
         m.triangles.push([1, 0, 4]);
         let (r, report) = repair(&m);
         assert_eq!(report.nonmanifold_edges, 1);
@@ -369,15 +336,7 @@ mod tests {
 
     #[test]
     fn near_vertices_weld_and_a_clean_mesh_is_left_alone() {
-        let tetra = Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        };
+        let tetra = tetrahedron();
         let (same, report) = repair(&tetra);
         assert!(!report.changed() && same == tetra, "{}", report.summary());
         // Vertex 3 written twice, 1e-9 apart (under 1e-6 of the diagonal): one face uses the copy.

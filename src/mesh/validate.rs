@@ -43,7 +43,7 @@ impl UnionFind {
 }
 
 /// Undirected edges, each with the faces that use it: (a, b) with a < b, face, and the position of the edge in it.
-fn edge_groups(mesh: &Mesh) -> Vec<(u32, u32, u32, u8)> {
+pub(super) fn edge_groups(mesh: &Mesh) -> Vec<(u32, u32, u32, u8)> {
     let mut e = Vec::with_capacity(mesh.triangles.len() * 3);
     for (f, t) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
@@ -280,17 +280,7 @@ pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshE
 mod tests {
     use super::*;
 
-    fn tetra() -> Mesh {
-        Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        }
-    }
+    use crate::mesh::tetrahedron as tetra;
 
     #[test]
     fn tetrahedron_is_a_sphere() {
