@@ -264,3 +264,85 @@ impl From<MeshError> for Error {
         Error::Mesh(e)
     }
 }
+
+/// A float in a message, written to six significant digits without core's float formatting: its shortest-round-trip
+/// algorithms and tables would be a tenth of the WebAssembly decoder, for values that only ever appear in the error
+/// message of a malformed file.
+#[derive(Debug, Clone, Copy)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if v.is_nan() {
+            return f.write_str("NaN");
+        }
+        if v.is_infinite() {
+            return f.write_str(if v > 0.0 { "inf" } else { "-inf" });
+        }
+        if v == 0.0 {
+            return f.write_str("0");
+        }
+        if v < 0.0 {
+            f.write_str("-")?;
+        }
+        // |v| = a · 10^e10 with a in [10^5, 10^6): six digits. Each loop runs at most ~330 times.
+        let (mut a, mut e10) = (v.abs(), 0i32);
+        while a >= 1e6 {
+            a /= 10.0;
+            e10 += 1;
+        }
+        while a < 1e5 {
+            a *= 10.0;
+            e10 -= 1;
+        }
+        let mut digits = (a + 0.5) as u64;
+        if digits >= 1_000_000 {
+            digits /= 10;
+            e10 += 1;
+        }
+        let s = digits.to_string();
+        // Digits before the decimal point.
+        let k = 6 + e10;
+        let trim = |t: &str| t.trim_end_matches('0').to_string();
+        if (-5..=0).contains(&k) {
+            write!(f, "0.{}{}", "0".repeat((-k) as usize), trim(&s))
+        } else if (1..6).contains(&k) {
+            let frac = trim(&s[k as usize..]);
+            let dot = if frac.is_empty() { "" } else { "." };
+            write!(f, "{}{dot}{frac}", &s[..k as usize])
+        } else if (6..=9).contains(&k) {
+            write!(f, "{s}{}", "0".repeat(k as usize - 6))
+        } else {
+            let frac = trim(&s[1..]);
+            let dot = if frac.is_empty() { "" } else { "." };
+            write!(f, "{}{dot}{frac}e{}", &s[..1], k - 1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    #[test]
+    fn num_writes_six_significant_digits_like_display_for_short_values() {
+        for (v, s) in [
+            (0.0625, "0.0625"),
+            (1.0, "1"),
+            (-2.5, "-2.5"),
+            (123456.0, "123456"),
+            (1234567.0, "1234570"),
+            (0.048621177673339844, "0.0486212"),
+            (1e-20, "1e-20"),
+            (6.02e23, "6.02e23"),
+            (0.0, "0"),
+            (f64::NAN, "NaN"),
+            (f64::NEG_INFINITY, "-inf"),
+            (f64::MAX, "1.79769e308"),
+            (f64::MIN_POSITIVE, "2.22507e-308"),
+        ] {
+            assert_eq!(Num(v).to_string(), s, "{v:e}");
+        }
+    }
+}

@@ -73,7 +73,7 @@ impl SampleGrid {
     /// CRC-32 of the samples in raster order, channels in order, each as u16 little-endian: the conformance hash
     /// of `spec/gim.md` §6.5.
     pub fn conformance_hash(&self) -> u32 {
-        let mut h = crc32fast::Hasher::new();
+        let mut h = crate::crc::Crc32::new();
         for s in &self.samples {
             for v in s {
                 h.update(&v.to_le_bytes());
@@ -182,7 +182,7 @@ impl Frame {
         if !(self.scale.is_finite() && self.scale > 0.0) {
             return Err(format!(
                 "frame scale {} must be finite and positive",
-                self.scale
+                crate::error::Num(self.scale)
             ));
         }
         Ok(())

@@ -95,6 +95,7 @@ mod coder;
 pub mod container;
 #[cfg(feature = "convert")]
 pub mod convert;
+mod crc;
 pub mod decode;
 pub mod encode;
 // Kernels, public only to the benches (feature `benchmarks`, as image-png does).
@@ -124,5 +125,5 @@ pub use error::{Error, FormatError, Result};
 pub use image::{Frame, GeometryImage, SampleGrid};
 pub use limits::Limits;
 pub use mesh::Mesh;
-pub use reconstruct::{Level, MeshBuffers, Surface};
+pub use reconstruct::{Level, MeshBuffers, RenderBuffers, Surface};
 pub use sideband::Sideband;

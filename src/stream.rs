@@ -1,6 +1,7 @@
 //! What a coded stream is, as the header describes it (`spec/gim.md` §3, §6.6): its parameters and its segments.
 //! The coder produces and consumes these; the container writes and reads them. Neither depends on the other.
 
+use crate::error::Num;
 use crate::wavelet;
 
 // Owned segments are what the encoder makes and the writer takes; public to the benches only.
@@ -105,11 +106,14 @@ impl StreamParams {
         if !(self.step.is_finite() && self.step > 0.0) {
             return Err(format!(
                 "quantizer step {} must be finite and positive",
-                self.step
+                Num(self.step)
             ));
         }
         if self.filter == Filter::LeGall53 && self.step != 1.0 {
-            return Err(format!("the 5/3 filter needs step 1, not {}", self.step));
+            return Err(format!(
+                "the 5/3 filter needs step 1, not {}",
+                Num(self.step)
+            ));
         }
         if usize::from(self.frame_levels) > self.levels {
             return Err(format!(

@@ -8,14 +8,18 @@ use std::path::Path;
 /// Module → the modules it may import. Foundations first.
 const LAYERS: &[(&str, &[&str])] = &[
     ("error", &[]),
+    ("crc", &[]),
     ("wavelet", &[]),
     ("entropy", &[]),
     ("limits", &["error"]),
-    ("image", &["error"]),
+    ("image", &["crc", "error"]),
     ("mesh", &["error"]),
     ("sideband", &["error"]),
-    ("stream", &["wavelet"]),
-    ("reconstruct", &["error", "image", "mesh", "sideband"]),
+    ("stream", &["error", "wavelet"]),
+    (
+        "reconstruct",
+        &["crc", "error", "image", "mesh", "sideband"],
+    ),
     ("render", &["mesh"]),
     // The way in.
     ("metric", &["mesh"]),
@@ -33,7 +37,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("coder", &["entropy", "error", "image", "stream", "wavelet"]),
     (
         "container",
-        &["error", "image", "limits", "sideband", "stream"],
+        &["crc", "error", "image", "limits", "sideband", "stream"],
     ),
     (
         "encode",

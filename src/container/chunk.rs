@@ -82,7 +82,7 @@ pub(crate) fn read_varint(b: &[u8], max_bytes: usize, what: &str) -> Result<Vari
 
 /// CRC-32 (the PNG/zlib one) of a chunk's type, length and data bytes.
 pub fn crc(head_and_data: &[u8]) -> u32 {
-    crc32fast::hash(head_and_data)
+    crate::crc::crc32(head_and_data)
 }
 
 pub fn write_chunk(out: &mut Vec<u8>, ty: u8, data: &[u8]) {
@@ -204,7 +204,7 @@ pub fn chunk_at(
         }));
     }
     let end = end as usize;
-    let stored = u32::from_le_bytes(bytes[end..end + 4].try_into().expect("4 bytes"));
+    let stored = u32::from_le_bytes([bytes[end], bytes[end + 1], bytes[end + 2], bytes[end + 3]]);
     Ok(Some(RawChunk {
         offset: base + pos,
         ty,

@@ -159,7 +159,8 @@ fn read_stream_fields<R: BitRead>(
             let v = f64::from(f32::from_bits(r.read_var::<u32>(32).map_err(eof(what))?));
             if step_exponent(v).is_some() {
                 return Err(header_err(format!(
-                    "step {v} must be written as a power of two"
+                    "step {} must be written as a power of two",
+                    crate::error::Num(v)
                 )));
             }
             v

@@ -19,125 +19,6 @@ pub struct Gltf {
     bin: Vec<u8>,
 }
 
-type V3 = [f64; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn normalize(a: V3) -> Option<V3> {
-    let l = dot(a, a).sqrt();
-    (l > 1e-300 && l.is_finite()).then(|| a.map(|c| c / l))
-}
-
-/// Any unit vector perpendicular to unit `n`.
-fn perpendicular(n: V3) -> V3 {
-    let helper = if n[0].abs() < 0.9 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    normalize(cross(n, helper)).expect("n is a unit vector")
-}
-
-/// T projected off N and normalized, or any perpendicular when it is parallel to N.
-fn orthonormal_tangent(n: V3, t: V3) -> V3 {
-    normalize(sub(t, n.map(|c| c * dot(n, t)))).unwrap_or_else(|| perpendicular(n))
-}
-
-/// Smooth normals per grid sample: area-weighted over the welded mesh (sums gathered on each sample's fused
-/// vertex), so mates share one normal.
-fn vertex_normals(level: &Level) -> Vec<V3> {
-    let p = level.positions();
-    let mut acc = vec![[0.0; 3]; p.len()];
-    for t in level.triangles() {
-        let [a, b, c] = t.map(|v| v as usize);
-        let area = cross(sub(p[b], p[a]), sub(p[c], p[a]));
-        for v in [a, b, c] {
-            let at = level.fused_vertex(v);
-            for k in 0..3 {
-                acc[at][k] += area[k];
-            }
-        }
-    }
-    (0..p.len())
-        .map(|v| normalize(acc[level.fused_vertex(v)]).unwrap_or([0.0, 0.0, 1.0]))
-        .collect()
-}
-
-/// ∂p/∂i per grid sample (central differences, one-sided at the border), made orthonormal to the normal.
-fn vertex_tangents(level: &Level, normals: &[V3]) -> Vec<V3> {
-    let n = level.n();
-    let p = level.positions();
-    (0..n * n)
-        .map(|k| {
-            let i = k % n;
-            let (a, b) = (
-                if i > 0 { k - 1 } else { k },
-                if i + 1 < n { k + 1 } else { k },
-            );
-            orthonormal_tangent(normals[k], sub(p[b], p[a]))
-        })
-        .collect()
-}
-
-/// The object-space normal map as 8-bit tangent-space RGB, in the frames the renderer interpolates.
-fn tangent_space_texture(
-    level: &Level,
-    map: &SampleGrid,
-    normals: &[V3],
-    tangents: &[V3],
-) -> Vec<u8> {
-    let (n, m) = (level.n(), map.n());
-    let max = f64::from(crate::image::max_sample(map.bit_depth()));
-    let scale = (n - 1) as f64 / (m - 1) as f64;
-    let mut rgb = Vec::with_capacity(3 * m * m);
-    for b in 0..m {
-        for a in 0..m {
-            // Texel (a, b) sits at grid coordinates (a, b)·(n−1)/(m−1) (spec/gim.md §8).
-            let (x, y) = (a as f64 * scale, b as f64 * scale);
-            let (i0, j0) = (
-                (x.floor() as usize).min(n - 2),
-                (y.floor() as usize).min(n - 2),
-            );
-            let (fx, fy) = (x - i0 as f64, y - j0 as f64);
-            let corners = [
-                (j0 * n + i0, (1.0 - fx) * (1.0 - fy)),
-                (j0 * n + i0 + 1, fx * (1.0 - fy)),
-                ((j0 + 1) * n + i0, (1.0 - fx) * fy),
-                ((j0 + 1) * n + i0 + 1, fx * fy),
-            ];
-            let mut nn = [0.0; 3];
-            let mut tt = [0.0; 3];
-            for (k, w) in corners {
-                for c in 0..3 {
-                    nn[c] += w * normals[k][c];
-                    tt[c] += w * tangents[k][c];
-                }
-            }
-            let nn = normalize(nn).unwrap_or([0.0, 0.0, 1.0]);
-            let tt = orthonormal_tangent(nn, tt);
-            let bb = cross(nn, tt);
-            let s = map.samples()[b * m + a].map(|v| f64::from(v) / max * 2.0 - 1.0);
-            let local = normalize([dot(s, tt), dot(s, bb), dot(s, nn)]).unwrap_or([0.0, 0.0, 1.0]);
-            rgb.extend(local.map(|c| ((c + 1.0) / 2.0 * 255.0).round().clamp(0.0, 255.0) as u8));
-        }
-    }
-    rgb
-}
-
 /// Appends `data` to the buffer as one view (4-byte aligned); returns its index.
 fn view(bin: &mut Vec<u8>, views: &mut Vec<String>, data: &[u8], target: Option<u32>) -> usize {
     view_of(bin, views, target, |bin| bin.extend_from_slice(data))
@@ -182,7 +63,7 @@ impl Gltf {
         if level.vertex_count() > u32::MAX as usize {
             return Err(Error::Parameter("too many vertices for u32 indices".into()));
         }
-        let normals = vertex_normals(level);
+        let normals = level.vertex_normals();
         // Sized once: positions and normals, texture coordinates, tangents and the texture (at most its raw size,
         // roughly), indices; growing by doubling would hold two buffers at its peak.
         let count = level.vertex_count();
@@ -219,7 +100,7 @@ impl Gltf {
             accessors.push(format!(
                 r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC2"}}"#
             ));
-            let tangents = vertex_tangents(level, &normals);
+            let tangents = level.vertex_tangents(&normals);
             let t4 = tangents
                 .iter()
                 .flat_map(|t| [t[0] as f32, t[1] as f32, t[2] as f32, 1.0]);
@@ -229,7 +110,7 @@ impl Gltf {
             ));
             attributes.push_str(r#","TEXCOORD_0":2,"TANGENT":3"#);
             let image = super::png::rgb8_png(
-                &tangent_space_texture(level, map, &normals, &tangents),
+                &level.tangent_space_normal_map(map, &normals, &tangents)?,
                 m,
                 m,
             )?;

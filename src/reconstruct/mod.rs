@@ -4,9 +4,11 @@
 
 mod fuse;
 mod grid;
+mod shading;
 
 pub use fuse::fuse;
 pub use grid::remesh;
+pub use shading::RenderBuffers;
 
 use fuse::average_mates;
 use grid::{grid_triangles, weld, weld_owned};
@@ -304,11 +306,7 @@ impl Level {
     /// Writes x, y, z of every grid sample as f32 into `out` (3 · `vertex_count()` values). Allocates nothing.
     pub fn write_positions(&self, out: &mut [f32]) -> Result<()> {
         check_len("position", out.len(), 3 * self.vertex_count())?;
-        for (o, p) in out.chunks_exact_mut(3).zip(&self.positions) {
-            o[0] = p[0] as f32;
-            o[1] = p[1] as f32;
-            o[2] = p[2] as f32;
-        }
+        self.put_positions(out);
         Ok(())
     }
 
@@ -318,37 +316,52 @@ impl Level {
     /// the image, as glTF and Vulkan expect. Allocates nothing.
     pub fn write_texcoords(&self, m: usize, out: &mut [f32]) -> Result<()> {
         check_len("texture-coordinate", out.len(), 2 * self.vertex_count())?;
-        let coord = texcoord(self.n(), m)?;
-        let n = self.n();
-        for (k, o) in out.chunks_exact_mut(2).enumerate() {
-            o[0] = coord(k % n);
-            o[1] = coord(k / n);
-        }
+        self.put_texcoords(texcoord(self.n(), m)?, out);
         Ok(())
     }
 
     /// Writes the triangle indices into `out` (`index_count()` values). Allocates nothing.
     pub fn write_indices(&self, out: &mut [u32]) -> Result<()> {
         check_len("index", out.len(), self.index_count())?;
+        self.put_indices(out);
+        Ok(())
+    }
+
+    // The writers without their length checks, for `fill`, which sizes the buffers itself (no error to unwrap).
+    fn put_positions(&self, out: &mut [f32]) {
+        for (o, p) in out.chunks_exact_mut(3).zip(&self.positions) {
+            o[0] = p[0] as f32;
+            o[1] = p[1] as f32;
+            o[2] = p[2] as f32;
+        }
+    }
+
+    fn put_texcoords(&self, coord: impl Fn(usize) -> f32, out: &mut [f32]) {
+        let n = self.n();
+        for (k, o) in out.chunks_exact_mut(2).enumerate() {
+            o[0] = coord(k % n);
+            o[1] = coord(k / n);
+        }
+    }
+
+    fn put_indices(&self, out: &mut [u32]) {
         for (o, t) in out.chunks_exact_mut(3).zip(&self.triangles) {
             o.copy_from_slice(t);
         }
-        Ok(())
     }
 
     /// Fills `buffers`, reusing their capacity: once they have held a level this large, no allocation happens.
     /// Texture coordinates are for the file's normal map, or for an n×n texture when it has none.
     pub fn fill(&self, buffers: &mut MeshBuffers) {
-        let m = self.texture.unwrap_or(self.n());
         buffers.positions.resize(3 * self.vertex_count(), 0.0);
         buffers.texcoords.resize(2 * self.vertex_count(), 0.0);
         buffers.indices.resize(self.index_count(), 0);
-        self.write_positions(&mut buffers.positions)
-            .expect("sized above");
-        self.write_texcoords(m, &mut buffers.texcoords)
-            .expect("sized above");
-        self.write_indices(&mut buffers.indices)
-            .expect("sized above");
+        self.put_positions(&mut buffers.positions);
+        // Both sizes are at least 2 (a normal map's and a level's), so texcoord cannot refuse them.
+        if let Ok(coord) = texcoord(self.n(), self.texture.unwrap_or(self.n())) {
+            self.put_texcoords(coord, &mut buffers.texcoords);
+        }
+        self.put_indices(&mut buffers.indices);
     }
 
     /// New buffers (see [`Level::fill`]).

@@ -372,6 +372,11 @@ pub struct DecodeArgs {
     /// Also check the decoded mesh's topology (edges, boundary loops, Euler characteristic, genus) and print it.
     #[arg(long)]
     pub topology: bool,
+    /// Also print CRC-32s of the level's render buffers (f32 positions, normals, texture coordinates, tangents, u32
+    /// indices, the RGBA tangent-space normal map) as the WASM decoder returns them, to check another build against
+    /// this one.
+    #[arg(long)]
+    pub hash: bool,
     /// Refuse files whose decode would need more than this many MiB (geometry, normal map, mesh and export
     /// together, counted from the header before anything is allocated). A 1025² file needs about 200.
     #[arg(long, default_value_t = Limits::default().max_alloc >> 20)]

@@ -21,7 +21,8 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         bytes.truncate(m);
     }
     // Only glTF output and --normal-map use the normal map; a mesh or picture need not pay for decoding it.
-    let wants_normal_map = matches!(ext.as_str(), "glb" | "gltf") || a.normal_map.is_some();
+    let wants_normal_map =
+        matches!(ext.as_str(), "glb" | "gltf") || a.normal_map.is_some() || a.hash;
     let d = decode(
         &bytes,
         &DecodeOptions::default()
@@ -42,6 +43,17 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     let level = d.into_surface(!a.no_fuse).into_level(a.level)?;
     if a.level > 0 {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
+    }
+    if a.hash {
+        let hashes = level.render_buffers(normal_map.as_ref())?.crc32s();
+        let line: Vec<String> = hashes
+            .iter()
+            .map(|(name, h)| match h {
+                Some(h) => format!("{name} {h:08x}"),
+                None => format!("{name} none"),
+            })
+            .collect();
+        outln!("{}", line.join(" "));
     }
     let out = match ext.as_str() {
         "glb" | "gltf" => {
