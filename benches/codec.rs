@@ -71,6 +71,16 @@ fn pipeline(c: &mut Criterion) {
             })
         });
     }
+    // What the WASM decoder's one-shot `decode` does (bindings/npm/bench.mjs times it in Node on the same file):
+    // decode, fuse, level 0 and its render buffers (positions, normals, texture coordinates, indices).
+    let file = encode(&input, &EncodeOptions::at(Rate::Bpp(1.0))).unwrap();
+    g.bench_function("sphere257.decode_render_buffers.1bps", |b| {
+        b.iter(|| {
+            let d = decode(&file, &DecodeOptions::default()).unwrap();
+            let level = Surface::from(d).into_level(0).unwrap();
+            black_box(level.render_buffers(None).unwrap().indices.len())
+        })
+    });
     g.finish();
 }
 

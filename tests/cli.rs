@@ -728,3 +728,53 @@ fn rd_anchors_with_and_without_the_tools() {
         assert!(out.join(f).exists(), "{f} missing");
     }
 }
+
+/// `decode --hash` prints the CRC-32s of the level's render buffers as the library (and so the WASM decoder) builds
+/// them; "none" for the arrays a file without a normal map does not have.
+#[test]
+fn decode_hash_prints_the_render_buffers_crcs() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance");
+    for (name, level, with_map) in [
+        ("torus-33-normals.gim", 0, true),
+        ("torus-33-normals.gim", 1, true),
+        ("sphere-65-cut.gim", 0, false),
+    ] {
+        let file = dir.join(name);
+        let out = tmp(&format!("hash-{level}-{name}.ply"));
+        let o = gim(&[
+            "decode",
+            s(&file),
+            "-o",
+            s(&out),
+            "--hash",
+            "--level",
+            &level.to_string(),
+        ]);
+        ok(&o);
+        let line = String::from_utf8_lossy(&o.stdout).trim().to_string();
+        let d = gimcodec::decode(&std::fs::read(&file).unwrap(), &Default::default()).unwrap();
+        let map = d.normal_map.clone();
+        assert_eq!(map.is_some(), with_map);
+        let buffers = d
+            .into_surface(true)
+            .into_level(level)
+            .unwrap()
+            .render_buffers(map.as_ref())
+            .unwrap();
+        assert_eq!(line, buffers.hash_line(), "{name} level {level}");
+        let names: Vec<&str> = line.split(' ').step_by(2).collect();
+        assert_eq!(
+            names,
+            [
+                "positions",
+                "normals",
+                "uvs",
+                "tangents",
+                "indices",
+                "normalMap"
+            ]
+        );
+        assert_eq!(line.contains("normalMap none"), !with_map, "{line}");
+        assert_eq!(line.contains("tangents none"), !with_map, "{line}");
+    }
+}

@@ -48,7 +48,7 @@ run('wasm-bindgen', ['--target', 'web', '--out-dir', out, '--out-name', 'gimcode
 const wasm = path.join(out, 'gimcodec_wasm_bg.wasm');
 const opt = path.join(here, 'node_modules', '.bin', 'wasm-opt');
 if (!existsSync(opt)) fail('wasm-opt is missing: run npm install in bindings/npm (it comes with the binaryen package)');
-run(opt, ['-Oz', '--enable-bulk-memory', '--enable-nontrapping-float-to-int', '--enable-sign-ext',
+run(opt, ['-O3', '--enable-bulk-memory', '--enable-nontrapping-float-to-int', '--enable-sign-ext',
   '--enable-mutable-globals', '--strip-debug', '--strip-producers', wasm, '-o', wasm]);
 const raw = statSync(wasm).size;
 const gz = gzipSync(readFileSync(wasm), { level: 9 }).length;

@@ -191,6 +191,20 @@ impl Level {
 }
 
 impl RenderBuffers {
+    /// `crc32s` as one line, "positions 1a2b3c4d normals … normalMap none": what `gimcodec decode --hash` prints and
+    /// the npm package's `hashLine` computes.
+    pub fn hash_line(&self) -> String {
+        let fields: Vec<String> = self
+            .crc32s()
+            .iter()
+            .map(|(name, h)| match h {
+                Some(h) => format!("{name} {h:08x}"),
+                None => format!("{name} none"),
+            })
+            .collect();
+        fields.join(" ")
+    }
+
     /// CRC-32 of each array's little-endian bytes, named as the WASM bindings name them (`None`: empty array).
     pub fn crc32s(&self) -> [(&'static str, Option<u32>); 6] {
         fn f32s(v: &[f32]) -> Option<u32> {

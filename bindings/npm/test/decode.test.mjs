@@ -7,8 +7,11 @@ import { readFileSync, readdirSync, statSync, mkdtempSync } from 'node:fs';
 import { gzipSync } from 'node:zlib';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
-import { fileURLToPath } from 'node:url';
-import { decode, GimDecoder, hashLine } from '../index.js';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+// GIMCODEC_PACKAGE: test an unpacked `npm pack` tarball instead of this folder (CI does both).
+const pkg = process.env.GIMCODEC_PACKAGE ? pathToFileURL(path.join(process.env.GIMCODEC_PACKAGE, 'index.js')).href : '../index.js';
+const { decode, GimDecoder, hashLine } = await import(pkg);
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '../../..');
@@ -101,7 +104,7 @@ test('a truncated file and a corrupted file are rejected, not hung on', { timeou
 });
 
 test('the decoder module stays small: at most 150 KB, 70 KB gzipped', () => {
-  const wasm = path.join(here, '..', 'wasm', 'gimcodec_wasm_bg.wasm');
+  const wasm = path.join(process.env.GIMCODEC_PACKAGE ?? path.join(here, '..'), 'wasm', 'gimcodec_wasm_bg.wasm');
   const raw = statSync(wasm).size;
   const gz = gzipSync(readFileSync(wasm), { level: 9 }).length;
   assert.ok(raw <= 150 * 1024, `${raw} bytes`);

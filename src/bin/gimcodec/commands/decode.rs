@@ -45,15 +45,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
     }
     if a.hash {
-        let hashes = level.render_buffers(normal_map.as_ref())?.crc32s();
-        let line: Vec<String> = hashes
-            .iter()
-            .map(|(name, h)| match h {
-                Some(h) => format!("{name} {h:08x}"),
-                None => format!("{name} none"),
-            })
-            .collect();
-        outln!("{}", line.join(" "));
+        outln!("{}", level.render_buffers(normal_map.as_ref())?.hash_line());
     }
     let out = match ext.as_str() {
         "glb" | "gltf" => {
