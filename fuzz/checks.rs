@@ -169,7 +169,8 @@ pub fn mesh_import(data: &[u8]) {
         MeshFormat::Ply,
         MeshFormat::Off,
         MeshFormat::Stl,
-    ][usize::from(pick % 4)];
+        MeshFormat::Gltf,
+    ][usize::from(pick % 5)];
     if let Ok(mesh) = read_mesh(rest, format) {
         if mesh.positions.len() > 100_000 || mesh.triangles.len() > 100_000 {
             return;

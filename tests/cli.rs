@@ -778,3 +778,35 @@ fn decode_hash_prints_the_render_buffers_crcs() {
         assert_eq!(line.contains("tangents none"), !with_map, "{line}");
     }
 }
+
+/// glTF input: a .glb and a .gltf (buffer as a data URI) that `decode` wrote are read back by `check` and `convert`
+/// (mates along the cut welded again: the torus comes back closed, genus 1); a .gltf naming a buffer outside its
+/// folder is refused in one line.
+#[test]
+fn gltf_and_glb_meshes_convert() {
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/conformance/torus-65-lossless.gim");
+    for ext in ["glb", "gltf"] {
+        let mesh = tmp(&format!("torus-in.{ext}"));
+        ok(&gim(&["decode", s(&file), "-o", s(&mesh), "--level", "1"]));
+        let o = gim(&["check", s(&mesh)]);
+        ok(&o);
+        let report =
+            String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+        assert!(
+            report.contains("genus 1") && report.contains("0 boundary loops"),
+            "{report}"
+        );
+        let out = tmp(&format!("torus-from-{ext}.gim"));
+        ok(&gim(&["convert", s(&mesh), "-o", s(&out), "--size", "65"]));
+        assert!(out.exists());
+    }
+    let evil = tmp("evil.gltf");
+    std::fs::write(
+        &evil,
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":4,"uri":"../../etc/passwd"}]}"#,
+    )
+    .unwrap();
+    let e = fails_cleanly(&gim(&["check", s(&evil)]));
+    assert!(e.contains("inside the .gltf's folder"), "{e}");
+}

@@ -11,6 +11,8 @@ pub enum MeshFormat {
     Ply,
     Off,
     Stl,
+    /// glTF 2.0: `.gltf` (JSON) or `.glb` (binary), told apart by their first bytes.
+    Gltf,
 }
 
 impl MeshFormat {
@@ -20,6 +22,7 @@ impl MeshFormat {
             "ply" => Some(MeshFormat::Ply),
             "off" => Some(MeshFormat::Off),
             "stl" => Some(MeshFormat::Stl),
+            "gltf" | "glb" => Some(MeshFormat::Gltf),
             _ => None,
         }
     }
@@ -29,12 +32,61 @@ impl MeshFormat {
 pub fn load(path: &Path) -> crate::Result<Mesh> {
     let format = MeshFormat::from_path(path).ok_or_else(|| {
         crate::Error::Parameter(format!(
-            "{}: not a mesh file (use .obj, .ply, .off or .stl)",
+            "{}: not a mesh file (use .obj, .ply, .off, .stl, .gltf or .glb)",
             path.display()
         ))
     })?;
     let bytes = std::fs::read(path)?;
+    if format == MeshFormat::Gltf {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        return Ok(super::gltf::read_gltf(&bytes, &mut |uri| {
+            read_beside(dir, uri)
+        })?);
+    }
     Ok(read_mesh(&bytes, format)?)
+}
+
+/// An external glTF buffer: a relative URI naming a file in the .gltf's folder or below it (never an absolute path
+/// or one that climbs out with "..", so a stranger's file cannot make the converter read elsewhere).
+fn read_beside(dir: &Path, uri: &str) -> Result<Vec<u8>, MeshError> {
+    let mut decoded = Vec::with_capacity(uri.len());
+    let b = uri.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = b
+                .get(i + 1..i + 3)
+                .and_then(|h| std::str::from_utf8(h).ok())
+                .and_then(|h| u8::from_str_radix(h, 16).ok());
+            match hex {
+                Some(v) => decoded.push(v),
+                None => return Err(parse_err("glTF", uri, "bad percent-encoding")),
+            }
+            i += 3;
+        } else {
+            decoded.push(b[i]);
+            i += 1;
+        }
+    }
+    let rel = String::from_utf8(decoded).map_err(|_| parse_err("glTF", uri, "not UTF-8"))?;
+    let p = Path::new(&rel);
+    if rel.contains(':')
+        || p.is_absolute()
+        || p.components().any(|c| {
+            !matches!(
+                c,
+                std::path::Component::Normal(_) | std::path::Component::CurDir
+            )
+        })
+    {
+        return Err(parse_err(
+            "glTF",
+            uri,
+            "external buffers must be relative paths inside the .gltf's folder",
+        ));
+    }
+    std::fs::read(dir.join(p))
+        .map_err(|e| parse_err("glTF", uri, format!("cannot read the buffer: {e}")))
 }
 
 pub fn read_mesh(bytes: &[u8], format: MeshFormat) -> Result<Mesh, MeshError> {
@@ -43,6 +95,13 @@ pub fn read_mesh(bytes: &[u8], format: MeshFormat) -> Result<Mesh, MeshError> {
         MeshFormat::Ply => read_ply(bytes),
         MeshFormat::Off => read_off(bytes),
         MeshFormat::Stl => read_stl(bytes),
+        MeshFormat::Gltf => super::gltf::read_gltf(bytes, &mut |uri| {
+            Err(parse_err(
+                "glTF",
+                uri,
+                "an external buffer: load the .gltf from its file so its folder is known",
+            ))
+        }),
     }
 }
 

@@ -1,10 +1,12 @@
 //! Triangle meshes: the [`Mesh`] type both ends of the pipeline share and its [`Topology`] counts; with feature
-//! `convert`, the converter's front end: reading meshes from strangers (OBJ, PLY, OFF, STL), cleaning them
+//! `convert`, the converter's front end: reading meshes from strangers (OBJ, PLY, OFF, STL, glTF/GLB), cleaning them
 //! (welding, dropping what is degenerate) and checking, before any work, that they are what a geometry image can
 //! represent: one connected, orientable 2-manifold with finite coordinates.
 
 #[cfg(feature = "convert")]
 mod clean;
+#[cfg(feature = "convert")]
+mod gltf;
 #[cfg(feature = "convert")]
 mod import;
 #[cfg(feature = "convert")]

@@ -41,7 +41,7 @@ pub enum Command {
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
     },
-    /// Convert a triangle mesh (.obj, .ply, .off, .stl) to a lossless geometry image (.gim with normal map, .exr or
+    /// Convert a triangle mesh (.obj, .ply, .off, .stl, .gltf, .glb) to a lossless geometry image (.gim with normal map, .exr or
     /// .png).
     Convert(ConvertArgs),
     /// The paper's error metric between an original mesh and a reconstruction (mesh or .gim): PSNR from the
@@ -72,7 +72,7 @@ pub enum Command {
     /// Rate-distortion sweep over meshes: bytes, bits per vertex and mesh PSNR per configuration and rate, as CSV,
     /// JSON, SVG and PNG plots, thumbnails and a report.md.
     Rd(RdArgs),
-    /// Read a triangle mesh (.obj, .ply, .off, .stl), clean it and check that a geometry image can represent it:
+    /// Read a triangle mesh (.obj, .ply, .off, .stl, .gltf, .glb), clean it and check that a geometry image can represent it:
     /// one connected, orientable 2-manifold. Prints faces, genus, boundary loops and what cleaning did.
     Check {
         mesh: PathBuf,
@@ -265,7 +265,7 @@ pub struct ConvertArgs {
 
 #[derive(Args)]
 pub struct EncodeArgs {
-    /// A geometry image (.gim, .exr) or a mesh (.obj, .ply, .off, .stl), which is converted first.
+    /// A geometry image (.gim, .exr) or a mesh (.obj, .ply, .off, .stl, .gltf, .glb), which is converted first.
     pub input: PathBuf,
     #[arg(short, long)]
     pub output: PathBuf,
