@@ -1,5 +1,8 @@
 /** Where the WebAssembly module comes from: a URL, a fetch Response, its bytes or a compiled module. */
-export type WasmSource = string | URL | Response | BufferSource | WebAssembly.Module;
+export type WasmSource = string | URL | Response | ArrayBuffer | ArrayBufferView | WebAssembly.Module;
+
+/** File bytes: a Uint8Array (or any typed array / DataView over them) or an ArrayBuffer. */
+export type Bytes = ArrayBuffer | ArrayBufferView;
 
 export interface DecodeOptions {
   /** Mip level to build: 0 is the full n×n grid, k the ((n−1)/2^k+1)² one. Default 0. */
@@ -64,12 +67,12 @@ export function init(wasm?: WasmSource): Promise<void>;
 export function limits(): { maxN: number; maxMemoryMiB: number };
 
 /** Decodes a whole (or cut) file; rejects with the decoder's message for a malformed one. */
-export function decode(data: BufferSource, options?: DecodeOptions): Promise<GimMesh>;
+export function decode(data: Bytes, options?: DecodeOptions): Promise<GimMesh>;
 
 /** A progressive decoder: feed bytes as they arrive, ask for the best mesh so far. */
 export class GimDecoder {
   static create(options?: DecodeOptions): Promise<GimDecoder>;
-  feed(data: BufferSource): Promise<FeedStatus>;
+  feed(data: Bytes): Promise<FeedStatus>;
   /** No more bytes will come: a cut file decodes as far as it goes (unless strict). */
   finish(): Promise<void>;
   header(): Promise<GimHeader | undefined>;

@@ -1,5 +1,5 @@
-import { BufferGeometry, DataTexture, Loader, LoadingManager } from 'three';
-import { DecodeOptions, GimDecoder, GimMesh } from './index.js';
+import { BufferGeometry, DataTexture, LoadingManager } from 'three';
+import { Bytes, DecodeOptions, GimDecoder, GimMesh } from './index.js';
 
 export interface GimStage {
   geometry: BufferGeometry;
@@ -17,8 +17,16 @@ export interface GimStage {
 export function toGeometry(mesh: GimMesh): BufferGeometry;
 export function toNormalTexture(mesh: GimMesh): DataTexture | null;
 
-export class GIMLoader extends Loader<GimStage> {
+/**
+ * A three.js loader (at run time a subclass of three's Loader, so a LoadingManager, setPath and setRequestHeader work
+ * as usual); typed on its own because its progress callback gets stages, not ProgressEvents.
+ */
+export class GIMLoader {
   constructor(manager?: LoadingManager);
+  manager: LoadingManager;
+  path: string;
+  setPath(path: string): this;
+  setRequestHeader(header: Record<string, string>): this;
   setLevel(level: number): this;
   setUseWorker(on: boolean): this;
   setNormalMap(on: boolean): this;
@@ -27,5 +35,5 @@ export class GIMLoader extends Loader<GimStage> {
   stream(url: string | Response, options?: { signal?: AbortSignal; keepOpen?: boolean }): AsyncGenerator<GimStage>;
   load(url: string, onLoad?: (stage: GimStage) => void, onProgress?: (stage: GimStage) => void,
     onError?: (error: unknown) => void): void;
-  parse(data: ArrayBuffer | Uint8Array): Promise<GimStage>;
+  parse(data: Bytes): Promise<GimStage>;
 }
