@@ -147,51 +147,69 @@ fn circle_param(disk: &Disk, iterations: usize) -> Result<(Vec<[f64; 2]>, Stretc
     } else {
         ParamMethod::Floater
     };
-    let (s, _) = parametrize(disk, &mut uv, method, iterations, None)?;
+    let (s, _) = parametrize(disk, &mut uv, method, iterations)?;
     Ok((uv, s))
 }
 
+/// What a stretch parametrization leaves for more maps of the same disk: the solver (with its factorization
+/// pattern), the mean-value weights and solution every reweighting starts from, and whether the L2 minimization
+/// stopped by itself before its cap (then a run with a higher cap gives the same map).
+struct ParamState {
+    solver: Solver,
+    weights: Vec<f64>,
+    uv: Vec<[f64; 2]>,
+    converged: bool,
+}
+
+impl ParamState {
+    /// A stretch map reweighted by `reweight`, from the mean-value solution.
+    fn minimize(
+        &mut self,
+        disk: &Disk,
+        iterations: usize,
+        reweight: param::Reweight,
+    ) -> Result<(Vec<[f64; 2]>, Stretch, bool)> {
+        let (mut w, mut uv) = (self.weights.clone(), self.uv.clone());
+        let (s, converged) = param::minimize_stretch(
+            &mut self.solver,
+            &disk.positions,
+            &disk.faces,
+            &mut w,
+            &mut uv,
+            iterations,
+            reweight,
+        )
+        .map_err(|e| Error::from(ConvertError::Solver(e)))?;
+        Ok((uv, s, converged))
+    }
+}
+
 /// Solves the interior of `uv` (boundary already placed) with mean-value weights, then, for `Stretch`, reweights
-/// toward minimal stretch for up to `iterations` solves. With `alternative`, a second stretch map reweighted that way
-/// is also made from the same mean-value solution and factorization pattern, and returned beside the first.
-#[allow(clippy::type_complexity)]
+/// toward minimal L2 stretch for up to `iterations` solves; the state it leaves makes further maps of the disk cheap.
 fn parametrize(
     disk: &Disk,
     uv: &mut Vec<[f64; 2]>,
     method: ParamMethod,
     iterations: usize,
-    alternative: Option<param::Reweight>,
-) -> Result<(Stretch, Option<(Vec<[f64; 2]>, Stretch)>)> {
+) -> Result<(Stretch, Option<ParamState>)> {
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
-    let mut w = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
+    let weights = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
     solver
-        .solve(&w, uv)
+        .solve(&weights, uv)
         .map_err(|e| Error::from(ConvertError::Solver(e)))?;
     if method == ParamMethod::Floater {
         return Ok((param::stretch(&disk.positions, &disk.faces, uv), None));
     }
-    let start = alternative.map(|r| (r, w.clone(), uv.clone()));
-    let mut minimize = |w: &mut Vec<f64>, uv: &mut Vec<[f64; 2]>, reweight| {
-        param::minimize_stretch(
-            &mut solver,
-            &disk.positions,
-            &disk.faces,
-            w,
-            uv,
-            iterations,
-            reweight,
-        )
-        .map_err(|e| Error::from(ConvertError::Solver(e)))
+    let mut state = ParamState {
+        solver,
+        weights,
+        uv: uv.clone(),
+        converged: false,
     };
-    let main = minimize(&mut w, uv, param::Reweight::L2)?;
-    let other = match start {
-        Some((reweight, mut w, mut uv)) => {
-            let s = minimize(&mut w, &mut uv, reweight)?;
-            Some((uv, s))
-        }
-        None => None,
-    };
-    Ok((main, other))
+    let (main, s, converged) = state.minimize(disk, iterations, param::Reweight::L2)?;
+    *uv = main;
+    state.converged = converged;
+    Ok((s, Some(state)))
 }
 
 /// The vertex (original index) of the triangle with the largest L2 stretch under `uv`.
@@ -304,6 +322,18 @@ struct SquareMap {
     normals: Vec<[f64; 3]>,
     boundary: square::SquareBoundary,
     stretch: Stretch,
+    state: Option<ParamState>,
+}
+
+impl SquareMap {
+    /// Adds the map reweighted by `reweight` as `alternative`, from the same mean-value start and solver.
+    fn add_alternative(&mut self, iterations: usize, reweight: param::Reweight) -> Result<()> {
+        if let Some(state) = self.state.as_mut() {
+            let (uv, s, _) = state.minimize(&self.disk, iterations, reweight)?;
+            self.alternative = Some((uv, s));
+        }
+        Ok(())
+    }
 }
 
 fn square_map(
@@ -335,19 +365,35 @@ fn square_map(
         uv[v as usize] = boundary.uv[q];
     }
     split_flat(&mut disk, &mut uv, &mut normals);
-    let (stretch, alternative) = parametrize(&disk, &mut uv, method, iterations, alternative)?;
-    Ok(SquareMap {
+    let (stretch, state) = parametrize(&disk, &mut uv, method, iterations)?;
+    let mut map = SquareMap {
         disk,
         uv,
-        alternative,
+        alternative: None,
         normals,
         boundary,
         stretch,
-    })
+        state,
+    };
+    if let Some(r) = alternative {
+        map.add_alternative(iterations, r)?;
+    }
+    Ok(map)
 }
 
-/// The initial cut from `seed`, augmented while a trial stretch parametrization improves; returns that stretch, the
-/// opened disk and the number of paths added.
+/// A cut the augmentation settled on: its trial stretch, the opened disk, the paths added and the trial's map.
+struct CutChoice {
+    score: f64,
+    disk: Disk,
+    steps: usize,
+    map: Option<SquareMap>,
+}
+
+/// Stretch iterations of each trial map of the cut augmentation.
+const TRIAL_ITERATIONS: usize = 8;
+
+/// The initial cut from `seed`, augmented while a trial stretch parametrization improves; returns the best cut with
+/// its trial map.
 fn augmented_cut(
     topo: &Topo,
     vn: &[[f64; 3]],
@@ -355,7 +401,7 @@ fn augmented_cut(
     closed_genus0: bool,
     seed: usize,
     progress: Progress<'_>,
-) -> Result<(f64, Disk, usize)> {
+) -> Result<CutChoice> {
     let mut cutset = cut::initial_cut(topo, seed);
     let mut disk = cut::open(topo, &cutset)
         .map_err(|e| Error::from(ConvertError::Cut(format!("initial cut: {}", e.0))))?;
@@ -364,10 +410,9 @@ fn augmented_cut(
     // judging each addition by a short geometric-stretch parametrization on the square. One more path can make the
     // stretch worse before the next ones make it better (a leg opened alone), so the loop looks a few steps past the
     // best cut so far before it stops, and keeps that best cut.
-    const TRIAL_ITERATIONS: usize = 8;
     const PATIENCE: usize = 3;
     let (mut uv_c, _) = circle_param(&disk, 0)?;
-    let mut current = square_map(
+    let first = square_map(
         &disk,
         vn,
         opts,
@@ -375,10 +420,15 @@ fn augmented_cut(
         TRIAL_ITERATIONS,
         None,
     )
-    .map(|m| m.stretch.l2)
-    .unwrap_or(f64::INFINITY);
-    let mut steps = 0usize;
-    let mut best = (current, disk.clone(), 0usize);
+    .ok();
+    let mut current = first.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
+    // The best trial's map is kept: when its minimization converged it is the final L2 map already.
+    let mut best = CutChoice {
+        score: current,
+        disk: disk.clone(),
+        steps: 0,
+        map: first,
+    };
     let mut since_best = 0;
     for step in 0..opts.max_augment {
         let v = extremum(&disk, &uv_c);
@@ -405,7 +455,7 @@ fn augmented_cut(
         let Ok(next) = cut::open(topo, &candidate) else {
             break;
         };
-        let trial = square_map(
+        let trial_map = square_map(
             &next,
             vn,
             opts,
@@ -413,8 +463,8 @@ fn augmented_cut(
             TRIAL_ITERATIONS,
             None,
         )
-        .map(|m| m.stretch.l2)
-        .unwrap_or(f64::INFINITY);
+        .ok();
+        let trial = trial_map.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
         // An infinite trial (a map that collapsed numerically, as long protrusions do behind a short cut) is just the
         // worst score: the next path usually opens the protrusion up.
         let (uv_next, _) = circle_param(&next, 0)?;
@@ -422,10 +472,14 @@ fn augmented_cut(
         disk = next;
         uv_c = uv_next;
         current = trial;
-        steps += 1;
         progress("cut", (step + 1) as f64 / opts.max_augment as f64);
-        if current < best.0 || replace {
-            best = (current, disk.clone(), steps);
+        if current < best.score || replace {
+            best = CutChoice {
+                score: current,
+                disk: disk.clone(),
+                steps: step + 1,
+                map: trial_map,
+            };
             since_best = 0;
         } else {
             since_best += 1;
@@ -458,7 +512,7 @@ pub fn convert(
     let seeds = if closed_genus0 { 1 } else { opts.seeds.max(1) };
     let nf = mesh.mesh.triangles.len();
     // Seeds run on their own threads; each result is deterministic, and the best is picked in seed order.
-    let results: Vec<Result<(f64, Disk, usize)>> = if seeds == 1 {
+    let results: Vec<Result<CutChoice>> = if seeds == 1 {
         vec![augmented_cut(
             &topo,
             &vn,
@@ -490,14 +544,19 @@ pub fn convert(
                 .collect()
         })
     };
-    let mut best: Option<(f64, Disk, usize)> = None;
+    let mut best: Option<CutChoice> = None;
     for r in results {
         let r = r?;
-        if best.as_ref().is_none_or(|b| r.0 < b.0) {
+        if best.as_ref().is_none_or(|b| r.score < b.score) {
             best = Some(r);
         }
     }
-    let (_, disk, steps) = best.expect("at least one seed");
+    let CutChoice {
+        disk,
+        steps,
+        map: trial_map,
+        ..
+    } = best.expect("at least one seed");
     times.cut = t0.elapsed().as_secs_f64();
     progress("parametrize", 0.0);
     let t2 = Instant::now();
@@ -509,14 +568,29 @@ pub fn convert(
         ParamMethod::StretchLinf => Some(param::Reweight::Worst),
         ParamMethod::Floater => None,
     };
-    let mut map = square_map(
-        &disk,
-        &vn,
-        opts,
-        opts.param,
-        opts.stretch_iterations,
-        bounded,
-    )?;
+    // The best trial's L2 map is the final one when its minimization stopped by itself: more iterations would
+    // retrace it (on a 1M-face mesh that is 12 s of 105).
+    let reusable = trial_map.filter(|m| {
+        opts.param != ParamMethod::Floater
+            && opts.stretch_iterations >= TRIAL_ITERATIONS
+            && m.state.as_ref().is_some_and(|s| s.converged)
+    });
+    let mut map = match reusable {
+        Some(mut m) => {
+            if let Some(r) = bounded {
+                m.add_alternative(opts.stretch_iterations, r)?;
+            }
+            m
+        }
+        None => square_map(
+            &disk,
+            &vn,
+            opts,
+            opts.param,
+            opts.stretch_iterations,
+            bounded,
+        )?,
+    };
     let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
     if let Some((uv, s)) = map.alternative.take().filter(|(_, s)| s.flipped == 0) {
         let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);

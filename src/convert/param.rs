@@ -228,6 +228,8 @@ pub enum Reweight {
     Worst,
 }
 
+/// Reweights toward minimal stretch for up to `max_iterations` solves, keeping the best map; also says whether it
+/// stopped by itself (the step size shrank away) before the cap, in which case more iterations give the same map.
 pub fn minimize_stretch(
     solver: &mut Solver,
     positions: &[[f64; 3]],
@@ -236,8 +238,9 @@ pub fn minimize_stretch(
     uv: &mut Vec<[f64; 2]>,
     max_iterations: usize,
     reweight: Reweight,
-) -> Result<Stretch, String> {
+) -> Result<(Stretch, bool), String> {
     let mut best = stretch(positions, faces, uv);
+    let mut converged = false;
     let mut best_uv = uv.clone();
     let mut eta = 1.0;
     for _ in 0..max_iterations {
@@ -286,10 +289,11 @@ pub fn minimize_stretch(
         } else {
             eta *= 0.5;
             if eta < 0.1 {
+                converged = true;
                 break;
             }
         }
     }
     *uv = best_uv;
-    Ok(best)
+    Ok((best, converged))
 }
