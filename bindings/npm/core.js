@@ -23,15 +23,16 @@ export function load(source) {
   return ready;
 }
 
-const [DEFAULT_MAX_N, DEFAULT_MAX_MIB] = [4097, 256];
-
-/** Positional arguments of the raw bindings from an options object. */
+/** Positional arguments of the raw bindings from an options object (0: the library's default limit). */
 export function rawOptions(opts = {}) {
-  const maxN = opts.maxN ?? DEFAULT_MAX_N;
-  const maxMiB = opts.maxMemoryMiB ?? DEFAULT_MAX_MIB;
-  for (const [name, v] of [['maxN', maxN], ['maxMemoryMiB', maxMiB]]) {
-    if (!Number.isInteger(v) || v < 1 || v > 0xffffffff) throw new RangeError(`${name} must be a positive integer, not ${v}`);
+  for (const name of ['maxN', 'maxMemoryMiB']) {
+    const v = opts[name];
+    if (v !== undefined && (!Number.isInteger(v) || v < 1 || v > 0xffffffff)) {
+      throw new RangeError(`${name} must be a positive integer, not ${v}`);
+    }
   }
+  const maxN = opts.maxN ?? 0;
+  const maxMiB = opts.maxMemoryMiB ?? 0;
   const level = opts.level ?? 0;
   if (!Number.isInteger(level) || level < 0) throw new RangeError(`level must be a non-negative integer, not ${level}`);
   return { maxN, maxMiB, strict: !!opts.strict, normalMap: opts.normalMap ?? true, level };

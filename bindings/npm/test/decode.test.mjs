@@ -110,3 +110,11 @@ test('the decoder module stays small: at most 150 KB, 70 KB gzipped', () => {
   assert.ok(raw <= 150 * 1024, `${raw} bytes`);
   assert.ok(gz <= 70 * 1024, `${gz} bytes gzipped`);
 });
+
+test('limits: the defaults are the library\'s, and a bad limit is refused before any work', async () => {
+  const { limits, init } = await import(pkg);
+  await init();
+  assert.deepEqual(limits(), { maxN: 4097, maxMemoryMiB: 256 });
+  await assert.rejects(decode(new Uint8Array(4), { maxMemoryMiB: 0 }), RangeError);
+  await assert.rejects(decode(new Uint8Array(4), { maxN: 1.5, useWorker: true }), RangeError);
+});

@@ -14,13 +14,20 @@ fn js_error(e: gimcodec::Error) -> JsError {
     JsError::new(&e.to_string())
 }
 
-/// Decoder options: limits (checked before anything is allocated for a header's sizes), strictness, and whether
-/// to decode the normal map.
+/// Decoder options: limits (checked before anything is allocated for a header's sizes; 0 takes the library's
+/// default), strictness, and whether to decode the normal map.
 fn options(max_n: u32, max_alloc_mib: u32, strict: bool, normal_map: bool) -> DecodeOptions {
+    let d = Limits::default();
+    let max_n = if max_n == 0 { d.max_n } else { max_n as usize };
+    let max_alloc = if max_alloc_mib == 0 {
+        d.max_alloc
+    } else {
+        u64::from(max_alloc_mib) << 20
+    };
     DecodeOptions::default()
         .with_strict(strict)
         .with_normal_map(normal_map)
-        .with_limits(Limits::new(max_n as usize, u64::from(max_alloc_mib) << 20))
+        .with_limits(Limits::new(max_n, max_alloc))
 }
 
 /// The limits a decoder uses when none are given: largest grid side and MiB of decode buffers.
@@ -144,7 +151,7 @@ pub struct RawDecoder {
 
 #[wasm_bindgen]
 impl RawDecoder {
-    /// A decoder with limits (largest grid side, MiB of decode buffers), strictness (refuse cut files) and whether
+    /// A decoder with limits (largest grid side, MiB of decode buffers; 0 for the defaults), strictness (refuse cut files) and whether
     /// to decode the normal map.
     #[wasm_bindgen(constructor)]
     pub fn new(max_n: u32, max_alloc_mib: u32, strict: bool, normal_map: bool) -> RawDecoder {
