@@ -4,8 +4,10 @@
 use crate::mesh::Mesh;
 use std::collections::HashSet;
 
+#[inline]
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|k| (a[k] - b[k]) * (a[k] - b[k])).sum()
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
 /// Triangulates an n×n grid of positions. `fuse_map[k]` is the grid index that sample k becomes (see
@@ -91,30 +93,40 @@ pub fn grid_triangles(
     let mut seen = HashSet::new();
     let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
     for j in 0..n - 1 {
-        for i in 0..n - 1 {
+        let (row0, row1) = (&positions[j * n..(j + 1) * n], &positions[(j + 1) * n..(j + 2) * n]);
+        // Fusing and folds touch border samples only: the quads off the border (rows and columns 1 to n − 3) need
+        // neither check, and are the tight loop.
+        let interior = if j > 0 && j + 2 < n { 1..n - 2 } else { 0..0 };
+        let mut i = 0;
+        while i < n - 1 {
+            if interior.contains(&i) {
+                for i in interior.clone() {
+                    let main = dist2(row0[i], row1[i + 1]) <= dist2(row0[i + 1], row1[i]);
+                    let (k00, k01) = ((j * n + i) as u32, ((j + 1) * n + i) as u32);
+                    let (k10, k11) = (k00 + 1, k01 + 1);
+                    if main {
+                        out.push([k00, k10, k11]);
+                        out.push([k00, k11, k01]);
+                    } else {
+                        out.push([k00, k10, k01]);
+                        out.push([k10, k11, k01]);
+                    }
+                }
+                i = interior.end;
+                continue;
+            }
             let (k00, k10, k01, k11) = (
                 j * n + i,
                 j * n + i + 1,
                 (j + 1) * n + i,
                 (j + 1) * n + i + 1,
             );
-            let shorter_main = |p: &[[f64; 3]]| dist2(p[k00], p[k11]) <= dist2(p[k10], p[k01]);
-            // Fusing and folds touch border samples only: a quad off the border needs neither check.
-            if i > 0 && j > 0 && i + 2 < n && j + 2 < n {
-                let tris = if shorter_main(positions) {
-                    [[k00, k10, k11], [k00, k11, k01]]
-                } else {
-                    [[k00, k10, k01], [k10, k11, k01]]
-                };
-                out.extend(tris.map(|t| t.map(|k| k as u32)));
-                continue;
-            }
             let main_diagonal = if fold[k00] || fold[k11] {
                 true
             } else if fold[k10] || fold[k01] {
                 false
             } else {
-                shorter_main(positions)
+                dist2(positions[k00], positions[k11]) <= dist2(positions[k10], positions[k01])
             };
             let tris = if main_diagonal {
                 [[k00, k10, k11], [k00, k11, k01]]
@@ -136,6 +148,7 @@ pub fn grid_triangles(
                 }
                 out.push(t.map(|k| k as u32));
             }
+            i += 1;
         }
     }
     out

@@ -338,9 +338,13 @@ impl Level {
 
     fn put_texcoords(&self, coord: impl Fn(usize) -> f32, out: &mut [f32]) {
         let n = self.n();
-        for (k, o) in out.chunks_exact_mut(2).enumerate() {
-            o[0] = coord(k % n);
-            o[1] = coord(k / n);
+        // One coordinate per grid line, computed once: u depends on i only and v on j only.
+        let line: Vec<f32> = (0..n).map(coord).collect();
+        for (row, &v) in out.chunks_mut(2 * n).zip(&line) {
+            for (o, &u) in row.chunks_exact_mut(2).zip(&line) {
+                o[0] = u;
+                o[1] = v;
+            }
         }
     }
 
