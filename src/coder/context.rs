@@ -127,7 +127,7 @@ impl ContextLayout {
         let rho = if refined {
             2
         } else {
-            usize::from(n.h + n.v + n.d > 0)
+            usize::from(n.any())
         };
         self.r_base + (n.level * 3 + c) * 3 + rho
     }
@@ -137,11 +137,10 @@ impl ContextLayout {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Neighbourhood {
     pub level: usize,
-    pub orient_hl: bool,
-    pub orient_hh: bool,
-    pub h: u8,
-    pub v: u8,
-    pub d: u8,
+    /// 0: LL and LH bands, 1: HL (horizontal and vertical counts swap), 2: HH.
+    orient: usize,
+    /// Significant neighbours as `Coefs::nb` keeps them: h bits 0–1, v bits 2–3, d bits 4–6.
+    counts: u8,
     /// 0: parent not significant; 1: significant, below 4× the current threshold; 2: above.
     pub parent: usize,
     pub cross: usize,
@@ -154,53 +153,76 @@ impl Neighbourhood {
     /// Takes the neighbour counts packed as `Coefs::nb` keeps them (h bits 0–1, v bits 2–3, d bits 4–6).
     #[inline]
     pub fn set_counts(&mut self, packed: u8) {
-        self.h = packed & 3;
-        self.v = packed >> 2 & 3;
-        self.d = packed >> 4;
+        self.counts = packed & 0x7f;
     }
 
     pub fn for_band(level: usize, orient: Orientation) -> Self {
         Neighbourhood {
             level,
-            orient_hl: orient == Orientation::HL,
-            orient_hh: orient == Orientation::HH,
+            orient: match orient {
+                Orientation::HL => 1,
+                Orientation::HH => 2,
+                _ => 0,
+            },
             ..Default::default()
         }
     }
 
-    /// EBCOT's nine zero-coding classes.
+    /// Some neighbour is significant.
+    #[inline]
+    pub fn any(&self) -> bool {
+        self.counts != 0
+    }
+
+    /// EBCOT's nine zero-coding classes, from a table of [`zero_coding_class`].
     #[inline]
     pub fn class(&self) -> usize {
-        let (h, v) = if self.orient_hl {
-            (self.v, self.h)
-        } else {
-            (self.h, self.v)
-        };
-        let d = self.d;
-        if self.orient_hh {
-            let hv = h + v;
-            return match (d, hv) {
-                (3.., _) => 8,
-                (2, 1..) => 7,
-                (2, _) => 6,
-                (1, 2..) => 5,
-                (1, 1) => 4,
-                (1, _) => 3,
-                (_, 2..) => 2,
-                (_, 1) => 1,
-                _ => 0,
-            };
+        usize::from(CLASSES[self.orient][usize::from(self.counts)])
+    }
+}
+
+/// [`zero_coding_class`] of every orientation and packed neighbour count.
+static CLASSES: [[u8; 128]; 3] = {
+    let mut t = [[0u8; 128]; 3];
+    let mut o = 0;
+    while o < 3 {
+        let mut packed = 0;
+        while packed < 128 {
+            t[o][packed] = zero_coding_class(o, packed as u8);
+            packed += 1;
         }
-        match (h, v, d) {
-            (2.., _, _) => 8,
-            (1, 1.., _) => 7,
-            (1, _, 1..) => 6,
-            (1, _, _) => 5,
-            (_, 2.., _) => 4,
-            (_, 1, _) => 3,
-            (_, _, 2..) => 2,
-            (_, _, 1) => 1,
+        o += 1;
+    }
+    t
+};
+
+/// EBCOT's nine zero-coding classes for orientation `orient` (as `Neighbourhood::orient`) and the packed counts.
+const fn zero_coding_class(orient: usize, packed: u8) -> u8 {
+    let (h, v, d) = (packed & 3, packed >> 2 & 3, packed >> 4);
+    let (h, v) = if orient == 1 { (v, h) } else { (h, v) };
+    if orient == 2 {
+        let hv = h + v;
+        return match (d, hv) {
+            (3.., _) => 8,
+            (2, 1..) => 7,
+            (2, _) => 6,
+            (1, 2..) => 5,
+            (1, 1) => 4,
+            (1, _) => 3,
+            (_, 2..) => 2,
+            (_, 1) => 1,
             _ => 0,
-        }
+        };
+    }
+    match (h, v, d) {
+        (2.., _, _) => 8,
+        (1, 1.., _) => 7,
+        (1, _, 1..) => 6,
+        (1, _, _) => 5,
+        (_, 2.., _) => 4,
+        (_, 1, _) => 3,
+        (_, _, 2..) => 2,
+        (_, _, 1) => 1,
+        _ => 0,
     }
 }

@@ -973,6 +973,24 @@ fn round_sample(x: f64, max: u16) -> u16 {
     r.min(u32::from(max)) as u16
 }
 
+/// Grids from this many samples up (129²) reconstruct on two cores when there are two: below it a thread costs
+/// more than it saves.
+const PARALLEL_SAMPLES: usize = 129 * 129;
+
+/// Whether a second core is there to use (asked once: the answer can cost a few system calls). WebAssembly has no
+/// threads.
+fn second_core() -> bool {
+    #[cfg(target_family = "wasm")]
+    {
+        false
+    }
+    #[cfg(not(target_family = "wasm"))]
+    {
+        static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+        *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get())) >= 2
+    }
+}
+
 fn reconstruct(
     params: &StreamParams,
     bands: &[Band],
@@ -1016,13 +1034,39 @@ fn reconstruct(
             } else {
                 Vec::new()
             };
-            for c in 0..3 {
+            let channel = |c: usize, plane: &mut Vec<f64>, scratch: &mut wavelet::Scratch| {
                 plane.clear();
                 plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
-                frames::unrotate_channel(&mut plane, c, &framed, params, coefs);
-                wavelet::inverse_97_with(&mut plane, n, params.levels, &mut scratch);
-                for (s, &v) in samples.iter_mut().zip(&plane) {
+                frames::unrotate_channel(plane, c, &framed, params, coefs);
+                wavelet::inverse_97_with(plane, n, params.levels, scratch);
+            };
+            let mut put = |c: usize, plane: &[f64]| {
+                for (s, &v) in samples.iter_mut().zip(plane) {
                     s[c] = round_sample(v + centre as f64, max);
+                }
+            };
+            if len >= PARALLEL_SAMPLES && second_core() {
+                // The last channel on a second core while this one does the first two: each channel's arithmetic is
+                // the same wherever it runs, so the samples are too. One more plane is held meanwhile.
+                std::thread::scope(|s| {
+                    let last = s.spawn(|| {
+                        let mut plane = Vec::with_capacity(len);
+                        channel(2, &mut plane, &mut wavelet::Scratch::for_size(n));
+                        plane
+                    });
+                    for c in 0..2 {
+                        channel(c, &mut plane, &mut scratch);
+                        put(c, &plane);
+                    }
+                    let last = last
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                    put(2, &last);
+                });
+            } else {
+                for c in 0..3 {
+                    channel(c, &mut plane, &mut scratch);
+                    put(c, &plane);
                 }
             }
         }

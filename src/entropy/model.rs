@@ -22,6 +22,8 @@ impl Default for BitModel {
 const ONE: u32 = 1 << 31;
 const FAST_RATE: u32 = 3;
 const SLOW_RATE: u32 = 7;
+/// Updates after which both rates are constant: 1 + ⌊log2(63 + 1)⌋ = 7 = `SLOW_RATE`.
+const WARM: u8 = (1 << (SLOW_RATE - 1)) - 1;
 
 #[inline]
 fn adapt(p: &mut u32, bit: bool, rate: u32) {
@@ -41,9 +43,16 @@ impl BitModel {
 
     #[inline]
     pub fn update(&mut self, bit: bool) {
+        // From the 63rd update on, 1 + ⌊log2(count + 1)⌋ ≥ 7 and both rates are the constant ones: the common case
+        // takes no logarithm, and the count stops there.
+        if self.count >= WARM {
+            adapt(&mut self.fast, bit, FAST_RATE);
+            adapt(&mut self.slow, bit, SLOW_RATE);
+            return;
+        }
         let warm = 1 + (u32::from(self.count) + 1).ilog2();
         adapt(&mut self.fast, bit, warm.min(FAST_RATE));
         adapt(&mut self.slow, bit, warm.min(SLOW_RATE));
-        self.count = self.count.saturating_add(1);
+        self.count += 1;
     }
 }

@@ -338,11 +338,16 @@ impl Level {
 
     fn put_texcoords(&self, coord: impl Fn(usize) -> f32, out: &mut [f32]) {
         let n = self.n();
-        // One coordinate per grid line, computed once: u depends on i only and v on j only.
-        let line: Vec<f32> = (0..n).map(coord).collect();
-        for (row, &v) in out.chunks_mut(2 * n).zip(&line) {
-            for (o, &u) in row.chunks_exact_mut(2).zip(&line) {
-                o[0] = u;
+        // u depends on i only and v on j only: the first row's u values are computed, later rows copy them.
+        let (first, rest) = out.split_at_mut((2 * n).min(out.len()));
+        for (i, o) in first.chunks_exact_mut(2).enumerate() {
+            o[0] = coord(i);
+            o[1] = coord(0);
+        }
+        for (j, row) in rest.chunks_mut(2 * n).enumerate() {
+            let v = coord(j + 1);
+            for (o, f) in row.chunks_exact_mut(2).zip(first.chunks_exact(2)) {
+                o[0] = f[0];
                 o[1] = v;
             }
         }
