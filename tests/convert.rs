@@ -290,3 +290,40 @@ fn bounding_the_worst_stretch_removes_folds_where_it_is_kept() {
         }
     }
 }
+
+/// Meshes of a few large triangles are also converted subdivided (the same surface, with vertices for the map to
+/// move), and the conversion nearer the surface is kept. A lone triangle's square then holds surface instead of
+/// samples copied across the corners no parametric triangle reaches (85.5 dB from it at 257² before, and 9.5 s to
+/// measure); the tetrahedron is one where the plain conversion stays better (85.4 against 82.2 dB).
+#[test]
+fn coarse_meshes_are_subdivided_before_they_are_cut() {
+    use gimcodec::metric::surface_distance;
+    let triangle = Mesh {
+        positions: vec![[5.0, 5.0, 5.0], [6.0, 5.0, 5.0], [5.0, 6.0, 5.5]],
+        triangles: vec![[0, 1, 2]],
+    };
+    for (name, mesh, subdivisions, floor) in [
+        ("triangle", triangle, 3, 90.0),
+        ("tetrahedron", tetrahedron(), 0, 84.0),
+        ("cube", cube(), 0, 70.0),
+    ] {
+        let v = validate(&mesh, false).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let c = convert_at_257(&v, name, ParamMethod::Stretch);
+        assert_eq!(c.subdivisions, subdivisions, "{name}");
+        let m = remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+        let t = m.topology();
+        assert!(
+            t.bad_edges == 0 && t.boundary_loops == v.boundary_loops && t.genus() == Some(v.genus),
+            "{name}: {t:?}"
+        );
+        let psnr = surface_distance(&v.mesh, &m, 20_000, 1).psnr();
+        eprintln!("{name}: {subdivisions} subdivisions, lossless PSNR {psnr:.2} dB");
+        assert!(psnr > floor, "{name}: {psnr:.2} dB");
+    }
+    // Meshes with enough faces are cut as they are.
+    let v = validate(&disk(12), false).unwrap();
+    assert_eq!(
+        convert_at_257(&v, "disk", ParamMethod::Stretch).subdivisions,
+        0
+    );
+}

@@ -124,11 +124,7 @@ impl ContextLayout {
         if !self.contexts {
             return self.plain(self.r_base, band, c, plane);
         }
-        let rho = if refined {
-            2
-        } else {
-            usize::from(n.any())
-        };
+        let rho = if refined { 2 } else { usize::from(n.any()) };
         self.r_base + (n.level * 3 + c) * 3 + rho
     }
 }

@@ -60,6 +60,10 @@ impl ConvertedMesh {
                 .changed()
                 .then(|| ("source.repaired".to_string(), self.repair.summary())),
         )
+        .chain(
+            (c.subdivisions > 0)
+                .then(|| ("param.subdivisions".to_string(), c.subdivisions.to_string())),
+        )
         .collect()
     }
 }

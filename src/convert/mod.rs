@@ -6,6 +6,7 @@
 mod cut;
 mod file;
 mod param;
+mod refine;
 mod sample;
 mod shapes;
 mod square;
@@ -17,7 +18,7 @@ pub use shapes::holed_slab;
 
 use crate::error::{param as param_err, ConvertError, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
-use crate::mesh::Validated;
+use crate::mesh::{Mesh, Validated};
 use crate::sideband::Sideband;
 use cut::Disk;
 use param::Solver;
@@ -110,6 +111,8 @@ pub struct Conversion {
     pub stretch: Stretch,
     pub cut_paths: usize,
     pub augment_steps: usize,
+    /// Midpoint subdivisions applied before cutting to a mesh of fewer than 64 faces (0: none; see `refine`).
+    pub subdivisions: usize,
     pub times: StageTimes,
 }
 
@@ -501,16 +504,54 @@ pub fn convert(
     if n < 9 || !(n - 1).is_power_of_two() {
         return param_err(format!("image size {n} must be 2^k + 1 (for example 257)"));
     }
+    let Some((refined, k)) = refine::refine_coarse(&mesh.mesh) else {
+        return convert_faces(mesh, &mesh.mesh, 0, opts, progress);
+    };
+    // A coarse mesh converts both as it is and subdivided, and the one nearer the surface is kept (the paper's
+    // metric on a quick sample): subdividing wins on most such meshes (a lone triangle 85.5 → 91.6 dB at 257²,
+    // a 12-triangle box 74.7 → 77.3 dB), not on all (a tetrahedron 85.4 → 82.2 dB). Both are cheap at this size.
+    let fine = convert_faces(mesh, &refined, k, opts, progress);
+    let plain = convert_faces(mesh, &mesh.mesh, 0, opts, &mut |_, _| {});
+    match (plain, fine) {
+        (Ok(p), Ok(f)) => Ok(if quick_psnr(mesh, &p) > quick_psnr(mesh, &f) {
+            p
+        } else {
+            f
+        }),
+        (Ok(p), Err(_)) => Ok(p),
+        (Err(_), f) => f,
+    }
+}
+
+/// The paper's PSNR of a conversion's lossless remesh against `mesh`, from few samples: enough to rank two
+/// conversions of a coarse mesh.
+fn quick_psnr(mesh: &Validated, c: &Conversion) -> f64 {
+    let n = c.image.n();
+    let remeshed =
+        crate::reconstruct::remesh(n, &c.image.positions(), Some(&c.sideband.fuse_map()));
+    crate::metric::surface_distance(&mesh.mesh, &remeshed, 20_000, 1).psnr()
+}
+
+/// `convert` of `source`: `mesh` itself, or `mesh` after `subdivisions` midpoint subdivisions, which keep its genus
+/// and boundary loops (so `mesh`'s topology still describes what is cut).
+fn convert_faces(
+    mesh: &Validated,
+    source: &Mesh,
+    subdivisions: usize,
+    opts: &ConvertOptions,
+    progress: Progress<'_>,
+) -> Result<Conversion> {
+    let n = opts.size;
     let mut times = StageTimes::default();
     let t0 = Instant::now();
-    let topo = Topo::new(mesh.mesh.positions.clone(), mesh.mesh.triangles.clone());
-    let vn = sample::vertex_normals(&mesh.mesh.positions, &mesh.mesh.triangles);
+    let topo = Topo::new(source.positions.clone(), source.triangles.clone());
+    let vn = sample::vertex_normals(&source.positions, &source.triangles);
     let closed_genus0 = mesh.genus == 0 && mesh.boundary_loops == 0;
     // The initial cut depends on its seed, and so does everything after it: try a few seeds spread over the mesh and
     // keep the cut whose trial parametrization stretches least. (A closed genus-0 cut is replaced at the first
     // extremum, so one seed is enough there.)
     let seeds = if closed_genus0 { 1 } else { opts.seeds.max(1) };
-    let nf = mesh.mesh.triangles.len();
+    let nf = source.triangles.len();
     // Seeds run on their own threads; each result is deterministic, and the best is picked in seed order.
     let results: Vec<Result<CutChoice>> = if seeds == 1 {
         vec![augmented_cut(
@@ -623,6 +664,7 @@ pub fn convert(
         normal_map,
         stretch: map.stretch,
         augment_steps: steps,
+        subdivisions,
         times,
     })
 }

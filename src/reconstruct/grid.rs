@@ -93,7 +93,10 @@ pub fn grid_triangles(
     let mut seen = HashSet::new();
     let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
     for j in 0..n - 1 {
-        let (row0, row1) = (&positions[j * n..(j + 1) * n], &positions[(j + 1) * n..(j + 2) * n]);
+        let (row0, row1) = (
+            &positions[j * n..(j + 1) * n],
+            &positions[(j + 1) * n..(j + 2) * n],
+        );
         // Fusing and folds touch border samples only: the quads off the border (rows and columns 1 to n − 3) need
         // neither check, and are the tight loop.
         let interior = if j > 0 && j + 2 < n { 1..n - 2 } else { 0..0 };

@@ -134,9 +134,17 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
         eprintln!("{}: repaired: {}", path.display(), c.repair.summary());
     }
     eprintln!(
-        "{}: {} faces, genus {}, {} boundary loops, {} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
+        "{}: {} faces{}, genus {}, {} boundary loops, {} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
         path.display(),
         v.faces,
+        match c.conversion.subdivisions {
+            0 => String::new(),
+            k => format!(
+                " (coarse: parametrized after {k} midpoint subdivision{}, {} faces)",
+                if k == 1 { "" } else { "s" },
+                v.faces << (2 * k)
+            ),
+        },
         v.genus,
         v.boundary_loops,
         c.conversion.cut_paths,
