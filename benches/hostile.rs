@@ -41,7 +41,7 @@ fn hostile(n: usize, payload: usize) -> Vec<u8> {
         header,
         metadata: &[],
         geometry: std::slice::from_ref(&segment),
-        normal: None,
+        attributes: &[],
     })
 }
 

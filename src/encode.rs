@@ -4,7 +4,7 @@
 pub use crate::coder::CoderOptions;
 
 use crate::coder;
-use crate::container::{self, FileParts, GeometryHeader};
+use crate::container::{self, AttributeKind, FileParts, GeometryHeader};
 use crate::error::{param, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
 use crate::sideband::Sideband;
@@ -35,6 +35,7 @@ pub enum Rate {
 /// | `coder.recon_offset` | `--recon-offset F` (F·256) |
 /// | `coder.segment_bytes` | (library only) how often a streaming decoder gets a better image |
 /// | `normal_share` | `--normal-share F` |
+/// | `colour_share` | `--colour-share F` |
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct EncodeOptions {
@@ -42,6 +43,9 @@ pub struct EncodeOptions {
     pub coder: CoderOptions,
     /// Share of the data budget given to the normal map when there is one and a byte budget applies (0 to 0.9).
     pub normal_share: f64,
+    /// Share of the data budget given to the base colour image when there is one and a byte budget applies
+    /// (0 to 0.9, and at most 0.9 with `normal_share`).
+    pub colour_share: f64,
 }
 
 impl EncodeOptions {
@@ -68,6 +72,18 @@ impl EncodeOptions {
                 self.normal_share
             ));
         }
+        if !(0.0..=0.9).contains(&self.colour_share) {
+            return param(format!(
+                "base colour share {} must be between 0 and 0.9",
+                self.colour_share
+            ));
+        }
+        if self.normal_share + self.colour_share > 0.9 {
+            return param(format!(
+                "the normal-map and base colour shares {} + {} leave the geometry less than 0.1 of the budget",
+                self.normal_share, self.colour_share
+            ));
+        }
         let c = &self.coder;
         if !(c.step.is_finite() && c.step > 0.0) {
             return param(format!(
@@ -89,6 +105,7 @@ with_setters!(EncodeOptions {
     with_rate => rate: Rate,
     with_coder => coder: CoderOptions,
     with_normal_share => normal_share: f64,
+    with_colour_share => colour_share: f64,
 });
 
 /// An encoder with fixed options, for encoding many surfaces alike.
@@ -147,6 +164,7 @@ impl Default for EncodeOptions {
             rate: Rate::Full,
             coder: CoderOptions::default(),
             normal_share: 0.25,
+            colour_share: 0.25,
         }
     }
 }
@@ -157,6 +175,8 @@ pub struct EncodeInput<'a> {
     pub image: &'a GeometryImage,
     pub sideband: Option<&'a Sideband>,
     pub normal_map: Option<&'a SampleGrid>,
+    /// An 8-bit sRGB base colour image on the same parametrization (§8).
+    pub colour_map: Option<&'a SampleGrid>,
     pub metadata: &'a [(String, String)],
 }
 
@@ -166,6 +186,7 @@ impl<'a> EncodeInput<'a> {
             image,
             sideband: None,
             normal_map: None,
+            colour_map: None,
             metadata: &[],
         }
     }
@@ -197,6 +218,15 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             ));
         }
     }
+    if let Some(c) = input.colour_map {
+        if c.bit_depth() != 8 {
+            return param(format!(
+                "base colour images are 8-bit, not {}",
+                c.bit_depth()
+            ));
+        }
+    }
+    opts.validate()?;
     container::validate_metadata(input.metadata)?;
     let mut copts = opts.coder;
     let budget = match opts.rate {
@@ -257,14 +287,32 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         frame: input.image.frame,
         sideband: input.sideband.cloned(),
     };
-    // Under a byte budget the normal map gets its share, or is left out when that share cannot hold a segment.
-    let mut normal_map = input.normal_map;
-    let split = |normal_map: Option<&SampleGrid>| -> Result<(Option<usize>, Option<usize>)> {
-        let normal_params =
-            normal_map.map(|nm| provisional(nm.n(), copts.filter, None, nm.bit_depth()));
-        let fixed = container::fixed_size(&header, input.metadata, normal_params.as_ref());
+    // Under a byte budget each attribute image gets its share, or is left out when that share cannot hold a
+    // segment (the colour first, then the normal map).
+    let mut attributes: Vec<(AttributeKind, &SampleGrid, f64)> = [
+        (
+            AttributeKind::NormalMap,
+            input.normal_map,
+            opts.normal_share,
+        ),
+        (
+            AttributeKind::BaseColour,
+            input.colour_map,
+            opts.colour_share,
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(k, g, share)| g.map(|g| (k, g, share)))
+    .collect();
+    let split = |attributes: &[(AttributeKind, &SampleGrid, f64)]| -> Result<(Option<usize>, Vec<Option<usize>>)> {
+        let params: Vec<(AttributeKind, StreamParams)> = attributes
+            .iter()
+            .map(|(k, g, _)| (*k, provisional(g.n(), copts.filter, None, g.bit_depth())))
+            .collect();
+        let refs: Vec<(AttributeKind, &StreamParams)> = params.iter().map(|(k, p)| (*k, p)).collect();
+        let fixed = container::fixed_size(&header, input.metadata, &refs);
         let Some(b) = budget else {
-            return Ok((None, None));
+            return Ok((None, vec![None; attributes.len()]));
         };
         // The smallest useful stream: one segment with a few bytes of payload.
         let min = fixed + crate::stream::segment_file_bytes(1, 4);
@@ -272,36 +320,45 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             return Err(Error::BudgetTooSmall { budget: b, min });
         }
         let data = b - fixed;
-        Ok(match normal_map {
-            Some(_) => {
-                let nb = (data as f64 * opts.normal_share.clamp(0.0, 0.9)) as usize;
-                (Some(data - nb), Some(nb))
+        let shares: Vec<Option<usize>> = attributes
+            .iter()
+            .map(|(_, _, share)| Some((data as f64 * share.clamp(0.0, 0.9)) as usize))
+            .collect();
+        let taken: usize = shares.iter().flatten().sum();
+        Ok((Some(data - taken), shares))
+    };
+    let (geo_budget, attribute_budgets) = loop {
+        let (geo, budgets) = split(&attributes)?;
+        match budgets
+            .iter()
+            .rposition(|b| b.is_some_and(|b| b < crate::stream::segment_file_bytes(1, 8)))
+        {
+            Some(i) => {
+                attributes.remove(i);
             }
-            None => (Some(data), None),
-        })
-    };
-    let (mut geo_budget, mut normal_budget) = split(normal_map)?;
-    if normal_budget.is_some_and(|nb| nb < crate::stream::segment_file_bytes(1, 8)) {
-        normal_map = None;
-        (geo_budget, normal_budget) = split(None)?;
-    }
-    let (stream, segments) = coder::encode_grid(&input.image.grid, &copts, geo_budget)?;
-    let normal = match normal_map {
-        Some(nm) => {
-            let mut nopts = copts;
-            nopts.levels = None;
-            // Normals are not a surface: no local frames.
-            nopts.frame_levels = 0;
-            Some(coder::encode_grid(nm, &nopts, normal_budget)?)
+            None => break (geo, budgets),
         }
-        None => None,
     };
+    let (stream, segments) = coder::encode_grid(&input.image.grid, &copts, geo_budget)?;
+    let mut coded = Vec::with_capacity(attributes.len());
+    for ((kind, grid, _), budget) in attributes.iter().zip(attribute_budgets) {
+        let mut aopts = copts;
+        aopts.levels = None;
+        // Normals and colours are not a surface: no local frames.
+        aopts.frame_levels = 0;
+        let (p, segs) = coder::encode_grid(grid, &aopts, budget)?;
+        coded.push((*kind, p, segs));
+    }
+    let attribute_parts: Vec<(AttributeKind, StreamParams, &[crate::stream::Segment])> = coded
+        .iter()
+        .map(|(k, p, s)| (*k, *p, s.as_slice()))
+        .collect();
     let header = GeometryHeader { stream, ..header };
     let bytes = container::write_file(&FileParts {
         header,
         metadata: input.metadata,
         geometry: &segments,
-        normal: normal.as_ref().map(|(p, s)| (*p, s.as_slice())),
+        attributes: &attribute_parts,
     });
     if let Some(b) = budget {
         debug_assert!(

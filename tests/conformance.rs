@@ -141,6 +141,7 @@ fn build(case: &Case) -> Vec<u8> {
         image: &image,
         sideband: Some(&sideband),
         normal_map: nm.as_ref(),
+        colour_map: None,
         metadata: &meta,
     };
     let opts = EncodeOptions::at(case.rate)
@@ -473,6 +474,7 @@ fn regenerate() {
             image: &image,
             sideband: Some(&sideband),
             normal_map: Some(&nm),
+            colour_map: None,
             metadata: &meta,
         };
         let bytes = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();

@@ -290,12 +290,47 @@ impl GeometryHeader {
     }
 }
 
-/// Attribute kind of an `nHDR` (§8): an object-space normal map.
-pub(crate) const ATTRIBUTE_NORMAL_MAP: u8 = 1;
+/// The kinds of attribute image an `nHDR` can start (§8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum AttributeKind {
+    /// Object-space unit normals, (n + 1)/2 per channel.
+    NormalMap,
+    /// sRGB red, green, blue (glTF's `baseColorTexture`), 8 bits.
+    BaseColour,
+}
 
-/// The normal-map header: kind, then the stream parameters of an m×m, 3-channel attribute image.
-pub(crate) fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
-    let mut w = BitWriter::endian(vec![ATTRIBUTE_NORMAL_MAP], BigEndian);
+impl AttributeKind {
+    /// Every kind this decoder reads, in the order of their indices.
+    pub const ALL: [AttributeKind; 2] = [AttributeKind::NormalMap, AttributeKind::BaseColour];
+
+    /// The kind byte of §8.
+    pub fn byte(self) -> u8 {
+        match self {
+            AttributeKind::NormalMap => 1,
+            AttributeKind::BaseColour => 2,
+        }
+    }
+
+    /// Position in `ALL`, for per-kind tables.
+    pub fn index(self) -> usize {
+        match self {
+            AttributeKind::NormalMap => 0,
+            AttributeKind::BaseColour => 1,
+        }
+    }
+
+    /// What messages call it.
+    pub fn name(self) -> &'static str {
+        match self {
+            AttributeKind::NormalMap => "normal map",
+            AttributeKind::BaseColour => "base colour image",
+        }
+    }
+}
+
+/// An attribute header: kind, then the stream parameters of an m×m, 3-channel attribute image.
+pub(crate) fn attribute_header_bytes(kind: AttributeKind, s: &StreamParams) -> Vec<u8> {
+    let mut w = BitWriter::endian(vec![kind.byte()], BigEndian);
     let _ = (|| -> std::io::Result<()> {
         write_n(&mut w, s.n)?;
         w.write_var::<u8>(4, s.bit_depth - 1)?;
@@ -305,22 +340,31 @@ pub(crate) fn normal_header_bytes(s: &StreamParams) -> Vec<u8> {
     w.into_writer()
 }
 
-pub(crate) fn parse_normal_header(d: &[u8]) -> Result<StreamParams, FormatError> {
-    let Some((&kind, rest)) = d.split_first() else {
+pub(crate) fn parse_attribute_header(
+    d: &[u8],
+) -> Result<(AttributeKind, StreamParams), FormatError> {
+    let Some((&byte, rest)) = d.split_first() else {
         return Err(header_err("an empty nHDR"));
     };
-    if kind != ATTRIBUTE_NORMAL_MAP {
-        return Err(header_err(format!("unknown attribute kind {kind}")));
-    }
+    let Some(kind) = AttributeKind::ALL.into_iter().find(|k| k.byte() == byte) else {
+        return Err(header_err(format!("unknown attribute kind {byte}")));
+    };
     let mut r = BitReader::endian(rest, BigEndian);
     let m = read_n(&mut r, "nHDR")?;
     let bit_depth = r.read_var::<u8>(4).map_err(eof("nHDR"))? + 1;
-    if !(8..=16).contains(&bit_depth) {
+    let depths = match kind {
+        AttributeKind::NormalMap => 8..=16,
+        AttributeKind::BaseColour => 8..=8,
+    };
+    if !depths.contains(&bit_depth) {
         return Err(header_err(format!(
-            "normal-map bit depth {bit_depth} is not 8 to 16"
+            "{} bit depth {bit_depth} is not {} to {}",
+            kind.name(),
+            depths.start(),
+            depths.end()
         )));
     }
     let s = read_stream_fields(&mut r, m, bit_depth, "nHDR")?;
     check_padding(&mut r).map_err(|e| header_err(format!("nHDR: {e}")))?;
-    Ok(s)
+    Ok((kind, s))
 }

@@ -16,7 +16,7 @@ use crate::limits::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
 use crate::sideband::Sideband;
 use crate::stream::{SegmentRef, StreamParams};
 use chunk::*;
-pub use header::{GeometryHeader, FORMAT_VERSION};
+pub use header::{AttributeKind, GeometryHeader, FORMAT_VERSION};
 
 /// One chunk as `info` shows it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -36,6 +36,10 @@ pub struct GimFile<'a> {
     pub metadata: Vec<(String, String)>,
     pub geometry: Vec<SegmentRef<'a>>,
     pub normal: Option<(StreamParams, Vec<SegmentRef<'a>>)>,
+    /// The base colour image's stream (§8), when the file has one.
+    pub colour: Option<(StreamParams, Vec<SegmentRef<'a>>)>,
+    /// File bytes of the normal map's and the base colour's groups (their `nHDR` and `nDAT` chunks, whole).
+    pub attribute_bytes: [usize; 2],
     pub chunks: Vec<ChunkInfo>,
     /// The file ends before `END`.
     pub truncated: bool,
@@ -49,8 +53,8 @@ enum Stage {
     /// After `HEAD` (and any `mETA`), before the first data chunk.
     Header,
     Geometry,
-    /// Inside the normal-map group that is read.
-    Normal,
+    /// Inside an attribute group that is read.
+    Attribute(AttributeKind),
     /// Inside an attribute group that was skipped or dropped: its `nDAT`s are skipped with it.
     SkippedGroup,
     End,
@@ -86,13 +90,13 @@ pub(crate) enum Part<'a> {
     Header,
     Metadata,
     Geometry(SegmentRef<'a>),
-    NormalHeader,
-    Normal(SegmentRef<'a>),
+    AttributeHeader(AttributeKind),
+    Attribute(AttributeKind, SegmentRef<'a>),
     End,
     /// An ancillary chunk that was skipped (the reason is in `warnings`).
     Skipped,
-    /// A damaged `nDAT`: the normal map is dropped, segments already accepted included (§10).
-    NormalDropped,
+    /// A damaged `nDAT`: that attribute image is dropped, segments already accepted included (§10).
+    AttributeDropped(AttributeKind),
 }
 
 /// The chunk-order rules of §4, applied one chunk at a time, so that a whole-file parse and an incremental decoder
@@ -107,9 +111,10 @@ pub(crate) struct ChunkRules {
     pub header: Option<GeometryHeader>,
     pub sideband: Option<Sideband>,
     pub metadata: Vec<(String, String)>,
-    pub normal: Option<StreamParams>,
-    /// A normal-map group was read (even if it was dropped later): any later group is skipped.
-    normal_taken: bool,
+    /// The attribute images' stream parameters, by `AttributeKind::index`.
+    pub attributes: [Option<StreamParams>; 2],
+    /// A group of that kind was read (even if it was dropped later): any later group of the kind is skipped.
+    taken: [bool; 2],
     /// Ancillary chunks that were skipped, and why.
     pub warnings: Vec<String>,
 }
@@ -124,8 +129,8 @@ impl ChunkRules {
             header: None,
             sideband: None,
             metadata: Vec::new(),
-            normal: None,
-            normal_taken: false,
+            attributes: [None; 2],
+            taken: [false; 2],
             warnings: Vec::new(),
         }
     }
@@ -151,16 +156,20 @@ impl ChunkRules {
             GDAT if matches!(self.stage, Stage::Header | Stage::Geometry) => {
                 segment(c.data, false).ok().flatten().map(Part::Geometry)
             }
-            NDAT if self.stage == Stage::Normal => {
-                segment(c.data, false).ok().flatten().map(Part::Normal)
-            }
+            NDAT => match self.stage {
+                Stage::Attribute(k) => segment(c.data, false)
+                    .ok()
+                    .flatten()
+                    .map(|s| Part::Attribute(k, s)),
+                _ => None,
+            },
             _ => None,
         }
     }
 
     /// Applies the rules to one complete chunk (§2.1, §10). Critical chunks out of place are errors; ancillary ones
     /// that are unknown, damaged or out of place are skipped and do not end a run of data chunks; a damaged `nDAT`
-    /// drops the normal map, and every `nHDR` starts an attribute group whose `nDAT`s share its fate.
+    /// drops its attribute image, and every `nHDR` starts an attribute group whose `nDAT`s share its fate.
     pub fn accept<'a>(&mut self, c: &RawChunk<'a>) -> Result<Part<'a>> {
         debug_assert!(c.complete);
         let name = type_name(c.ty);
@@ -172,8 +181,10 @@ impl ChunkRules {
             if critical {
                 return Err(FormatError::Crc { chunk: name }.into());
             }
-            if c.ty == NDAT && self.stage == Stage::Normal {
-                return Ok(self.drop_normal(format!("nDAT at offset {} has a bad CRC", c.offset)));
+            if let (NDAT, Stage::Attribute(k)) = (c.ty, self.stage) {
+                return Ok(
+                    self.drop_attribute(k, format!("nDAT at offset {} has a bad CRC", c.offset))
+                );
             }
             return Ok(self.skip(format!(
                 "skipped ancillary chunk {name} at offset {}: CRC mismatch",
@@ -222,27 +233,28 @@ impl ChunkRules {
             NHDR => {
                 // A new group: whatever it holds, the previous group and the geometry run are over.
                 self.stage = Stage::SkippedGroup;
-                if self.normal_taken {
-                    return Ok(self.skip(format!(
-                        "skipped the attribute group at offset {}: the file's normal map came earlier",
-                        c.offset
-                    )));
-                }
-                match header::parse_normal_header(c.data) {
-                    Ok(p) => match self.limits.check_stream(
+                match header::parse_attribute_header(c.data) {
+                    Ok((kind, _)) if self.taken[kind.index()] => self.skip(format!(
+                        "skipped the attribute group at offset {}: the file's {} came earlier",
+                        c.offset,
+                        kind.name()
+                    )),
+                    Ok((kind, p)) => match self.limits.check_stream(
                         p.n,
                         NORMAL_BYTES_PER_SAMPLE,
                         self.accounted,
-                        "normal map (with the geometry image)",
+                        &format!("{} (with the geometry image)", kind.name()),
                     ) {
-                        Ok(_) => {
-                            self.normal = Some(p);
-                            self.normal_taken = true;
-                            self.stage = Stage::Normal;
-                            Part::NormalHeader
+                        Ok(total) => {
+                            self.accounted = total;
+                            self.attributes[kind.index()] = Some(p);
+                            self.taken[kind.index()] = true;
+                            self.stage = Stage::Attribute(kind);
+                            Part::AttributeHeader(kind)
                         }
                         Err(e) => self.skip(format!(
-                            "skipped the normal map at offset {}: {e}",
+                            "skipped the {} at offset {}: {e}",
+                            kind.name(),
                             c.offset
                         )),
                     },
@@ -253,9 +265,9 @@ impl ChunkRules {
                 }
             }
             NDAT => match (self.stage, segment(c.data, true)) {
-                (Stage::Normal, Ok(Some(s))) if s.decisions > 0 => Part::Normal(s),
-                (Stage::Normal, _) => {
-                    self.drop_normal(format!("nDAT at offset {} is malformed", c.offset))
+                (Stage::Attribute(k), Ok(Some(s))) if s.decisions > 0 => Part::Attribute(k, s),
+                (Stage::Attribute(k), _) => {
+                    self.drop_attribute(k, format!("nDAT at offset {} is malformed", c.offset))
                 }
                 // The group's nHDR was skipped, with a warning.
                 (Stage::SkippedGroup, _) => Part::Skipped,
@@ -276,12 +288,12 @@ impl ChunkRules {
         })
     }
 
-    /// A damaged `nDAT`: the normal map goes, and the rest of its group is skipped.
-    fn drop_normal<'a>(&mut self, why: String) -> Part<'a> {
-        self.normal = None;
+    /// A damaged `nDAT`: its attribute image goes, and the rest of its group is skipped.
+    fn drop_attribute<'a>(&mut self, kind: AttributeKind, why: String) -> Part<'a> {
+        self.attributes[kind.index()] = None;
         self.stage = Stage::SkippedGroup;
-        self.skip(format!("dropped the normal map: {why}"));
-        Part::NormalDropped
+        self.skip(format!("dropped the {}: {why}", kind.name()));
+        Part::AttributeDropped(kind)
     }
 
     fn skip<'a>(&mut self, warning: String) -> Part<'a> {
@@ -337,7 +349,8 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
     let raw = split_chunks(bytes)?;
     let mut rules = ChunkRules::new(strict, *limits);
     let mut geometry = Vec::new();
-    let mut normal_segments = Vec::new();
+    let mut attribute_segments: [Vec<SegmentRef<'a>>; 2] = Default::default();
+    let mut attribute_bytes = [0; 2];
     let chunks: Vec<ChunkInfo> = raw
         .iter()
         .map(|c| ChunkInfo {
@@ -357,8 +370,12 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         }
         match rules.accept(c)? {
             Part::Geometry(s) => geometry.push(s),
-            Part::Normal(s) => normal_segments.push(s),
-            Part::NormalDropped => normal_segments.clear(),
+            Part::AttributeHeader(k) => attribute_bytes[k.index()] += c.size,
+            Part::Attribute(k, s) => {
+                attribute_bytes[k.index()] += c.size;
+                attribute_segments[k.index()].push(s)
+            }
+            Part::AttributeDropped(k) => attribute_segments[k.index()].clear(),
             _ => {}
         }
         end = c.offset + c.size;
@@ -368,7 +385,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
     }
     match rules.finish(cut)? {
         Some(Part::Geometry(s)) => geometry.push(s),
-        Some(Part::Normal(s)) => normal_segments.push(s),
+        Some(Part::Attribute(k, s)) => {
+            attribute_bytes[k.index()] += cut.map_or(0, |c| c.size);
+            attribute_segments[k.index()].push(s)
+        }
         _ => {}
     }
     let truncated = !rules.ended();
@@ -376,16 +396,19 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         header,
         sideband,
         metadata,
-        normal,
+        attributes: [normal, colour],
         warnings,
         ..
     } = rules;
+    let [normal_segments, colour_segments] = attribute_segments;
     Ok(GimFile {
         header: header.expect("finish checked the header"),
         sideband,
         metadata,
         geometry,
         normal: normal.map(|p| (p, normal_segments)),
+        colour: colour.map(|p| (p, colour_segments)),
+        attribute_bytes,
         chunks,
         truncated,
         warnings,
@@ -406,15 +429,15 @@ fn parse_meta(d: &[u8]) -> Option<(String, String)> {
 pub(crate) fn fixed_size(
     header: &GeometryHeader,
     metadata: &[(String, String)],
-    normal: Option<&StreamParams>,
+    attributes: &[(AttributeKind, &StreamParams)],
 ) -> usize {
     let chunk = |len: usize| chunk_overhead(len) + len;
     let mut n = SIGNATURE.len() + chunk(header.to_bytes().len()) + 1;
     for (k, v) in metadata {
         n += chunk(k.len() + 1 + v.len());
     }
-    if let Some(p) = normal {
-        n += chunk(header::normal_header_bytes(p).len());
+    for (kind, p) in attributes {
+        n += chunk(header::attribute_header_bytes(*kind, p).len());
     }
     n
 }
@@ -459,7 +482,11 @@ mod tests {
             tangent_weight: 7,
         };
         let mut group = Vec::new();
-        write_chunk(&mut group, NHDR, &header::normal_header_bytes(&huge));
+        write_chunk(
+            &mut group,
+            NHDR,
+            &header::attribute_header_bytes(AttributeKind::NormalMap, &huge),
+        );
         write_chunk(&mut group, NDAT, &[1, 0, 0, 0, 0]);
         let end = good.len() - 1;
         let mut file = good[..end].to_vec();

@@ -2,7 +2,7 @@
 //! `END`.
 
 use super::chunk::{write_chunk, write_varint, END, GDAT, HEAD, META, NDAT, NHDR, SIGNATURE};
-use super::header::{self, GeometryHeader};
+use super::header::{self, AttributeKind, GeometryHeader};
 use crate::stream::{Segment, StreamParams};
 
 /// The parts of a file to write.
@@ -10,7 +10,8 @@ pub struct FileParts<'a> {
     pub header: GeometryHeader,
     pub metadata: &'a [(String, String)],
     pub geometry: &'a [Segment],
-    pub normal: Option<(StreamParams, &'a [Segment])>,
+    /// Attribute images, each written as its own group (§8), in this order.
+    pub attributes: &'a [(AttributeKind, StreamParams, &'a [Segment])],
 }
 
 /// The bytes of a whole file.
@@ -33,8 +34,8 @@ pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
         }
     };
     write_segments(&mut out, GDAT, parts.geometry);
-    if let Some((p, segs)) = &parts.normal {
-        write_chunk(&mut out, NHDR, &header::normal_header_bytes(p));
+    for (kind, p, segs) in parts.attributes {
+        write_chunk(&mut out, NHDR, &header::attribute_header_bytes(*kind, p));
         write_segments(&mut out, NDAT, segs);
     }
     out.push(END);

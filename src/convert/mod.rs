@@ -108,6 +108,8 @@ pub struct Conversion {
     pub image: GeometryImage,
     pub sideband: Sideband,
     pub normal_map: SampleGrid,
+    /// The source's base colour resampled on the square (§8), when it has a texture or vertex colours.
+    pub colour_map: Option<SampleGrid>,
     pub stretch: Stretch,
     pub cut_paths: usize,
     pub augment_steps: usize,
@@ -662,6 +664,7 @@ fn convert_faces(
         cut_paths: map.boundary.sideband.paths().len(),
         sideband: map.boundary.sideband,
         normal_map,
+        colour_map: None,
         stretch: map.stretch,
         augment_steps: steps,
         subdivisions,

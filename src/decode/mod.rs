@@ -33,7 +33,7 @@ pub use crate::coder::StreamStats;
 
 use crate::coder::StreamDecoder;
 use crate::container::chunk::{check_signature, chunk_at, type_name, RawChunk, SIGNATURE};
-use crate::container::{ChunkInfo, ChunkRules, GeometryHeader, Part};
+use crate::container::{AttributeKind, ChunkInfo, ChunkRules, GeometryHeader, Part};
 use crate::error::{Error, FormatError, Result};
 use crate::image::{GeometryImage, SampleGrid};
 use crate::limits::Limits;
@@ -61,16 +61,17 @@ pub enum Status {
 /// A segment waiting to be decoded, its bytes copied out of the input.
 #[derive(Debug, Clone)]
 struct Queued {
-    normal: bool,
+    /// `None`: geometry.
+    attribute: Option<AttributeKind>,
     decisions: u32,
     payload: Vec<u8>,
     complete: bool,
 }
 
 impl Queued {
-    fn new(normal: bool, s: &SegmentRef<'_>) -> Self {
+    fn new(attribute: Option<AttributeKind>, s: &SegmentRef<'_>) -> Self {
         Queued {
-            normal,
+            attribute,
             decisions: s.decisions,
             payload: s.payload.to_vec(),
             complete: s.complete,
@@ -105,7 +106,8 @@ pub struct Decoder {
     rules: ChunkRules,
     chunks: Vec<ChunkInfo>,
     geometry: Option<StreamDecoder>,
-    normal: Option<StreamDecoder>,
+    /// The attribute images' decoders, by `AttributeKind::index`.
+    attributes: [Option<StreamDecoder>; 2],
     /// Segments accepted but not yet decoded (`from_bytes` and `from_reader` read the whole file first).
     queue: VecDeque<Queued>,
     warnings: Vec<String>,
@@ -124,7 +126,7 @@ impl Decoder {
             rules: ChunkRules::new(opts.strict, opts.limits),
             chunks: Vec::new(),
             geometry: None,
-            normal: None,
+            attributes: [None, None],
             queue: VecDeque::new(),
             warnings: Vec::new(),
             error: None,
@@ -244,22 +246,15 @@ impl Decoder {
                 },
                 _ => (geometry.grid()?, geometry.stats()),
             };
-            let normal_map = match (&d.normal, d.opts.normal_map) {
-                (Some(nd), true) => {
-                    let r = match cut_part {
-                        Some(Part::Normal(s)) => nd.grid_with(&s).map(|r| r.0),
-                        _ => nd.grid(),
-                    };
-                    match r {
-                        Ok(g) => Some(g),
-                        Err(e) => {
-                            warnings.push(format!("ignored the normal map: {e}"));
-                            None
-                        }
-                    }
-                }
-                _ => None,
-            };
+            let [normal_map, colour_map] = AttributeKind::ALL.map(|kind| {
+                let decoder = d.attributes[kind.index()].as_ref()?;
+                let r = match cut_part {
+                    Some(Part::Attribute(k, s)) if k == kind => decoder.grid_with(&s).map(|r| r.0),
+                    _ => decoder.grid(),
+                };
+                r.map_err(|e| warnings.push(format!("ignored the {}: {e}", kind.name())))
+                    .ok()
+            });
             let frame = header.frame;
             Ok(Some(Decoded {
                 header,
@@ -267,6 +262,7 @@ impl Decoder {
                 sideband: d.rules.sideband.clone(),
                 metadata: d.rules.metadata.clone(),
                 normal_map,
+                colour_map,
                 stats,
                 truncated: !d.rules.ended(),
                 warnings,
@@ -289,7 +285,12 @@ impl Decoder {
 
     /// The normal map's stream parameters, once its header has arrived.
     pub fn normal_header(&self) -> Option<&StreamParams> {
-        self.rules.normal.as_ref()
+        self.attribute_header(AttributeKind::NormalMap)
+    }
+
+    /// An attribute image's stream parameters, once its header has arrived.
+    pub fn attribute_header(&self, kind: AttributeKind) -> Option<&StreamParams> {
+        self.rules.attributes[kind.index()].as_ref()
     }
 
     /// The complete chunks read so far, in file order.
@@ -389,10 +390,10 @@ impl Decoder {
             });
             pos += c.size;
             if let Err(e) = accept(
-                self.opts.normal_map,
+                &self.opts,
                 &mut self.rules,
                 &mut self.geometry,
-                &mut self.normal,
+                &mut self.attributes,
                 &mut self.queue,
                 &mut self.warnings,
                 &c,
@@ -437,9 +438,9 @@ impl Decoder {
         }
         let cut: Option<RawChunk<'_>> = chunk_at(&self.buf, 0, self.base)?.filter(|c| !c.complete);
         match self.rules.finish(cut.as_ref())? {
-            Some(Part::Geometry(s)) => self.queue.push_back(Queued::new(false, &s)),
-            Some(Part::Normal(s)) if self.normal.is_some() => {
-                self.queue.push_back(Queued::new(true, &s))
+            Some(Part::Geometry(s)) => self.queue.push_back(Queued::new(None, &s)),
+            Some(Part::Attribute(k, s)) if self.attributes[k.index()].is_some() => {
+                self.queue.push_back(Queued::new(Some(k), &s))
             }
             _ => {}
         }
@@ -458,14 +459,16 @@ impl Decoder {
         Ok(())
     }
 
-    /// Decodes the queued segments. A geometry error is fatal; a normal-map error drops the normal map.
+    /// Decodes the queued segments. A geometry error is fatal; an attribute image's error drops that image.
     fn drain(&mut self) -> Result<()> {
         while let Some(q) = self.queue.pop_front() {
-            if q.normal {
-                if let Some(nd) = self.normal.as_mut() {
-                    if let Err(e) = nd.push(&q.segment()) {
-                        self.warnings.push(format!("ignored the normal map: {e}"));
-                        self.normal = None;
+            if let Some(kind) = q.attribute {
+                let slot = &mut self.attributes[kind.index()];
+                if let Some(ad) = slot.as_mut() {
+                    if let Err(e) = ad.push(&q.segment()) {
+                        self.warnings
+                            .push(format!("ignored the {}: {e}", kind.name()));
+                        *slot = None;
                     }
                 }
             } else {
@@ -481,10 +484,10 @@ impl Decoder {
 
 /// One complete chunk through the rules; its segment, if any, to the queue.
 fn accept(
-    want_normal: bool,
+    opts: &DecodeOptions,
     rules: &mut ChunkRules,
     geometry: &mut Option<StreamDecoder>,
-    normal: &mut Option<StreamDecoder>,
+    attributes: &mut [Option<StreamDecoder>; 2],
     queue: &mut VecDeque<Queued>,
     warnings: &mut Vec<String>,
     c: &RawChunk<'_>,
@@ -494,17 +497,19 @@ fn accept(
             let h = rules.header.as_ref().expect("Part::Header sets the header");
             *geometry = Some(StreamDecoder::new(&h.stream)?);
         }
-        Part::NormalHeader if want_normal => {
-            let p = rules.normal.expect("Part::NormalHeader sets it");
+        Part::AttributeHeader(kind) if opts.wants(kind) => {
+            let p = rules.attributes[kind.index()].expect("Part::AttributeHeader sets it");
             match StreamDecoder::new(&p) {
-                Ok(d) => *normal = Some(d),
-                Err(e) => warnings.push(format!("ignored the normal map: {e}")),
+                Ok(d) => attributes[kind.index()] = Some(d),
+                Err(e) => warnings.push(format!("ignored the {}: {e}", kind.name())),
             }
         }
-        Part::Geometry(s) => queue.push_back(Queued::new(false, &s)),
-        Part::Normal(s) if normal.is_some() => queue.push_back(Queued::new(true, &s)),
-        // Queued normal-map segments are dropped with it: `drain` skips them once `normal` is `None`.
-        Part::NormalDropped => *normal = None,
+        Part::Geometry(s) => queue.push_back(Queued::new(None, &s)),
+        Part::Attribute(k, s) if attributes[k.index()].is_some() => {
+            queue.push_back(Queued::new(Some(k), &s))
+        }
+        // Queued segments of a dropped image go with it: `drain` skips them once its decoder is `None`.
+        Part::AttributeDropped(k) => attributes[k.index()] = None,
         _ => {}
     }
     Ok(())
@@ -518,12 +523,24 @@ pub struct DecodeOptions {
     pub strict: bool,
     /// Decode the normal map too, when the file has one.
     pub normal_map: bool,
+    /// Decode the base colour image too, when the file has one.
+    pub colour_map: bool,
     pub limits: Limits,
+}
+
+impl DecodeOptions {
+    fn wants(&self, kind: AttributeKind) -> bool {
+        match kind {
+            AttributeKind::NormalMap => self.normal_map,
+            AttributeKind::BaseColour => self.colour_map,
+        }
+    }
 }
 
 with_setters!(DecodeOptions {
     with_strict => strict: bool,
     with_normal_map => normal_map: bool,
+    with_colour_map => colour_map: bool,
     with_limits => limits: Limits,
 });
 
@@ -532,6 +549,7 @@ impl Default for DecodeOptions {
         DecodeOptions {
             strict: false,
             normal_map: true,
+            colour_map: true,
             limits: Limits::default(),
         }
     }
@@ -545,6 +563,8 @@ pub struct Decoded {
     pub sideband: Option<Sideband>,
     pub metadata: Vec<(String, String)>,
     pub normal_map: Option<SampleGrid>,
+    /// The 8-bit sRGB base colour image (§8), when the file has one and it was asked for.
+    pub colour_map: Option<SampleGrid>,
     pub stats: StreamStats,
     /// The file was cut before its end.
     pub truncated: bool,

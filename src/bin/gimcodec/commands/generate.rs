@@ -17,10 +17,10 @@ pub fn run(surface: ShapeArg, n: usize, output: &Path, normal_map: Option<usize>
             let nm = normal_map.map(|m| s.normal_map(m, 8)).transpose()?;
             let meta = super::demo::surface_metadata(s);
             let input = EncodeInput {
-                image: &image,
                 sideband: Some(&sideband),
                 normal_map: nm.as_ref(),
                 metadata: &meta,
+                ..EncodeInput::new(&image)
             };
             encode(&input, &EncodeOptions::at(Rate::Lossless))?
         }

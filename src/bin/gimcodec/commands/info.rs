@@ -19,12 +19,7 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         .filter(|c| c.ty == "GDAT")
         .map(|c| c.length as usize + 12)
         .sum();
-    let nrm_bytes: usize = f
-        .chunks
-        .iter()
-        .filter(|c| c.ty == "nDAT" || c.ty == "nHDR")
-        .map(|c| c.length as usize + 12)
-        .sum();
+    let [nrm_bytes, colour_bytes] = f.attribute_bytes;
     let side_bytes = f.sideband.as_ref().map_or(0, |sb| sb.pack().len());
     let bps = bytes.len() as f64 * 8.0 / (s.n * s.n) as f64;
     let mip: Vec<usize> = (0..gimcodec::reconstruct::level_count(s.n, f.sideband.as_ref()))
@@ -44,6 +39,10 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         });
         let normal_map = f
             .normal
+            .as_ref()
+            .map(|(p, _)| obj([("size", p.n.into()), ("bit_depth", p.bit_depth.into())]));
+        let colour_map = f
+            .colour
             .as_ref()
             .map(|(p, _)| obj([("size", p.n.into()), ("bit_depth", p.bit_depth.into())]));
         let chunks = f
@@ -100,6 +99,8 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             ("geometry_bytes", geo_bytes.into()),
             ("normal_map_bytes", nrm_bytes.into()),
             ("normal_map", normal_map.unwrap_or(Json::Null)),
+            ("colour_map_bytes", colour_bytes.into()),
+            ("colour_map", colour_map.unwrap_or(Json::Null)),
             (
                 "metadata",
                 Json::Obj(
@@ -211,6 +212,15 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             p.n,
             p.bit_depth,
             nrm_bytes,
+            segs.len()
+        );
+    }
+    if let Some((p, segs)) = &f.colour {
+        outln!(
+            "  base colour   {0}×{0}, {1} bits sRGB, {2} bytes in {3} segments",
+            p.n,
+            p.bit_depth,
+            colour_bytes,
             segs.len()
         );
     }

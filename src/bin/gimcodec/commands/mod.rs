@@ -22,6 +22,7 @@ pub struct Source {
     pub image: GeometryImage,
     pub sideband: Option<Sideband>,
     pub normal_map: Option<SampleGrid>,
+    pub colour_map: Option<SampleGrid>,
     pub metadata: Vec<(String, String)>,
     /// The original mesh's vertex count, when known (for `--bpv`).
     pub vertices: Option<usize>,
@@ -49,6 +50,7 @@ impl Source {
             image: &self.image,
             sideband: self.sideband.as_ref(),
             normal_map: self.normal_map.as_ref(),
+            colour_map: self.colour_map.as_ref(),
             metadata,
         }
     }
@@ -61,6 +63,7 @@ impl Source {
             image: c.image,
             sideband: Some(c.sideband),
             normal_map: Some(c.normal_map),
+            colour_map: c.colour_map,
             metadata,
             vertices,
         }
@@ -87,6 +90,7 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
             image,
             sideband,
             normal_map: None,
+            colour_map: None,
             metadata: Vec::new(),
             vertices: None,
         });
@@ -105,6 +109,7 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
         image: d.image,
         sideband: d.sideband,
         normal_map: d.normal_map,
+        colour_map: d.colour_map,
         metadata: d.metadata,
         vertices,
     })
