@@ -71,45 +71,84 @@ pub fn folded_quads(n: usize, positions: &[[f64; 3]]) -> usize {
     folded
 }
 
-/// Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection §5.1.5).
-pub(crate) fn point_triangle_dist2(p: V3, a: V3, b: V3, c: V3) -> f64 {
+/// Where on triangle abc the point nearest p lies (Ericson, Real-Time Collision Detection §5.1.5).
+#[derive(Debug, Clone, Copy)]
+enum Nearest {
+    A,
+    B,
+    C,
+    /// On edge ab at a + t·(b − a).
+    Ab(f64),
+    /// On edge ac at a + t·(c − a).
+    Ac(f64),
+    /// On edge bc at b + t·(c − b).
+    Bc(f64),
+    /// Inside, at a + v·(b − a) + w·(c − a).
+    Face(f64, f64),
+}
+
+fn nearest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> Nearest {
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
     let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let closest = if d1 <= 0.0 && d2 <= 0.0 {
-        a
-    } else {
-        let bp = sub(p, b);
-        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-        if d3 >= 0.0 && d4 <= d3 {
-            b
-        } else {
-            let vc = d1 * d4 - d3 * d2;
-            if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-                add_scaled(a, ab, d1 / (d1 - d3))
-            } else {
-                let cp = sub(p, c);
-                let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-                if d6 >= 0.0 && d5 <= d6 {
-                    c
-                } else {
-                    let vb = d5 * d2 - d1 * d6;
-                    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-                        add_scaled(a, ac, d2 / (d2 - d6))
-                    } else {
-                        let va = d3 * d6 - d5 * d4;
-                        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-                            add_scaled(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)))
-                        } else {
-                            let denom = 1.0 / (va + vb + vc);
-                            let (v, w) = (vb * denom, vc * denom);
-                            add_scaled(add_scaled(a, ab, v), ac, w)
-                        }
-                    }
-                }
-            }
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return Nearest::A;
+    }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return Nearest::B;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return Nearest::Ab(d1 / (d1 - d3));
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return Nearest::C;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return Nearest::Ac(d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return Nearest::Bc((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    Nearest::Face(vb * denom, vc * denom)
+}
+
+impl Nearest {
+    fn point(self, a: V3, b: V3, c: V3) -> V3 {
+        match self {
+            Nearest::A => a,
+            Nearest::B => b,
+            Nearest::C => c,
+            Nearest::Ab(t) => add_scaled(a, sub(b, a), t),
+            Nearest::Ac(t) => add_scaled(a, sub(c, a), t),
+            Nearest::Bc(t) => add_scaled(b, sub(c, b), t),
+            Nearest::Face(v, w) => add_scaled(add_scaled(a, sub(b, a), v), sub(c, a), w),
         }
-    };
-    let d = sub(p, closest);
+    }
+
+    /// Barycentric weights of a, b and c.
+    fn weights(self) -> [f64; 3] {
+        match self {
+            Nearest::A => [1.0, 0.0, 0.0],
+            Nearest::B => [0.0, 1.0, 0.0],
+            Nearest::C => [0.0, 0.0, 1.0],
+            Nearest::Ab(t) => [1.0 - t, t, 0.0],
+            Nearest::Ac(t) => [1.0 - t, 0.0, t],
+            Nearest::Bc(t) => [0.0, 1.0 - t, t],
+            Nearest::Face(v, w) => [1.0 - v - w, v, w],
+        }
+    }
+}
+
+/// Squared distance from p to triangle abc.
+pub(crate) fn point_triangle_dist2(p: V3, a: V3, b: V3, c: V3) -> f64 {
+    let d = sub(p, nearest_on_triangle(p, a, b, c).point(a, b, c));
     dot(d, d)
 }
 
@@ -222,6 +261,39 @@ impl<'a> Bvh<'a> {
         (0..3)
             .map(|k| (n.lo[k] - p[k]).max(0.0).max(p[k] - n.hi[k]).powi(2))
             .sum()
+    }
+
+    /// The triangle nearest p and the barycentric weights of the nearest point on it (`None` for an empty mesh).
+    pub fn nearest_triangle(&self, p: V3) -> Option<(usize, [f64; 3])> {
+        let mut best = (f64::INFINITY, None);
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let n = &self.nodes[i];
+            if Self::box_dist2(n, p) >= best.0 {
+                continue;
+            }
+            if n.count > 0 {
+                for &t in &self.order[n.start as usize..(n.start + n.count) as usize] {
+                    let [a, b, c] =
+                        self.mesh.triangles[t as usize].map(|v| self.mesh.positions[v as usize]);
+                    let near = nearest_on_triangle(p, a, b, c);
+                    let d = sub(p, near.point(a, b, c));
+                    if dot(d, d) < best.0 {
+                        best = (dot(d, d), Some((t as usize, near.weights())));
+                    }
+                }
+            } else {
+                let (l, r) = (n.start as usize, n.start as usize + 1);
+                if Self::box_dist2(&self.nodes[l], p) < Self::box_dist2(&self.nodes[r], p) {
+                    stack.push(r);
+                    stack.push(l);
+                } else {
+                    stack.push(l);
+                    stack.push(r);
+                }
+            }
+        }
+        best.1
     }
 
     /// Squared distance from p to the nearest point of the mesh.

@@ -1,7 +1,7 @@
 //! A mesh file all the way to a geometry image, as `gimcodec convert` does it: read, clean, check, convert, and
 //! measure what the conversion cost, with the metadata (`spec/gim.md` §4) a lossless file records.
 
-use super::{convert, Conversion, ConvertOptions, Progress};
+use super::{convert_coloured, ColourSource, Conversion, ConvertOptions, Progress};
 use crate::error::Result;
 use crate::mesh::{clean, load, repair, validate, CleanReport, Mesh, RepairReport, Validated};
 use crate::metric::{folded_quads, surface_distance};
@@ -93,6 +93,18 @@ pub fn convert_mesh(
     opts: &ConvertOptions,
     progress: Progress<'_>,
 ) -> Result<ConvertedMesh> {
+    convert_mesh_coloured(source, raw, None, opts, progress)
+}
+
+/// `convert_mesh` with a base colour image from `colour` (whose mesh is `raw` as read, with its texture or vertex
+/// colours).
+pub fn convert_mesh_coloured(
+    source: &str,
+    raw: &Mesh,
+    colour: Option<&ColourSource>,
+    opts: &ConvertOptions,
+    progress: Progress<'_>,
+) -> Result<ConvertedMesh> {
     let start = Instant::now();
     let (mesh, cleaning) = clean(raw);
     let (mesh, repaired) = if opts.repair {
@@ -101,7 +113,7 @@ pub fn convert_mesh(
         (mesh, RepairReport::default())
     };
     let original = validate(&mesh, opts.largest_component)?;
-    let conversion = convert(&original, opts, progress)?;
+    let conversion = convert_coloured(&original, colour, opts, progress)?;
     let n = conversion.image.n();
     let positions = conversion.image.positions();
     let lossless = remesh(n, &positions, Some(&conversion.sideband.fuse_map()));

@@ -3,6 +3,7 @@
 //! the coarse grid, parametrize the interior with a stretch-minimizing map, and sample the n×n geometry image and a
 //! normal map.
 
+mod colour;
 mod cut;
 mod file;
 mod param;
@@ -12,7 +13,7 @@ mod shapes;
 mod square;
 mod topo;
 
-pub use file::{convert_file, convert_mesh, ConvertedMesh};
+pub use file::{convert_file, convert_mesh, convert_mesh_coloured, ConvertedMesh};
 pub use param::Stretch;
 pub use shapes::holed_slab;
 
@@ -20,6 +21,7 @@ use crate::error::{param as param_err, ConvertError, Error, Result};
 use crate::image::{GeometryImage, SampleGrid};
 use crate::mesh::{Mesh, Validated};
 use crate::sideband::Sideband;
+pub use colour::{ColourSource, Colours, Texture};
 use cut::Disk;
 use param::Solver;
 use std::time::Instant;
@@ -502,18 +504,33 @@ pub fn convert(
     opts: &ConvertOptions,
     progress: Progress<'_>,
 ) -> Result<Conversion> {
+    convert_coloured(mesh, None, opts, progress)
+}
+
+/// `convert`, with the base colour image of `colour` (the source mesh as read, with its texture or vertex colours)
+/// resampled on the same parametrization at the normal map's size.
+pub fn convert_coloured(
+    mesh: &Validated,
+    colour: Option<&ColourSource>,
+    opts: &ConvertOptions,
+    progress: Progress<'_>,
+) -> Result<Conversion> {
+    if let Some(c) = colour {
+        c.validate()
+            .map_err(|e| Error::Parameter(format!("the colour source does not fit: {e}")))?;
+    }
     let n = opts.size;
     if n < 9 || !(n - 1).is_power_of_two() {
         return param_err(format!("image size {n} must be 2^k + 1 (for example 257)"));
     }
     let Some((refined, k)) = refine::refine_coarse(&mesh.mesh) else {
-        return convert_faces(mesh, &mesh.mesh, 0, opts, progress);
+        return convert_faces(mesh, &mesh.mesh, 0, colour, opts, progress);
     };
     // A coarse mesh converts both as it is and subdivided, and the one nearer the surface is kept (the paper's
     // metric on a quick sample): subdividing wins on most such meshes (a lone triangle 85.5 → 91.6 dB at 257²,
     // a 12-triangle box 74.7 → 77.3 dB), not on all (a tetrahedron 85.4 → 82.2 dB). Both are cheap at this size.
-    let fine = convert_faces(mesh, &refined, k, opts, progress);
-    let plain = convert_faces(mesh, &mesh.mesh, 0, opts, &mut |_, _| {});
+    let fine = convert_faces(mesh, &refined, k, colour, opts, progress);
+    let plain = convert_faces(mesh, &mesh.mesh, 0, colour, opts, &mut |_, _| {});
     match (plain, fine) {
         (Ok(p), Ok(f)) => Ok(if quick_psnr(mesh, &p) > quick_psnr(mesh, &f) {
             p
@@ -540,6 +557,7 @@ fn convert_faces(
     mesh: &Validated,
     source: &Mesh,
     subdivisions: usize,
+    colour: Option<&ColourSource>,
     opts: &ConvertOptions,
     progress: Progress<'_>,
 ) -> Result<Conversion> {
@@ -658,13 +676,17 @@ fn convert_faces(
     let t3 = Instant::now();
     let image = GeometryImage::from_positions(n, &positions, 12)?;
     let normal_map = sample::sample_normals(&map.disk, &map.uv, &map.normals, opts.normal_map);
+    let colour_map = colour.map(|c| {
+        let m = opts.normal_map;
+        colour::colour_image(c, &sample::surface_points(&map.disk, &map.uv, m), m)
+    });
     times.sample = t3.elapsed().as_secs_f64();
     Ok(Conversion {
         image,
         cut_paths: map.boundary.sideband.paths().len(),
         sideband: map.boundary.sideband,
         normal_map,
-        colour_map: None,
+        colour_map,
         stretch: map.stretch,
         augment_steps: steps,
         subdivisions,

@@ -144,6 +144,11 @@ pub fn vertex_normals(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<[f64; 3
         .collect()
 }
 
+/// The surface points at the parameters of an m×m attribute image's texels (texel (a, b) at (a/(m − 1), b/(m − 1))).
+pub fn surface_points(disk: &Disk, uv: &[[f64; 2]], m: usize) -> Vec<[f64; 3]> {
+    fill_missing(rasterize(disk, uv, m, m, &disk.positions), m)
+}
+
 /// An m×m normal map, texel (a, b) at parameter (a/(m − 1), b/(m − 1)) (`spec/gim.md` §8), 8-bit per channel.
 pub fn sample_normals(
     disk: &Disk,

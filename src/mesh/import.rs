@@ -178,6 +178,71 @@ fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     Ok(mesh)
 }
 
+/// An OBJ's texture coordinates, corner by corner, parallel to the triangles [`load`] reads from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjTexcoords {
+    pub uvs: Vec<[f64; 2]>,
+    /// `uv_triangles[t]`: the `uvs` of triangle t's corners.
+    pub uv_triangles: Vec<[u32; 3]>,
+    /// The first `map_Kd` of the materials the OBJ's `mtllib` names (a path relative to the OBJ's folder), if any.
+    pub texture: Option<String>,
+}
+
+/// The texture coordinates of an OBJ file, when every face has them (`None` when some face has none). The `.mtl`
+/// files it names are read from its folder (relative names only, as for glTF buffers) for a `map_Kd`.
+pub fn obj_texcoords(path: &Path) -> crate::Result<Option<ObjTexcoords>> {
+    let bytes = std::fs::read(path)?;
+    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ..Default::default()
+    };
+    let mut reader = std::io::BufReader::new(bytes.as_slice());
+    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |mtl| {
+        let name = mtl.to_string_lossy();
+        let data = read_beside(&dir, &name).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        tobj::load_mtl_buf(&mut std::io::BufReader::new(data.as_slice()))
+    })
+    .map_err(|e| MeshError::Parse {
+        format: "OBJ",
+        at: None,
+        msg: e.to_string(),
+    })?;
+    let mut out = ObjTexcoords {
+        uvs: Vec::new(),
+        uv_triangles: Vec::new(),
+        texture: materials
+            .ok()
+            .and_then(|m| m.into_iter().find_map(|m| m.diffuse_texture)),
+    };
+    for m in &models {
+        let mesh = &m.mesh;
+        if mesh.texcoord_indices.len() != mesh.indices.len() || mesh.texcoords.is_empty() {
+            return Ok(None);
+        }
+        let base = out.uvs.len() as u32;
+        let count = mesh.texcoords.len() / 2;
+        out.uvs.extend(
+            mesh.texcoords
+                .chunks_exact(2)
+                .map(|t| [f64::from(t[0]), f64::from(t[1])]),
+        );
+        for t in mesh.texcoord_indices.chunks_exact(3) {
+            if let Some(&bad) = t.iter().find(|&&i| i as usize >= count) {
+                return Err(MeshError::Parse {
+                    format: "OBJ",
+                    at: Some(format!("object {:?}", m.name)),
+                    msg: format!("texture coordinate {bad} but the file has {count}"),
+                }
+                .into());
+            }
+            out.uv_triangles.push([t[0], t[1], t[2]].map(|i| i + base));
+        }
+    }
+    Ok(Some(out))
+}
+
 /// Whitespace-separated tokens of a text format, skipping `#` comments, with line numbers for errors.
 struct Tokens<'a> {
     lines: std::iter::Enumerate<std::str::Lines<'a>>,

@@ -237,9 +237,17 @@ pub struct MeshArgs {
     /// instead of repairing it.
     #[arg(long)]
     pub strict: bool,
-    /// Normal-map resolution.
+    /// Normal-map resolution (also the base colour image's).
     #[arg(long, default_value_t = 512)]
     pub normal_map_size: usize,
+    /// Base colour texture (PNG or JPEG) that the mesh's texture coordinates (OBJ `vt`) point into; without it an
+    /// OBJ's own material texture (`mtllib` with `map_Kd`) is used. The colour is resampled on the geometry image's
+    /// parametrization and stored beside the normal map.
+    #[arg(long, value_name = "FILE")]
+    pub texture: Option<PathBuf>,
+    /// Leave the mesh's colour out even when it has a texture.
+    #[arg(long, conflicts_with = "texture")]
+    pub no_colour: bool,
 }
 
 impl MeshArgs {

@@ -13,6 +13,8 @@ pub fn run(a: ConvertArgs) -> Result<()> {
     refuse_overwriting_input(&a.output, &[&a.mesh])?;
     let normals = a.output.with_extension("normals.png");
     refuse_overwriting_input(&normals, &[&a.mesh])?;
+    let colour = a.output.with_extension("colour.png");
+    refuse_overwriting_input(&colour, &[&a.mesh])?;
     let GridSize::Fixed(n) = a.mesh_opts.size else {
         bail!("convert needs a --size (2^k + 1, e.g. 257); auto is for encode with a budget or --psnr");
     };
@@ -35,6 +37,10 @@ pub fn run(a: ConvertArgs) -> Result<()> {
     if let Some(nm) = &src.normal_map {
         write_atomic(&normals, &export::grid_png(nm)?)?;
         eprintln!("normal map: {} ({}×{})", normals.display(), nm.n(), nm.n());
+    }
+    if let Some(cm) = &src.colour_map {
+        write_atomic(&colour, &export::grid_png(cm)?)?;
+        eprintln!("base colour: {} ({}×{})", colour.display(), cm.n(), cm.n());
     }
     eprintln!("{}: {} bytes", a.output.display(), bytes.len());
     Ok(())
@@ -94,6 +100,8 @@ pub fn check(
             largest_component,
             strict,
             normal_map_size: 64,
+            texture: None,
+            no_colour: true,
         };
         let c =
             gimcodec::convert::convert_mesh("", &raw, &opts.convert_options(size), &mut |_, _| {})

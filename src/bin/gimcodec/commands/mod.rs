@@ -12,7 +12,7 @@ pub mod psnr;
 use crate::cli::MeshArgs;
 use crate::output::{extension, read_input, write_atomic_with};
 use anyhow::{Context, Result};
-use gimcodec::convert::{convert_file, ConvertedMesh};
+use gimcodec::convert::{convert_mesh_coloured, ColourSource, Colours, ConvertedMesh, Texture};
 use gimcodec::image::GeometryImage;
 use gimcodec::{export, DecodeOptions, EncodeInput, Mesh, SampleGrid, Sideband};
 use std::path::Path;
@@ -115,6 +115,95 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
     })
 }
 
+/// The mesh's colour for the converter: its texture coordinates (OBJ `vt`) with `--texture` or the texture its
+/// material names, unless `--no-colour`. A material texture that cannot be read is left out with a warning; a
+/// `--texture` that cannot be used is an error.
+fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourSource>> {
+    if o.no_colour {
+        return Ok(None);
+    }
+    let is_obj =
+        gimcodec::mesh::MeshFormat::from_path(path) == Some(gimcodec::mesh::MeshFormat::Obj);
+    let texcoords = if is_obj {
+        gimcodec::mesh::obj_texcoords(path)
+            .with_context(|| format!("reading {}", path.display()))?
+    } else {
+        None
+    };
+    let Some(tc) = texcoords else {
+        if let Some(t) = &o.texture {
+            anyhow::bail!(
+                "--texture {}: {} has no texture coordinates (OBJ vt on every face) to look it up with",
+                t.display(),
+                path.display()
+            );
+        }
+        return Ok(None);
+    };
+    let texture_path = match (&o.texture, &tc.texture) {
+        (Some(t), _) => t.clone(),
+        (None, Some(name)) => {
+            let relative = Path::new(name);
+            if relative.is_absolute()
+                || relative
+                    .components()
+                    .any(|c| matches!(c, std::path::Component::ParentDir))
+            {
+                eprintln!(
+                    "gimcodec: warning: {}: its material's texture {name} is outside its folder; converting without colour",
+                    path.display()
+                );
+                return Ok(None);
+            }
+            path.parent().unwrap_or(Path::new(".")).join(relative)
+        }
+        (None, None) => return Ok(None),
+    };
+    let texture = match load_texture(&texture_path) {
+        Ok(t) => t,
+        Err(e) if o.texture.is_none() => {
+            eprintln!(
+                "gimcodec: warning: {}: {e:#}; converting without colour",
+                path.display()
+            );
+            return Ok(None);
+        }
+        Err(e) => return Err(e),
+    };
+    Ok(Some(ColourSource {
+        mesh: raw.clone(),
+        colours: Colours::Texture {
+            uvs: tc.uvs,
+            uv_triangles: tc.uv_triangles,
+            texture,
+        },
+    }))
+}
+
+/// A PNG or JPEG texture as RGB8 (alpha dropped, 16-bit channels rounded to 8).
+pub fn load_texture(path: &Path) -> Result<Texture> {
+    let img = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .with_context(|| format!("reading texture {}", path.display()))?;
+    let mut limits = image::Limits::default();
+    // 16384² RGBA at 8 bits: a gigabyte; larger is refused before decoding.
+    limits.max_image_width = Some(16384);
+    limits.max_image_height = Some(16384);
+    limits.max_alloc = Some(1 << 30);
+    let mut img = img;
+    img.limits(limits);
+    let rgb = img
+        .decode()
+        .with_context(|| format!("decoding texture {}", path.display()))?
+        .to_rgb8();
+    let (width, height) = (rgb.width() as usize, rgb.height() as usize);
+    Ok(Texture {
+        width,
+        height,
+        texels: rgb.pixels().map(|p| p.0).collect(),
+    })
+}
+
 /// A progress bar on stderr (hidden when stderr is not a terminal).
 pub fn stage_bar() -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(100);
@@ -127,12 +216,26 @@ pub fn stage_bar() -> indicatif::ProgressBar {
 
 /// Converts a mesh file at `n` with a progress bar and prints what the conversion did and cost.
 pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh> {
+    let start = std::time::Instant::now();
+    let raw = gimcodec::mesh::load(path).with_context(|| format!("reading {}", path.display()))?;
+    let colour = colour_source(path, &raw, o)?;
+    let name = path
+        .file_name()
+        .map(|f| f.to_string_lossy().to_string())
+        .unwrap_or_default();
     let bar = stage_bar();
-    let c = convert_file(path, &o.convert_options(n), &mut |stage, f| {
-        bar.set_message(stage.to_string());
-        bar.set_position((f * 100.0) as u64);
-    })
+    let mut c = convert_mesh_coloured(
+        &name,
+        &raw,
+        colour.as_ref(),
+        &o.convert_options(n),
+        &mut |stage, f| {
+            bar.set_message(stage.to_string());
+            bar.set_position((f * 100.0) as u64);
+        },
+    )
     .with_context(|| format!("converting {}", path.display()))?;
+    c.seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let (v, r) = (&c.original, &c.cleaning);
     if c.repair.changed() {
