@@ -57,6 +57,19 @@ fn view(p: V3) -> V3 {
 
 /// Renders `mesh` into a width×height picture, fitted to its bounding box, lit from the upper left.
 pub fn render(mesh: &Mesh, width: usize, height: usize, shading: Shading) -> Picture {
+    render_coloured(mesh, None, width, height, shading)
+}
+
+/// `render` with a colour per vertex (sRGB, interpolated across each triangle and shaded) instead of the fixed
+/// clay colour; `colours` is ignored unless it has one entry per vertex.
+pub fn render_coloured(
+    mesh: &Mesh,
+    colours: Option<&[[u8; 3]]>,
+    width: usize,
+    height: usize,
+    shading: Shading,
+) -> Picture {
+    let colours = colours.filter(|c| c.len() == mesh.positions.len());
     let mut pic = Picture {
         width,
         height,
@@ -158,7 +171,10 @@ pub fn render(mesh: &Mesh, width: usize, height: usize, shading: Shading) -> Pic
                         ))
                     }
                 };
-                let rgb = if front {
+                let rgb = if let (true, Some(cs)) = (front, colours) {
+                    let [ca, cb, cc] = t.map(|v| cs[v as usize].map(f64::from));
+                    [0, 1, 2].map(|i| (l0 * ca[i] + l1 * cb[i] + l2 * cc[i]) * (0.15 + 0.85 * s))
+                } else if front {
                     [225.0 * s + 10.0, 205.0 * s + 10.0, 170.0 * s + 8.0]
                 } else {
                     [150.0 * s + 30.0, 30.0, 30.0]

@@ -60,6 +60,15 @@ fn f32_view(
 impl Gltf {
     /// Builds the asset for one level; `normal_map` (the file's, object space) becomes the normal texture.
     pub fn new(level: &Level, normal_map: Option<&SampleGrid>) -> Result<Gltf> {
+        Gltf::with_colour(level, normal_map, None)
+    }
+
+    /// `new` with a base colour image (8-bit sRGB, `spec/gim.md` §8) as the material's `baseColorTexture`.
+    pub fn with_colour(
+        level: &Level,
+        normal_map: Option<&SampleGrid>,
+        colour_map: Option<&SampleGrid>,
+    ) -> Result<Gltf> {
         if level.vertex_count() > u32::MAX as usize {
             return Err(Error::Parameter("too many vertices for u32 indices".into()));
         }
@@ -67,7 +76,11 @@ impl Gltf {
         // Sized once: positions and normals, texture coordinates, tangents and the texture (at most its raw size,
         // roughly), indices; growing by doubling would hold two buffers at its peak.
         let count = level.vertex_count();
-        let texture = normal_map.map_or(0, |m| count * (8 + 16) + 3 * m.n() * m.n() + 1024);
+        let texture = [normal_map, colour_map]
+            .iter()
+            .flatten()
+            .map(|m| count * (8 + 16) + 3 * m.n() * m.n() + 1024)
+            .sum::<usize>();
         let mut bin = Vec::with_capacity(count * 24 + texture + level.index_count() * 4 + 16);
         let mut views = Vec::new();
         let mut accessors = Vec::new();
@@ -90,16 +103,34 @@ impl Gltf {
             r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC3"}}"#
         ));
         let mut attributes = String::from(r#""POSITION":0,"NORMAL":1"#);
-        let mut textures = String::new();
-        let mut material_texture = String::new();
-        if let Some(map) = normal_map {
-            let m = map.n();
+        // One TEXCOORD set per texture size (the normal map's and the base colour's usually share one).
+        let mut texcoord_sets: Vec<usize> = Vec::new();
+        let mut texcoords = |m: usize,
+                             bin: &mut Vec<u8>,
+                             views: &mut Vec<String>,
+                             accessors: &mut Vec<String>,
+                             attributes: &mut String|
+         -> Result<usize> {
+            if let Some(k) = texcoord_sets.iter().position(|&s| s == m) {
+                return Ok(k);
+            }
             let mut uv = vec![0f32; 2 * count];
             level.write_texcoords(m, &mut uv)?;
-            let v = f32_view(&mut bin, &mut views, uv);
+            let v = f32_view(bin, views, uv);
             accessors.push(format!(
                 r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC2"}}"#
             ));
+            let k = texcoord_sets.len();
+            write!(attributes, r#","TEXCOORD_{k}":{}"#, accessors.len() - 1)
+                .expect("writing to a String");
+            texcoord_sets.push(m);
+            Ok(k)
+        };
+        let mut images = Vec::new();
+        let mut material_texture = String::new();
+        if let Some(map) = normal_map {
+            let m = map.n();
+            let set = texcoords(m, &mut bin, &mut views, &mut accessors, &mut attributes)?;
             let tangents = level.vertex_tangents(&normals);
             let t4 = tangents
                 .iter()
@@ -108,18 +139,65 @@ impl Gltf {
             accessors.push(format!(
                 r#"{{"bufferView":{v},"componentType":5126,"count":{count},"type":"VEC4"}}"#
             ));
-            attributes.push_str(r#","TEXCOORD_0":2,"TANGENT":3"#);
+            write!(attributes, r#","TANGENT":{}"#, accessors.len() - 1)
+                .expect("writing to a String");
             let image = super::png::rgb8_png(
                 &level.tangent_space_normal_map(map, &normals, &tangents)?,
                 m,
                 m,
             )?;
             let v = view(&mut bin, &mut views, &image, None);
-            textures = format!(
-                r#","images":[{{"bufferView":{v},"mimeType":"image/png"}}],"samplers":[{{"magFilter":9729,"minFilter":9987,"wrapS":33071,"wrapT":33071}}],"textures":[{{"sampler":0,"source":0}}]"#
-            );
-            material_texture = r#","normalTexture":{"index":0,"texCoord":0}"#.into();
+            images.push(v);
+            write!(
+                material_texture,
+                r#","normalTexture":{{"index":{},"texCoord":{set}}}"#,
+                images.len() - 1
+            )
+            .expect("writing to a String");
         }
+        let mut base_colour = String::from(r#""baseColorFactor":[0.8,0.8,0.8,1.0]"#);
+        if let Some(map) = colour_map {
+            let m = map.n();
+            if map.bit_depth() != 8 {
+                return Err(Error::Parameter(format!(
+                    "a base colour image is 8-bit, not {}",
+                    map.bit_depth()
+                )));
+            }
+            let set = texcoords(m, &mut bin, &mut views, &mut accessors, &mut attributes)?;
+            let rgb: Vec<u8> = map
+                .samples()
+                .iter()
+                .flat_map(|s| s.map(|c| c as u8))
+                .collect();
+            let v = view(
+                &mut bin,
+                &mut views,
+                &super::png::rgb8_png(&rgb, m, m)?,
+                None,
+            );
+            images.push(v);
+            base_colour = format!(
+                r#""baseColorFactor":[1.0,1.0,1.0,1.0],"baseColorTexture":{{"index":{},"texCoord":{set}}}"#,
+                images.len() - 1
+            );
+        }
+        let textures = if images.is_empty() {
+            String::new()
+        } else {
+            format!(
+                r#","images":[{}],"samplers":[{{"magFilter":9729,"minFilter":9987,"wrapS":33071,"wrapT":33071}}],"textures":[{}]"#,
+                images
+                    .iter()
+                    .map(|v| format!(r#"{{"bufferView":{v},"mimeType":"image/png"}}"#))
+                    .collect::<Vec<_>>()
+                    .join(","),
+                (0..images.len())
+                    .map(|k| format!(r#"{{"sampler":0,"source":{k}}}"#))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        };
         let v = view_of(&mut bin, &mut views, Some(34963), |bin| {
             for i in level.triangles().iter().flatten() {
                 bin.extend_from_slice(&i.to_le_bytes());
@@ -136,7 +214,7 @@ impl Gltf {
         let mut json = String::new();
         write!(
             json,
-            r#"{{"asset":{{"version":"2.0","generator":"gimcodec {}"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"name":"geometry image level {}"}}],"meshes":[{{"primitives":[{{"attributes":{{{attributes}}},"indices":{index_accessor},"material":0,"mode":4}}]}}],"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.8,0.8,0.8,1.0],"metallicFactor":0.0,"roughnessFactor":0.6}}{material_texture}}}],"accessors":[{}],"bufferViews":[{}]{textures},"buffers":[{{"byteLength":{}BUFFER_URI}}]}}"#,
+            r#"{{"asset":{{"version":"2.0","generator":"gimcodec {}"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"name":"geometry image level {}"}}],"meshes":[{{"primitives":[{{"attributes":{{{attributes}}},"indices":{index_accessor},"material":0,"mode":4}}]}}],"materials":[{{"pbrMetallicRoughness":{{{base_colour},"metallicFactor":0.0,"roughnessFactor":0.6}}{material_texture}}}],"accessors":[{}],"bufferViews":[{}]{textures},"buffers":[{{"byteLength":{}BUFFER_URI}}]}}"#,
             env!("CARGO_PKG_VERSION"),
             level.index(),
             accessors.join(","),

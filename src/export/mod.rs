@@ -30,20 +30,44 @@ pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
     w.flush()
 }
 
-pub fn write_ply<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
+pub fn write_ply<W: Write>(mesh: &Mesh, w: W) -> io::Result<()> {
+    write_ply_coloured(mesh, None, w)
+}
+
+/// `write_ply` with an sRGB colour per vertex (`red`, `green`, `blue` as uchar properties, as MeshLab and Blender
+/// read them). `colours` must have one entry per vertex.
+pub fn write_ply_coloured<W: Write>(
+    mesh: &Mesh,
+    colours: Option<&[[u8; 3]]>,
+    mut w: W,
+) -> io::Result<()> {
+    if colours.is_some_and(|c| c.len() != mesh.positions.len()) {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "one colour per vertex is needed",
+        ));
+    }
     write!(
         w,
-        "ply\nformat binary_little_endian 1.0\ncomment gimcodec {}\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        "ply\nformat binary_little_endian 1.0\ncomment gimcodec {}\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n{}element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
         env!("CARGO_PKG_VERSION"),
         mesh.positions.len(),
+        if colours.is_some() {
+            "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+        } else {
+            ""
+        },
         mesh.triangles.len()
     )?;
     // Records go out through a small staging buffer: no copy of the whole body in memory.
     let mut buf = Vec::with_capacity(1 << 16);
     // binary32 like Draco's and most tools' PLY: 24 significant bits, far finer than the 12-bit samples.
-    for p in &mesh.positions {
+    for (v, p) in mesh.positions.iter().enumerate() {
         for &c in p {
             buf.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+        if let Some(colours) = colours {
+            buf.extend_from_slice(&colours[v]);
         }
         if buf.len() > (1 << 16) - 64 {
             w.write_all(&buf)?;

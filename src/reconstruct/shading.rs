@@ -46,6 +46,29 @@ fn orthonormal_tangent(n: V3, t: V3) -> V3 {
 }
 
 impl Level {
+    /// The colour of each grid sample from an m×m base colour image (`spec/gim.md` §8): bilinear at the texel
+    /// position i·(m − 1)/(n − 1), j·(m − 1)/(n − 1) the sample's texture coordinates point to. Mates get the same
+    /// colour: fused samples take their class's sample's.
+    pub fn vertex_colours(&self, colour_map: &SampleGrid) -> Vec<[u8; 3]> {
+        let (n, m) = (self.n(), colour_map.n());
+        let scale = (m - 1) as f64 / (n - 1).max(1) as f64;
+        let texels = colour_map.samples();
+        let at = |k: usize| -> [u8; 3] {
+            let (x, y) = ((k % n) as f64 * scale, (k / n) as f64 * scale);
+            let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+            let (x1, y1) = ((x0 + 1).min(m - 1), (y0 + 1).min(m - 1));
+            let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+            let t = |i: usize, j: usize| texels[j * m + i].map(f64::from);
+            let (a, b, c, d) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
+            [0, 1, 2].map(|q| {
+                let v = (a[q] * (1.0 - fx) + b[q] * fx) * (1.0 - fy)
+                    + (c[q] * (1.0 - fx) + d[q] * fx) * fy;
+                v.round().clamp(0.0, 255.0) as u8
+            })
+        };
+        (0..n * n).map(|k| at(self.fused_vertex(k))).collect()
+    }
+
     /// Smooth unit normals per grid sample: area-weighted over the welded mesh (sums gathered on each sample's fused
     /// vertex), so mates share one normal and the cut shows no shading seam. (0, 0, 1) where the surface is
     /// degenerate.

@@ -28,6 +28,8 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         &DecodeOptions::default()
             .with_strict(a.strict)
             .with_normal_map(wants_normal_map)
+            // The base colour goes into glTF (a texture) and PLY (vertex colours) only.
+            .with_colour_map(matches!(ext.as_str(), "glb" | "gltf" | "ply"))
             .with_limits(Limits::new(a.max_n, a.max_memory.saturating_mul(1 << 20))),
     )
     .with_context(|| format!("decoding {}", a.input.display()))?;
@@ -38,8 +40,13 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
     }
     // What is printed and written besides the level, kept before the decoded samples go to the surface.
-    let (normal_map, frame, stats, truncated) =
-        (d.normal_map.clone(), d.image.frame, d.stats, d.truncated);
+    let (normal_map, colour_map, frame, stats, truncated) = (
+        d.normal_map.clone(),
+        d.colour_map.clone(),
+        d.image.frame,
+        d.stats,
+        d.truncated,
+    );
     let level = d.into_surface(!a.no_fuse).into_level(a.level)?;
     if a.level > 0 {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
@@ -49,14 +56,18 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     }
     let out = match ext.as_str() {
         "glb" | "gltf" => {
-            let asset = Gltf::new(&level, normal_map.as_ref())?;
+            let asset = Gltf::with_colour(&level, normal_map.as_ref(), colour_map.as_ref())?;
             eprintln!(
-                "glTF: {} vertices, {} triangles{}",
+                "glTF: {} vertices, {} triangles{}{}",
                 level.vertex_count(),
                 level.index_count() / 3,
                 match &normal_map {
                     Some(m) => format!(", {0}×{0} tangent-space normal texture", m.n()),
-                    None => ", no normal map in the file so no texture".into(),
+                    None => ", no normal map in the file so no normal texture".into(),
+                },
+                match &colour_map {
+                    Some(m) => format!(", {0}×{0} base colour texture", m.n()),
+                    None => String::new(),
                 }
             );
             if ext == "glb" {
@@ -67,6 +78,16 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             }
         }
         "obj" | "ply" => {
+            // PLY carries the base colour as vertex colours, one per welded vertex (kept samples in raster order).
+            let colours = colour_map.as_ref().filter(|_| ext == "ply").map(|cm| {
+                level
+                    .vertex_colours(cm)
+                    .into_iter()
+                    .enumerate()
+                    .filter(|&(k, _)| level.fused_vertex(k) == k)
+                    .map(|(_, c)| c)
+                    .collect::<Vec<_>>()
+            });
             let mesh = level.into_mesh();
             if a.topology {
                 let t = mesh.topology();
@@ -86,7 +107,12 @@ pub fn run(a: DecodeArgs) -> Result<()> {
                     mesh.triangles.len()
                 );
             }
-            write_mesh(&a.output, &mesh, &ext)?;
+            match &colours {
+                Some(c) => {
+                    write_atomic_with(&a.output, |w| export::write_ply_coloured(&mesh, Some(c), w))?
+                }
+                None => write_mesh(&a.output, &mesh, &ext)?,
+            }
             None
         }
         "exr" => Some(export::write_exr(

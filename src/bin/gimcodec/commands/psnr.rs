@@ -1,10 +1,10 @@
 //! `gimcodec psnr`: the paper's metric between an original and a reconstruction; `gimcodec render`: a thumbnail.
 
-use super::{fmt_db, load_any_mesh};
+use super::{fmt_db, is_mesh, load_any_mesh};
 use crate::json::obj;
-use crate::output::{extension, refuse_overwriting_input, write_atomic};
-use anyhow::{bail, Result};
-use gimcodec::render::{render as draw, Shading};
+use crate::output::{extension, read_input, refuse_overwriting_input, write_atomic};
+use anyhow::{bail, Context, Result};
+use gimcodec::render::{render as draw, render_coloured, Shading};
 use gimcodec::Mesh;
 use std::path::Path;
 
@@ -84,18 +84,43 @@ fn warn_if_other_source(original: &Mesh, meta: &[(String, String)]) {
 pub fn render(input: &Path, output: &Path, (w, h): (usize, usize), flat: bool) -> Result<()> {
     extension(output, &["png"])?;
     refuse_overwriting_input(output, &[input])?;
-    let (mesh, _) = load_any_mesh(input)?;
     let shading = if flat {
         Shading::Flat
     } else {
         Shading::Gouraud
     };
-    let pic = draw(&mesh, w, h, shading);
+    // A .gim with a base colour image renders in its colours (one per welded vertex, as PLY output has them).
+    let coloured = if is_mesh(input) {
+        None
+    } else {
+        let d = gimcodec::decode(&read_input(input)?, &gimcodec::DecodeOptions::default())
+            .with_context(|| format!("decoding {}", input.display()))?;
+        let colour_map = d.colour_map.clone();
+        let level = d.surface(true).into_level(0)?;
+        colour_map.map(|cm| {
+            let colours: Vec<[u8; 3]> = level
+                .vertex_colours(&cm)
+                .into_iter()
+                .enumerate()
+                .filter(|&(k, _)| level.fused_vertex(k) == k)
+                .map(|(_, c)| c)
+                .collect();
+            (level.into_mesh(), colours)
+        })
+    };
+    let pic = match &coloured {
+        Some((mesh, colours)) => render_coloured(mesh, Some(colours), w, h, shading),
+        None => draw(&load_any_mesh(input)?.0, w, h, shading),
+    };
+    let mesh_triangles = coloured.as_ref().map(|c| c.0.triangles.len());
     write_atomic(output, &gimcodec::export::picture_png(&pic)?)?;
     eprintln!(
         "{}: {} triangles rendered at {w}×{h}",
         output.display(),
-        mesh.triangles.len()
+        match mesh_triangles {
+            Some(t) => format!("{t}"),
+            None => "the mesh's".into(),
+        }
     );
     Ok(())
 }
