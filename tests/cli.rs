@@ -810,3 +810,117 @@ fn gltf_and_glb_meshes_convert() {
     let e = fails_cleanly(&gim(&["check", s(&evil)]));
     assert!(e.contains("inside the .gltf's folder"), "{e}");
 }
+
+/// A textured asset as a user has it: spot.obj's texture coordinates with `--texture`, an OBJ whose material names
+/// its texture, and the colour coming back as a glTF base colour texture and PLY vertex colours.
+#[test]
+fn textured_meshes_keep_their_colour() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
+    let (obj, png) = (corpus.join("spot.obj"), corpus.join("spot_texture.png"));
+    assert!(
+        obj.exists() && png.exists(),
+        "corpus/meshes/spot.obj and spot_texture.png are missing"
+    );
+    let lossless = tmp("spot-textured.gim");
+    let o = gim(&[
+        "convert",
+        s(&obj),
+        "--texture",
+        s(&png),
+        "-o",
+        s(&lossless),
+        "--normal-map-size",
+        "256",
+    ]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
+    let info = gim(&["info", s(&lossless)]);
+    ok(&info);
+    assert!(String::from_utf8_lossy(&info.stdout).contains("base colour   256×256, 8 bits sRGB"));
+    // At a budget the colour gets its share and says how close it stays to the texture looked up on the surface.
+    let small = tmp("spot-textured-16k.gim");
+    let o = gim(&["encode", s(&lossless), "-o", s(&small), "--bytes", "16000"]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    let psnr: f64 = err
+        .split("base colour PSNR ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no base colour PSNR in: {err}"));
+    assert!(psnr > 28.0, "{psnr} dB");
+    let glb = tmp("spot-textured.glb");
+    ok(&gim(&["decode", s(&small), "-o", s(&glb)]));
+    let bytes = std::fs::read(&glb).unwrap();
+    let json = String::from_utf8_lossy(
+        &bytes[20..20 + u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize],
+    )
+    .to_string();
+    assert!(
+        json.contains(r#""baseColorTexture":{"index":1,"texCoord":0}"#),
+        "{json}"
+    );
+    let ply = tmp("spot-textured.ply");
+    ok(&gim(&["decode", s(&small), "-o", s(&ply)]));
+    let head = std::fs::read(&ply).unwrap();
+    assert!(String::from_utf8_lossy(&head[..400]).contains("property uchar red"));
+    // An OBJ whose material names its texture: no flag needed. One naming a file outside its folder: no colour.
+    let dir = tmp("textured-obj");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(&png, dir.join("cow.png")).unwrap();
+    let body = std::fs::read_to_string(&obj).unwrap();
+    std::fs::write(dir.join("cow.mtl"), "newmtl cow\nmap_Kd cow.png\n").unwrap();
+    std::fs::write(
+        dir.join("cow.obj"),
+        format!("mtllib cow.mtl\nusemtl cow\n{body}"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("away.mtl"), "newmtl cow\nmap_Kd ../cow.png\n").unwrap();
+    std::fs::write(
+        dir.join("away.obj"),
+        format!("mtllib away.mtl\nusemtl cow\n{body}"),
+    )
+    .unwrap();
+    let out = dir.join("cow.gim");
+    let o = gim(&[
+        "convert",
+        s(&dir.join("cow.obj")),
+        "-o",
+        s(&out),
+        "--size",
+        "129",
+        "--normal-map-size",
+        "64",
+    ]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
+    let o = gim(&[
+        "convert",
+        s(&dir.join("away.obj")),
+        "-o",
+        s(&dir.join("away.gim")),
+        "--size",
+        "129",
+        "--normal-map-size",
+        "64",
+    ]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(
+        err.contains("outside its folder") && !err.contains("base colour: "),
+        "{err}"
+    );
+    // --texture on a mesh without texture coordinates is refused in one line, with no output.
+    let plain = tmp("no-uv.gim");
+    let horse = corpus.join("horse.ply");
+    let e = fails_cleanly(&gim(&[
+        "convert",
+        s(&horse),
+        "--texture",
+        s(&png),
+        "-o",
+        s(&plain),
+    ]));
+    assert!(e.contains("no texture coordinates"), "{e}");
+    assert!(!plain.exists());
+}

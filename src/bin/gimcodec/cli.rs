@@ -298,6 +298,9 @@ pub struct EncodeArgs {
     /// Share of a byte budget given to the normal map, if the input has one.
     #[arg(long, default_value_t = 0.25)]
     pub normal_share: f64,
+    /// Share of a byte budget given to the base colour image, if the input has one (a texture or vertex colours).
+    #[arg(long, default_value_t = 0.25)]
+    pub colour_share: f64,
     /// Keep the metadata (source name, face counts, generator) in a file coded to a budget; without it a budgeted
     /// file spends its bytes on geometry only. Lossless and full-stream files always keep it.
     #[arg(long)]
@@ -335,6 +338,7 @@ impl EncodeArgs {
         let mut o = EncodeOptions::at(rate);
         o.coder = self.coder()?;
         o.normal_share = self.normal_share;
+        o.colour_share = self.colour_share;
         gimcodec::Encoder::new(o)?;
         Ok(o)
     }

@@ -31,12 +31,15 @@ pub fn run(a: EncodeArgs) -> Result<()> {
     };
     // A budget with no share for the normal map leaves it out, so it need not be decoded.
     let budgeted = a.rate.bytes.is_some() || a.rate.bpp.is_some() || a.rate.bpv.is_some();
-    let src = read_source(
+    let mut src = read_source(
         &a.input,
         &a.mesh_opts,
         n,
         !(budgeted && a.normal_share == 0.0),
     )?;
+    if budgeted && a.colour_share == 0.0 {
+        src.colour_map = None;
+    }
     let rate = match (a.budget(src.vertices)?, a.rate.bpp, a.rate.lossless) {
         (Some(b), ..) => Rate::Bytes(b),
         (_, Some(r), _) => Rate::Bpp(r),
@@ -50,10 +53,17 @@ pub fn run(a: EncodeArgs) -> Result<()> {
     let secs = start.elapsed().as_secs_f64();
     write_atomic(&a.output, &bytes)?;
     let n = src.image.n();
-    let opts = DecodeOptions::default().with_normal_map(false);
+    let opts = DecodeOptions::default()
+        .with_normal_map(false)
+        .with_colour_map(src.colour_map.is_some());
     let check = decode(&bytes, &opts)?;
+    let colour = match (&src.colour_map, &check.colour_map) {
+        (Some(a), Some(b)) => format!(", base colour PSNR {}", fmt_db(image_psnr(a, b))),
+        (Some(_), None) => ", base colour left out (its share of the budget is too small)".into(),
+        _ => String::new(),
+    };
     eprintln!(
-        "{}: {} bytes, {:.4} bits/sample, {n}×{n}, image PSNR {}, {:.3} s",
+        "{}: {} bytes, {:.4} bits/sample, {n}×{n}, image PSNR {}{colour}, {:.3} s",
         a.output.display(),
         bytes.len(),
         bytes.len() as f64 * 8.0 / (n * n) as f64,
