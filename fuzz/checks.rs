@@ -5,7 +5,9 @@
 
 use gimcodec::container::parse as parse_file;
 use gimcodec::image::{Frame, GeometryImage, SampleGrid};
-use gimcodec::mesh::{clean, read_mesh, repair, validate, MeshError, MeshFormat};
+use gimcodec::mesh::{
+    clean, read_mesh, read_obj_texcoords, repair, validate, MeshError, MeshFormat,
+};
 use gimcodec::Sideband;
 use gimcodec::{decode as decode_file, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Decoder, Limits};
@@ -45,6 +47,9 @@ pub fn decode(data: &[u8]) {
     let levels = surface.level_count();
     for k in 0..levels {
         let level = surface.level(k).expect("level below level_count");
+        if let Some(cm) = &d.colour_map {
+            assert_eq!(level.vertex_colours(cm).len(), level.n() * level.n());
+        }
         let b = level.buffers();
         assert_eq!(b.positions.len(), 3 * level.vertex_count());
         assert!(b
@@ -96,6 +101,7 @@ pub fn chunked_decode(data: &[u8]) {
             assert_eq!(x.stats, y.stats);
             assert_eq!(x.truncated, y.truncated);
             assert_eq!(x.normal_map, y.normal_map);
+            assert_eq!(x.colour_map, y.colour_map);
             assert_eq!(x.warnings, y.warnings);
         }
         (Err(x), Err(y)) => assert_eq!(x.to_string(), y.to_string()),
@@ -174,6 +180,18 @@ pub fn mesh_import(data: &[u8]) {
     if let Ok(mesh) = read_mesh(rest, format) {
         if mesh.positions.len() > 100_000 || mesh.triangles.len() > 100_000 {
             return;
+        }
+        // An OBJ's texture coordinates are read corner by corner beside its triangles: one set per triangle, every
+        // index in range (what the colour lookup relies on).
+        if format == MeshFormat::Obj {
+            if let Ok(Some(tc)) = read_obj_texcoords(rest, &|_| None) {
+                assert_eq!(tc.uv_triangles.len(), mesh.triangles.len());
+                assert!(tc
+                    .uv_triangles
+                    .iter()
+                    .flatten()
+                    .all(|&i| (i as usize) < tc.uvs.len()));
+            }
         }
         let (m, _) = clean(&mesh);
         let _ = validate(&m, pick & 0x80 != 0);

@@ -133,6 +133,7 @@ impl Nearest {
     }
 
     /// Barycentric weights of a, b and c.
+    #[cfg(feature = "convert")]
     fn weights(self) -> [f64; 3] {
         match self {
             Nearest::A => [1.0, 0.0, 0.0],
@@ -264,6 +265,7 @@ impl<'a> Bvh<'a> {
     }
 
     /// The triangle nearest p and the barycentric weights of the nearest point on it (`None` for an empty mesh).
+    #[cfg(feature = "convert")]
     pub fn nearest_triangle(&self, p: V3) -> Option<(usize, [f64; 3])> {
         let mut best = (f64::INFINITY, None);
         let mut stack = vec![0usize];

@@ -193,15 +193,25 @@ pub struct ObjTexcoords {
 pub fn obj_texcoords(path: &Path) -> crate::Result<Option<ObjTexcoords>> {
     let bytes = std::fs::read(path)?;
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    Ok(read_obj_texcoords(&bytes, &|name| {
+        read_beside(&dir, name).ok()
+    })?)
+}
+
+/// `obj_texcoords` of OBJ bytes; `mtl` gives the bytes of a material library by the name `mtllib` uses (`None`:
+/// not available, and the texture stays unnamed).
+pub fn read_obj_texcoords(
+    bytes: &[u8],
+    mtl: &dyn Fn(&str) -> Option<Vec<u8>>,
+) -> Result<Option<ObjTexcoords>, MeshError> {
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
         ..Default::default()
     };
-    let mut reader = std::io::BufReader::new(bytes.as_slice());
-    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |mtl| {
-        let name = mtl.to_string_lossy();
-        let data = read_beside(&dir, &name).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+    let mut reader = std::io::BufReader::new(bytes);
+    let (models, materials) = tobj::load_obj_buf(&mut reader, &opts, |name| {
+        let data = mtl(&name.to_string_lossy()).ok_or(tobj::LoadError::OpenFileFailed)?;
         tobj::load_mtl_buf(&mut std::io::BufReader::new(data.as_slice()))
     })
     .map_err(|e| MeshError::Parse {
@@ -234,8 +244,7 @@ pub fn obj_texcoords(path: &Path) -> crate::Result<Option<ObjTexcoords>> {
                     format: "OBJ",
                     at: Some(format!("object {:?}", m.name)),
                     msg: format!("texture coordinate {bad} but the file has {count}"),
-                }
-                .into());
+                });
             }
             out.uv_triangles.push([t[0], t[1], t[2]].map(|i| i + base));
         }
