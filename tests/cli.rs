@@ -864,6 +864,20 @@ fn textured_meshes_keep_their_colour() {
     ok(&gim(&["decode", s(&small), "-o", s(&ply)]));
     let head = std::fs::read(&ply).unwrap();
     assert!(String::from_utf8_lossy(&head[..400]).contains("property uchar red"));
+    // Those vertex colours come back in when the PLY is converted.
+    let again = tmp("spot-vertex-colours.gim");
+    let o = gim(&[
+        "convert",
+        s(&ply),
+        "-o",
+        s(&again),
+        "--size",
+        "129",
+        "--normal-map-size",
+        "64",
+    ]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
     // An OBJ whose material names its texture: no flag needed. One naming a file outside its folder: no colour.
     let dir = tmp("textured-obj");
     std::fs::create_dir_all(&dir).unwrap();

@@ -527,6 +527,16 @@ impl PlyBody<'_> {
 }
 
 fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
+    read_ply_coloured(bytes).map(|(mesh, _)| mesh)
+}
+
+/// The vertex colours of a PLY file (`red`, `green`, `blue` vertex properties: integers 0–255, or floats 0–1), one
+/// per vertex of the mesh [`read_mesh`] reads from it; `None` when it has none.
+pub fn read_ply_colours(bytes: &[u8]) -> Result<Option<Vec<[u8; 3]>>, MeshError> {
+    read_ply_coloured(bytes).map(|(_, colours)| colours)
+}
+
+fn read_ply_coloured(bytes: &[u8]) -> Result<(Mesh, Option<Vec<[u8; 3]>>), MeshError> {
     let end = bytes
         .windows(10)
         .position(|w| w == b"end_header")
@@ -633,6 +643,7 @@ fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
         tokens,
     };
     let mut mesh = Mesh::default();
+    let mut colours: Option<Vec<[u8; 3]>> = None;
     let mut nverts = 0;
     let mut poly = Vec::new();
     for el in &elements {
@@ -649,12 +660,25 @@ fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
                 "the vertex element lacks x, y or z",
             ));
         }
+        let rgb: Vec<Option<usize>> = ["red", "green", "blue"]
+            .iter()
+            .map(|n| {
+                el.props
+                    .iter()
+                    .position(|p| &p.name == n && p.list.is_none())
+            })
+            .collect();
+        let coloured = is_vertex && rgb.iter().all(Option::is_some);
         if is_vertex {
             nverts = el.count;
             mesh.positions.reserve(el.count);
+            if coloured {
+                colours = Some(Vec::with_capacity(el.count));
+            }
         }
         for rec in 0..el.count {
             let mut p = [0.0; 3];
+            let mut c = [0u8; 3];
             for (k, prop) in el.props.iter().enumerate() {
                 match prop.list {
                     Some(ct) => {
@@ -694,12 +718,22 @@ fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
                             if let Some(a) = xyz.iter().position(|&i| i == Some(k)) {
                                 p[a] = v;
                             }
+                            if let Some(a) = rgb.iter().position(|&i| i == Some(k)) {
+                                let scaled = match prop.ty {
+                                    Scalar::F32 | Scalar::F64 => v * 255.0,
+                                    _ => v,
+                                };
+                                c[a] = scaled.round().clamp(0.0, 255.0) as u8;
+                            }
                         }
                     }
                 }
             }
             if is_vertex {
                 mesh.positions.push(p);
+                if let Some(cs) = colours.as_mut().filter(|_| coloured) {
+                    cs.push(c);
+                }
             }
             if mode == 0 {
                 // One record per line: skip anything past the properties we know.
@@ -709,12 +743,28 @@ fn read_ply(bytes: &[u8]) -> Result<Mesh, MeshError> {
             }
         }
     }
-    Ok(mesh)
+    Ok((mesh, colours))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ply_vertex_colours_as_bytes_or_unit_floats() {
+        let bytes = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 255 0 10\n1 0 0 0 255 20\n0 1 0 0 0 255\n3 0 1 2\n";
+        assert_eq!(
+            read_ply_colours(bytes).unwrap(),
+            Some(vec![[255, 0, 10], [0, 255, 20], [0, 0, 255]])
+        );
+        let floats = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty float red\nproperty float green\nproperty float blue\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 1 0 0.5\n1 0 0 0 1 2\n0 1 0 0 0 -1\n3 0 1 2\n";
+        assert_eq!(
+            read_ply_colours(floats).unwrap(),
+            Some(vec![[255, 0, 128], [0, 255, 255], [0, 0, 0]])
+        );
+        let plain = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+        assert_eq!(read_ply_colours(plain).unwrap(), None);
+    }
 
     #[test]
     fn reads_every_format_of_a_tetrahedron() {

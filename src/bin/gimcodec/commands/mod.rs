@@ -115,15 +115,27 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
     })
 }
 
-/// The mesh's colour for the converter: its texture coordinates (OBJ `vt`) with `--texture` or the texture its
-/// material names, unless `--no-colour`. A material texture that cannot be read is left out with a warning; a
+/// The mesh's colour for the converter: a PLY's vertex colours, or its texture coordinates (OBJ `vt`) with
+/// `--texture` or the texture its material names, unless `--no-colour`. A material texture that cannot be read is left out with a warning; a
 /// `--texture` that cannot be used is an error.
 fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourSource>> {
     if o.no_colour {
         return Ok(None);
     }
-    let is_obj =
-        gimcodec::mesh::MeshFormat::from_path(path) == Some(gimcodec::mesh::MeshFormat::Obj);
+    let format = gimcodec::mesh::MeshFormat::from_path(path);
+    if format == Some(gimcodec::mesh::MeshFormat::Ply) && o.texture.is_none() {
+        let bytes = read_input(path)?;
+        let colours = gimcodec::mesh::read_ply_colours(&bytes)
+            .with_context(|| format!("reading {}", path.display()))?;
+        // The colours belong to the vertices as read; `load` read the same vertices in the same order.
+        return Ok(colours
+            .filter(|c| c.len() == raw.positions.len())
+            .map(|c| ColourSource {
+                mesh: raw.clone(),
+                colours: Colours::Vertex(c),
+            }));
+    }
+    let is_obj = format == Some(gimcodec::mesh::MeshFormat::Obj);
     let texcoords = if is_obj {
         gimcodec::mesh::obj_texcoords(path)
             .with_context(|| format!("reading {}", path.display()))?
