@@ -205,99 +205,54 @@ pub(crate) fn level_frames(
     level: usize,
 ) -> LevelFrames {
     let (a, m) = approximation(params, bands, coefs, frames, level);
-    let mut rows = vec![[0f32; 9]; m * m];
-    let mut row = FrameRow::new(m);
-    for (y, out) in rows.chunks_exact_mut(m).enumerate() {
-        row.compute(&a, m, y, out);
+    let p = |x: usize, y: usize| -> [f64; 3] {
+        let i = y * m + x;
+        [a[0][i], a[1][i], a[2][i]]
+    };
+    let sub = |u: [f64; 3], v: [f64; 3]| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
+    let cross = |u: [f64; 3], v: [f64; 3]| {
+        [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ]
+    };
+    let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let mut rows = Vec::with_capacity(m * m);
+    for y in 0..m {
+        for x in 0..m {
+            let du = sub(p((x + 1).min(m - 1), y), p(x.saturating_sub(1), y));
+            let dv = sub(p(x, (y + 1).min(m - 1)), p(x, y.saturating_sub(1)));
+            let nrm = cross(du, dv);
+            let ln = dot(nrm, nrm).sqrt();
+            let t = sub(du, {
+                let k = if ln > 0.0 {
+                    dot(du, nrm) / (ln * ln)
+                } else {
+                    0.0
+                };
+                [nrm[0] * k, nrm[1] * k, nrm[2] * k]
+            });
+            let lt = dot(t, t).sqrt();
+            let f: Frame = if ln > 1e-12 && lt > 1e-12 && ln.is_finite() {
+                let nn = [nrm[0] / ln, nrm[1] / ln, nrm[2] / ln];
+                let tt = [t[0] / lt, t[1] / lt, t[2] / lt];
+                [nn, tt, cross(nn, tt)]
+            } else {
+                [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+            };
+            rows.push([
+                f[0][0] as f32,
+                f[0][1] as f32,
+                f[0][2] as f32,
+                f[1][0] as f32,
+                f[1][1] as f32,
+                f[1][2] as f32,
+                f[2][0] as f32,
+                f[2][1] as f32,
+                f[2][2] as f32,
+            ]);
+        }
     }
     LevelFrames { m, rows }
-}
-
-/// One row of frames computed a step at a time over the whole row (each step a simple loop the compiler turns into
-/// vector instructions): every position goes through exactly the operations of the scalar definition, in the same
-/// order, with the branches as selects, so the frames are the same bits. A frame costs two square roots and seven
-/// divisions, which dominated decoding time when computed one position at a time.
-struct FrameRow {
-    du: [Vec<f64>; 3],
-    dv: [Vec<f64>; 3],
-    nrm: [Vec<f64>; 3],
-    t: [Vec<f64>; 3],
-    ln: Vec<f64>,
-    lt: Vec<f64>,
-}
-
-impl FrameRow {
-    fn new(m: usize) -> Self {
-        let v = || vec![0.0; m];
-        FrameRow {
-            du: std::array::from_fn(|_| v()),
-            dv: std::array::from_fn(|_| v()),
-            nrm: std::array::from_fn(|_| v()),
-            t: std::array::from_fn(|_| v()),
-            ln: v(),
-            lt: v(),
-        }
-    }
-
-    fn compute(&mut self, a: &[Vec<f64>; 3], m: usize, y: usize, out: &mut [[f32; 9]]) {
-        let (up, down) = (y.saturating_sub(1) * m, (y + 1).min(m - 1) * m);
-        for c in 0..3 {
-            let line = &a[c][y * m..y * m + m];
-            let du = &mut self.du[c];
-            du[0] = line[1.min(m - 1)] - line[0];
-            for x in 1..m {
-                du[x] = line[(x + 1).min(m - 1)] - line[x - 1];
-            }
-            for ((d, &below), &above) in self.dv[c]
-                .iter_mut()
-                .zip(&a[c][down..down + m])
-                .zip(&a[c][up..up + m])
-            {
-                *d = below - above;
-            }
-        }
-        let ([u0, u1, u2], [v0, v1, v2]) = (&self.du, &self.dv);
-        let [n0, n1, n2] = &mut self.nrm;
-        for x in 0..m {
-            n0[x] = u1[x] * v2[x] - u2[x] * v1[x];
-            n1[x] = u2[x] * v0[x] - u0[x] * v2[x];
-            n2[x] = u0[x] * v1[x] - u1[x] * v0[x];
-        }
-        let [t0, t1, t2] = &mut self.t;
-        for x in 0..m {
-            let ln = (n0[x] * n0[x] + n1[x] * n1[x] + n2[x] * n2[x]).sqrt();
-            let k = (u0[x] * n0[x] + u1[x] * n1[x] + u2[x] * n2[x]) / (ln * ln);
-            let k = if ln > 0.0 { k } else { 0.0 };
-            t0[x] = u0[x] - n0[x] * k;
-            t1[x] = u1[x] - n1[x] * k;
-            t2[x] = u2[x] - n2[x] * k;
-            self.ln[x] = ln;
-            self.lt[x] = (t0[x] * t0[x] + t1[x] * t1[x] + t2[x] * t2[x]).sqrt();
-        }
-        for (x, o) in out.iter_mut().enumerate() {
-            let (ln, lt) = (self.ln[x], self.lt[x]);
-            let nn = [n0[x] / ln, n1[x] / ln, n2[x] / ln];
-            let tt = [t0[x] / lt, t1[x] / lt, t2[x] / lt];
-            let b = [
-                nn[1] * tt[2] - nn[2] * tt[1],
-                nn[2] * tt[0] - nn[0] * tt[2],
-                nn[0] * tt[1] - nn[1] * tt[0],
-            ];
-            *o = if ln > 1e-12 && lt > 1e-12 && ln.is_finite() {
-                [
-                    nn[0] as f32,
-                    nn[1] as f32,
-                    nn[2] as f32,
-                    tt[0] as f32,
-                    tt[1] as f32,
-                    tt[2] as f32,
-                    b[0] as f32,
-                    b[1] as f32,
-                    b[2] as f32,
-                ]
-            } else {
-                [0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
-            };
-        }
-    }
 }
