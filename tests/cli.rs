@@ -864,6 +864,20 @@ fn textured_meshes_keep_their_colour() {
     ok(&gim(&["decode", s(&small), "-o", s(&ply)]));
     let head = std::fs::read(&ply).unwrap();
     assert!(String::from_utf8_lossy(&head[..400]).contains("property uchar red"));
+    // So does the glb's base colour texture when the glb is converted.
+    let from_glb = tmp("spot-from-glb.gim");
+    let o = gim(&[
+        "convert",
+        s(&glb),
+        "-o",
+        s(&from_glb),
+        "--size",
+        "129",
+        "--normal-map-size",
+        "64",
+    ]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
     // Those vertex colours come back in when the PLY is converted.
     let again = tmp("spot-vertex-colours.gim");
     let o = gim(&[

@@ -1,7 +1,7 @@
 //! glTF 2.0 input (`.gltf` with embedded or neighbouring buffers, `.glb`): the triangles of every primitive of every
 //! mesh the default scene instantiates, each with its node's world transform applied (a mirroring transform flips the
-//! winding back, as glTF says), all into one mesh. Positions only: UV seams split vertices in glTF, and the welding
-//! of `repair` joins them again. Everything is read from untrusted bytes: every index, offset and count is checked
+//! winding back, as glTF says), all into one mesh, and the base colour texture with its coordinates when every
+//! primitive uses the same one. UV seams split vertices in glTF, and the welding of `repair` joins them again. Everything is read from untrusted bytes: every index, offset and count is checked
 //! against the buffers before use, the JSON nesting and the node tree are bounded, and files that need an extension
 //! this reader lacks (Draco, meshopt, quantization) are named in the error.
 
@@ -292,8 +292,26 @@ fn base64(s: &str) -> Option<Vec<u8>> {
 /// Where the bytes of a `.gltf`'s external buffers come from (a `.glb`'s first buffer is its BIN chunk).
 pub type Resolver<'a> = dyn FnMut(&str) -> Result<Vec<u8>, MeshError> + 'a;
 
+/// A glTF scene's base colour: texture coordinates per vertex of the mesh [`read_gltf`] reads (v = 0 at the image's
+/// bottom, as OBJ has it) and the encoded image (PNG or JPEG bytes) that every primitive's material names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GltfColour {
+    pub uvs: Vec<[f64; 2]>,
+    pub image: Vec<u8>,
+    pub mime_type: Option<String>,
+}
+
 /// Reads a `.glb`, or a `.gltf` when `bytes` start with JSON; `resolve` supplies external buffer files by URI.
 pub fn read_gltf(bytes: &[u8], resolve: &mut Resolver<'_>) -> Result<Mesh, MeshError> {
+    read_gltf_coloured(bytes, resolve).map(|(mesh, _)| mesh)
+}
+
+/// `read_gltf` with the base colour texture, when every triangle primitive has `TEXCOORD_0` and a material whose
+/// `baseColorTexture` is one and the same image (`None` otherwise: several textures are not one colour image).
+pub fn read_gltf_coloured(
+    bytes: &[u8],
+    resolve: &mut Resolver<'_>,
+) -> Result<(Mesh, Option<GltfColour>), MeshError> {
     let (json, bin) = if bytes.starts_with(b"glTF") {
         split_glb(bytes)?
     } else {
@@ -315,13 +333,15 @@ pub fn read_gltf(bytes: &[u8], resolve: &mut Resolver<'_>) -> Result<Mesh, MeshE
     }
     let buffers = load_buffers(&doc, bin, resolve)?;
     let mut mesh = Mesh::default();
+    // Per primitive added: its texture coordinates and base colour image, when it has both.
+    let mut colour = Some(ColourScan::default());
     let meshes = doc.get("meshes").map(Json::arr).unwrap_or(&[]);
     let nodes = doc.get("nodes").map(Json::arr).unwrap_or(&[]);
     let scenes = doc.get("scenes").map(Json::arr).unwrap_or(&[]);
     if scenes.is_empty() {
         // No scene: each mesh once, untransformed.
         for m in 0..meshes.len() {
-            add_mesh(&doc, &buffers, m, &IDENTITY, &mut mesh)?;
+            add_mesh(&doc, &buffers, m, &IDENTITY, &mut mesh, &mut colour)?;
         }
     } else {
         let s = index(&doc, "scene", "scene")?.unwrap_or(0);
@@ -345,7 +365,7 @@ pub fn read_gltf(bytes: &[u8], resolve: &mut Resolver<'_>) -> Result<Mesh, MeshE
             let at = format!("node {k}");
             let world = mul(&parent, &local_transform(node, &at)?);
             if let Some(m) = index(node, "mesh", &at)? {
-                add_mesh(&doc, &buffers, m, &world, &mut mesh)?;
+                add_mesh(&doc, &buffers, m, &world, &mut mesh, &mut colour)?;
             }
             for c in node.get("children").map(Json::arr).unwrap_or(&[]) {
                 stack.push((node_index(c, nodes.len())?, world, depth + 1));
@@ -358,7 +378,100 @@ pub fn read_gltf(bytes: &[u8], resolve: &mut Resolver<'_>) -> Result<Mesh, MeshE
             "no triangle primitive in the default scene (points and lines are not surfaces)",
         ));
     }
-    Ok(mesh)
+    let colour = match colour {
+        Some(ColourScan {
+            uvs,
+            image: Some(i),
+        }) if uvs.len() == mesh.positions.len() => image_bytes(&doc, &buffers, i, resolve)
+            .ok()
+            .flatten()
+            .map(|(image, mime_type)| GltfColour {
+                uvs,
+                image,
+                mime_type,
+            }),
+        _ => None,
+    };
+    Ok((mesh, colour))
+}
+
+/// What the scene walk has found of the base colour so far.
+#[derive(Default)]
+struct ColourScan {
+    uvs: Vec<[f64; 2]>,
+    /// The image every primitive so far uses.
+    image: Option<usize>,
+}
+
+/// The base colour image of a primitive's material, by image index.
+fn base_colour_image(doc: &Json, prim: &Json, at: &str) -> Result<Option<usize>, MeshError> {
+    let Some(m) = index(prim, "material", at)? else {
+        return Ok(None);
+    };
+    let Some(t) = doc
+        .get("materials")
+        .map(Json::arr)
+        .and_then(|a| a.get(m))
+        .and_then(|m| m.get("pbrMetallicRoughness"))
+        .and_then(|p| p.get("baseColorTexture"))
+    else {
+        return Ok(None);
+    };
+    if index(t, "texCoord", at)?.unwrap_or(0) != 0 {
+        return Ok(None);
+    }
+    let tex = required(t, "index", at)?;
+    let Some(texture) = doc.get("textures").map(Json::arr).and_then(|a| a.get(tex)) else {
+        return Err(err(at, format!("texture {tex} does not exist")));
+    };
+    index(texture, "source", at)
+}
+
+/// An image file's bytes and its MIME type, if the glTF gives one.
+type EncodedImage = (Vec<u8>, Option<String>);
+
+/// An image's encoded bytes (from a buffer view, a data URI or a neighbouring file) and its MIME type.
+fn image_bytes(
+    doc: &Json,
+    buffers: &[Vec<u8>],
+    k: usize,
+    resolve: &mut Resolver<'_>,
+) -> Result<Option<EncodedImage>, MeshError> {
+    let at = format!("image {k}");
+    let Some(img) = doc.get("images").map(Json::arr).and_then(|a| a.get(k)) else {
+        return Err(err(&at, "does not exist"));
+    };
+    let mime = img.get("mimeType").and_then(Json::str).map(str::to_string);
+    if let Some(v) = index(img, "bufferView", &at)? {
+        let vat = format!("bufferView {v}");
+        let view = doc
+            .get("bufferViews")
+            .map(Json::arr)
+            .and_then(|a| a.get(v))
+            .ok_or_else(|| err(&vat, "does not exist"))?;
+        let buffer = buffers
+            .get(required(view, "buffer", &vat)?)
+            .ok_or_else(|| err(&vat, "names a buffer that does not exist"))?;
+        let start = index(view, "byteOffset", &vat)?.unwrap_or(0);
+        let len = required(view, "byteLength", &vat)?;
+        let end = start
+            .checked_add(len)
+            .filter(|&e| e <= buffer.len())
+            .ok_or_else(|| err(&vat, "runs past its buffer"))?;
+        return Ok(Some((buffer[start..end].to_vec(), mime)));
+    }
+    match img.get("uri").and_then(Json::str) {
+        Some(uri) if uri.starts_with("data:") => {
+            let comma = uri
+                .find(',')
+                .ok_or_else(|| err(&at, "a data URI without ','"))?;
+            let data =
+                base64(&uri[comma + 1..]).ok_or_else(|| err(&at, "bad base64 in the data URI"))?;
+            Ok(Some((data, mime)))
+        }
+        Some(uri) => Ok(Some((resolve(uri)?, mime))),
+        None => Ok(None),
+    }
 }
 
 fn node_index(v: &Json, count: usize) -> Result<usize, MeshError> {
@@ -535,6 +648,7 @@ fn read_accessor(
     }
     let want = match comps {
         1 => "SCALAR",
+        2 => "VEC2",
         _ => "VEC3",
     };
     if acc.get("type").and_then(Json::str) != Some(want) {
@@ -606,6 +720,7 @@ fn add_mesh(
     m: usize,
     world: &[f64; 16],
     out: &mut Mesh,
+    colour: &mut Option<ColourScan>,
 ) -> Result<(), MeshError> {
     let mat = doc
         .get("meshes")
@@ -652,6 +767,24 @@ fn add_mesh(
             return Err(MeshError::TooLarge(format!(
                 "the scene instantiates more than {MAX_OUTPUT} vertices or triangles"
             )));
+        }
+        // The base colour goes on while every primitive has texture coordinates into the same image.
+        if let Some(scan) = colour.as_mut() {
+            // A malformed colour part only loses the colour: the geometry is read as without it.
+            let image = base_colour_image(doc, prim, &at).ok().flatten();
+            let uv = match (image, index(attrs, "TEXCOORD_0", &at).ok().flatten()) {
+                (Some(i), Some(k)) if scan.image.is_none_or(|j| j == i) => {
+                    scan.image = Some(i);
+                    read_accessor(doc, buffers, k, 2, &[5126]).ok()
+                }
+                _ => None,
+            };
+            match uv.filter(|uv| uv.len() == 2 * nverts) {
+                Some(uv) => scan
+                    .uvs
+                    .extend(uv.chunks_exact(2).map(|t| [t[0], 1.0 - t[1]])),
+                None => *colour = None,
+            }
         }
         out.positions.extend(pos.chunks_exact(3).map(|p| {
             std::array::from_fn(|r| {
@@ -730,6 +863,61 @@ mod tests {
             "buffers":[{{"byteLength":72,"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
             b64(&bin)
         )
+    }
+
+    /// The tetrahedron with texture coordinates and a material whose base colour texture is an embedded image.
+    fn textured_tetra(material: &str) -> String {
+        let mut bin = Vec::new();
+        for p in [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.], [0., 0., 1.]] {
+            for c in p {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for i in [0u16, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3] {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        for t in [[0f32, 0.], [1., 0.], [0., 1.], [0.5, 0.25]] {
+            for c in t {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        bin.extend_from_slice(b"IMAGEBYTES");
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":2}},"indices":1{material}}}]}}],
+            "materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}}}}],
+            "textures":[{{"source":0}}],"images":[{{"bufferView":3,"mimeType":"image/png"}}],
+            "accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3"}},
+                         {{"bufferView":1,"componentType":5123,"count":12,"type":"SCALAR"}},
+                         {{"bufferView":2,"componentType":5126,"count":4,"type":"VEC2"}}],
+            "bufferViews":[{{"buffer":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":24}},
+                           {{"buffer":0,"byteOffset":72,"byteLength":32}},{{"buffer":0,"byteOffset":104,"byteLength":10}}],
+            "buffers":[{{"byteLength":114,"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
+            b64(&bin)
+        )
+    }
+
+    #[test]
+    fn the_base_colour_texture_comes_with_its_coordinates() {
+        let (mesh, colour) =
+            read_gltf_coloured(textured_tetra(r#","material":0"#).as_bytes(), &mut no_files)
+                .unwrap();
+        let c = colour.expect("a base colour");
+        assert_eq!(c.image, b"IMAGEBYTES");
+        assert_eq!(c.mime_type.as_deref(), Some("image/png"));
+        // One per vertex, v turned to OBJ's convention (0 at the image's bottom).
+        assert_eq!(c.uvs, vec![[0.0, 1.0], [1.0, 1.0], [0.0, 0.0], [0.5, 0.75]]);
+        assert_eq!(mesh.positions.len(), c.uvs.len());
+        // No material: the mesh alone. A broken texture reference: the mesh still reads, without colour.
+        let (plain, none) =
+            read_gltf_coloured(textured_tetra("").as_bytes(), &mut no_files).unwrap();
+        assert!(none.is_none());
+        assert_eq!(plain, mesh);
+        let broken = textured_tetra(r#","material":0"#)
+            .replace(r#""textures":[{"source":0}]"#, r#""textures":[]"#);
+        let (m, none) = read_gltf_coloured(broken.as_bytes(), &mut no_files).unwrap();
+        assert!(none.is_none());
+        assert_eq!(m, mesh);
     }
 
     #[test]

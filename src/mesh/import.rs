@@ -178,6 +178,14 @@ fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     Ok(mesh)
 }
 
+/// The base colour of a glTF/GLB file (see [`GltfColour`]): texture coordinates per vertex of the mesh [`load`]
+/// reads from it, and the encoded image, from the file, a data URI or a file in its folder.
+pub fn gltf_colour(path: &Path) -> crate::Result<Option<super::gltf::GltfColour>> {
+    let bytes = std::fs::read(path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    Ok(super::gltf::read_gltf_coloured(&bytes, &mut |uri| read_beside(dir, uri))?.1)
+}
+
 /// An OBJ's texture coordinates, corner by corner, parallel to the triangles [`load`] reads from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjTexcoords {
@@ -536,7 +544,10 @@ pub fn read_ply_colours(bytes: &[u8]) -> Result<Option<Vec<[u8; 3]>>, MeshError>
     read_ply_coloured(bytes).map(|(_, colours)| colours)
 }
 
-fn read_ply_coloured(bytes: &[u8]) -> Result<(Mesh, Option<Vec<[u8; 3]>>), MeshError> {
+/// A mesh and its vertex colours, if it has them.
+type ColouredMesh = (Mesh, Option<Vec<[u8; 3]>>);
+
+fn read_ply_coloured(bytes: &[u8]) -> Result<ColouredMesh, MeshError> {
     let end = bytes
         .windows(10)
         .position(|w| w == b"end_header")

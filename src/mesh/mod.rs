@@ -17,8 +17,11 @@ mod validate;
 #[cfg(feature = "convert")]
 pub use clean::{clean, CleanReport};
 #[cfg(feature = "convert")]
+pub use gltf::GltfColour;
+#[cfg(feature = "convert")]
 pub use import::{
-    load, obj_texcoords, read_mesh, read_obj_texcoords, read_ply_colours, MeshFormat, ObjTexcoords,
+    gltf_colour, load, obj_texcoords, read_mesh, read_obj_texcoords, read_ply_colours, MeshFormat,
+    ObjTexcoords,
 };
 #[cfg(feature = "convert")]
 pub use repair::{repair, RepairReport, WELD_TOLERANCE};

@@ -135,6 +135,31 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
                 colours: Colours::Vertex(c),
             }));
     }
+    if format == Some(gimcodec::mesh::MeshFormat::Gltf) && o.texture.is_none() {
+        let Some(c) = gimcodec::mesh::gltf_colour(path)
+            .with_context(|| format!("reading {}", path.display()))?
+        else {
+            return Ok(None);
+        };
+        let texture = match decode_texture(
+            &c.image,
+            &format!("the base colour image of {}", path.display()),
+        ) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("gimcodec: warning: {e:#}; converting without colour");
+                return Ok(None);
+            }
+        };
+        return Ok(Some(ColourSource {
+            mesh: raw.clone(),
+            colours: Colours::Texture {
+                uvs: c.uvs,
+                uv_triangles: raw.triangles.clone(),
+                texture,
+            },
+        }));
+    }
     let is_obj = format == Some(gimcodec::mesh::MeshFormat::Obj);
     let texcoords = if is_obj {
         gimcodec::mesh::obj_texcoords(path)
@@ -194,9 +219,16 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
 
 /// A PNG or JPEG texture as RGB8 (alpha dropped, 16-bit channels rounded to 8).
 pub fn load_texture(path: &Path) -> Result<Texture> {
-    let img = image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .with_context(|| format!("reading texture {}", path.display()))?;
+    let bytes =
+        std::fs::read(path).with_context(|| format!("reading texture {}", path.display()))?;
+    decode_texture(&bytes, &format!("texture {}", path.display()))
+}
+
+/// `load_texture` of encoded bytes; `what` names them in errors.
+fn decode_texture(bytes: &[u8], what: &str) -> Result<Texture> {
+    let img = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .with_context(|| format!("reading {what}"))?;
     let mut limits = image::Limits::default();
     // 16384² RGBA at 8 bits: a gigabyte; larger is refused before decoding.
     limits.max_image_width = Some(16384);
@@ -206,7 +238,7 @@ pub fn load_texture(path: &Path) -> Result<Texture> {
     img.limits(limits);
     let rgb = img
         .decode()
-        .with_context(|| format!("decoding texture {}", path.display()))?
+        .with_context(|| format!("decoding {what}"))?
         .to_rgb8();
     let (width, height) = (rgb.width() as usize, rgb.height() as usize);
     Ok(Texture {
