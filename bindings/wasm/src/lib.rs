@@ -27,6 +27,8 @@ fn options(max_n: u32, max_alloc_mib: u32, strict: bool, normal_map: bool) -> De
     DecodeOptions::default()
         .with_strict(strict)
         .with_normal_map(normal_map)
+        // The base colour image is not returned to JavaScript yet: not decoding it saves the time.
+        .with_colour_map(false)
         .with_limits(Limits::new(max_n, max_alloc))
 }
 
