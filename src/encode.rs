@@ -307,7 +307,13 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
     let split = |attributes: &[(AttributeKind, &SampleGrid, f64)]| -> Result<(Option<usize>, Vec<Option<usize>>)> {
         let params: Vec<(AttributeKind, StreamParams)> = attributes
             .iter()
-            .map(|(k, g, _)| (*k, provisional(g.n(), copts.filter, None, g.bit_depth())))
+            .map(|(k, g, _)| {
+                let depth = match k {
+                    AttributeKind::BaseColour => 9,
+                    AttributeKind::NormalMap => g.bit_depth(),
+                };
+                (*k, provisional(g.n(), copts.filter, None, depth))
+            })
             .collect();
         let refs: Vec<(AttributeKind, &StreamParams)> = params.iter().map(|(k, p)| (*k, p)).collect();
         let fixed = container::fixed_size(&header, input.metadata, &refs);
@@ -346,7 +352,10 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         aopts.levels = None;
         // Normals and colours are not a surface: no local frames.
         aopts.frame_levels = 0;
-        let (p, segs) = coder::encode_grid(grid, &aopts, budget)?;
+        let (p, segs) = match kind {
+            AttributeKind::BaseColour => coder::encode_grid(&grid.rgb_to_ycocg(), &aopts, budget)?,
+            AttributeKind::NormalMap => coder::encode_grid(grid, &aopts, budget)?,
+        };
         coded.push((*kind, p, segs));
     }
     let attribute_parts: Vec<(AttributeKind, StreamParams, &[crate::stream::Segment])> = coded

@@ -11,7 +11,58 @@ pub struct SampleGrid {
     samples: Vec<[u16; 3]>,
 }
 
+/// Offset of the chroma channels of a coded base colour image: Co and Cg of 8-bit RGB lie in −255…255.
+const CHROMA_OFFSET: i32 = 256;
+
 impl SampleGrid {
+    /// 8-bit sRGB as coded in a base colour stream (`spec/gim.md` §8): YCoCg-R, the reversible integer lifting of
+    /// RGB into luma and two chroma channels, at 9 bits (Y, Co + 256, Cg + 256). Decorrelating the channels lets
+    /// the coder spend its bits on luma, where the eye and the texture's detail are.
+    pub(crate) fn rgb_to_ycocg(&self) -> SampleGrid {
+        let samples = self
+            .samples
+            .iter()
+            .map(|&[r, g, b]| {
+                let (r, g, b) = (i32::from(r), i32::from(g), i32::from(b));
+                let co = r - b;
+                let t = b + (co >> 1);
+                let cg = g - t;
+                let y = t + (cg >> 1);
+                [y, co + CHROMA_OFFSET, cg + CHROMA_OFFSET].map(|v| v as u16)
+            })
+            .collect();
+        SampleGrid {
+            n: self.n,
+            bit_depth: 9,
+            samples,
+        }
+    }
+
+    /// The inverse of `rgb_to_ycocg`, exact on what it produced; decoded (lossy) values are clamped to 8-bit RGB.
+    pub(crate) fn ycocg_to_rgb(&self) -> SampleGrid {
+        let samples = self
+            .samples
+            .iter()
+            .map(|&[y, co, cg]| {
+                let (y, co, cg) = (
+                    i32::from(y),
+                    i32::from(co) - CHROMA_OFFSET,
+                    i32::from(cg) - CHROMA_OFFSET,
+                );
+                let t = y - (cg >> 1);
+                let g = cg + t;
+                let b = t - (co >> 1);
+                let r = b + co;
+                [r, g, b].map(|v| v.clamp(0, 255) as u16)
+            })
+            .collect();
+        SampleGrid {
+            n: self.n,
+            bit_depth: 8,
+            samples,
+        }
+    }
+
     pub fn new(n: usize, bit_depth: u8, samples: Vec<[u16; 3]>) -> Result<Self> {
         if n < 2 {
             return param(format!("grid size n = {n}: must be at least 2"));

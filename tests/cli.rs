@@ -848,7 +848,7 @@ fn textured_meshes_keep_their_colour() {
         .and_then(|r| r.split(' ').next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no base colour PSNR in: {err}"));
-    assert!(psnr > 28.0, "{psnr} dB");
+    assert!(psnr > 30.0, "{psnr} dB");
     let glb = tmp("spot-textured.glb");
     ok(&gim(&["decode", s(&small), "-o", s(&glb)]));
     let bytes = std::fs::read(&glb).unwrap();

@@ -295,7 +295,7 @@ impl GeometryHeader {
 pub enum AttributeKind {
     /// Object-space unit normals, (n + 1)/2 per channel.
     NormalMap,
-    /// sRGB red, green, blue (glTF's `baseColorTexture`), 8 bits.
+    /// sRGB red, green, blue (glTF's `baseColorTexture`), 8 bits, coded as YCoCg-R at 9 bits.
     BaseColour,
 }
 
@@ -354,7 +354,8 @@ pub(crate) fn parse_attribute_header(
     let bit_depth = r.read_var::<u8>(4).map_err(eof("nHDR"))? + 1;
     let depths = match kind {
         AttributeKind::NormalMap => 8..=16,
-        AttributeKind::BaseColour => 8..=8,
+        // YCoCg-R of 8-bit RGB (§8).
+        AttributeKind::BaseColour => 9..=9,
     };
     if !depths.contains(&bit_depth) {
         return Err(header_err(format!(

@@ -254,6 +254,10 @@ impl Decoder {
                 };
                 r.map_err(|e| warnings.push(format!("ignored the {}: {e}", kind.name())))
                     .ok()
+                    .map(|g| match kind {
+                        AttributeKind::BaseColour => g.ycocg_to_rgb(),
+                        AttributeKind::NormalMap => g,
+                    })
             });
             let frame = header.frame;
             Ok(Some(Decoded {
