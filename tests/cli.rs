@@ -836,7 +836,8 @@ fn textured_meshes_keep_their_colour() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
     let info = gim(&["info", s(&lossless)]);
     ok(&info);
-    assert!(String::from_utf8_lossy(&info.stdout).contains("base colour   256×256, 8 bits sRGB"));
+    assert!(String::from_utf8_lossy(&info.stdout)
+        .contains("base colour   256×256, 8-bit sRGB coded as YCoCg-R"));
     // At a budget the colour gets its share and says how close it stays to the texture looked up on the surface.
     let small = tmp("spot-textured-16k.gim");
     let o = gim(&["encode", s(&lossless), "-o", s(&small), "--bytes", "16000"]);

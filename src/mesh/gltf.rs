@@ -292,7 +292,7 @@ fn base64(s: &str) -> Option<Vec<u8>> {
 /// Where the bytes of a `.gltf`'s external buffers come from (a `.glb`'s first buffer is its BIN chunk).
 pub type Resolver<'a> = dyn FnMut(&str) -> Result<Vec<u8>, MeshError> + 'a;
 
-/// A glTF scene's base colour: texture coordinates per vertex of the mesh [`read_gltf`] reads (v = 0 at the image's
+/// A glTF scene's base colour: texture coordinates per vertex of the mesh `read_gltf` reads (v = 0 at the image's
 /// bottom, as OBJ has it) and the encoded image (PNG or JPEG bytes) that every primitive's material names.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GltfColour {

@@ -178,7 +178,7 @@ fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
     Ok(mesh)
 }
 
-/// The base colour of a glTF/GLB file (see [`GltfColour`]): texture coordinates per vertex of the mesh [`load`]
+/// The base colour of a glTF/GLB file (see [`GltfColour`](super::GltfColour)): texture coordinates per vertex of the mesh [`load`]
 /// reads from it, and the encoded image, from the file, a data URI or a file in its folder.
 pub fn gltf_colour(path: &Path) -> crate::Result<Option<super::gltf::GltfColour>> {
     let bytes = std::fs::read(path)?;

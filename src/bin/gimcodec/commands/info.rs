@@ -217,9 +217,8 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
     }
     if let Some((p, segs)) = &f.colour {
         outln!(
-            "  base colour   {0}×{0}, {1} bits sRGB, {2} bytes in {3} segments",
+            "  base colour   {0}×{0}, 8-bit sRGB coded as YCoCg-R, {1} bytes in {2} segments",
             p.n,
-            p.bit_depth,
             colour_bytes,
             segs.len()
         );
