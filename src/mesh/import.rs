@@ -212,6 +212,10 @@ pub fn read_obj_texcoords(
     bytes: &[u8],
     mtl: &dyn Fn(&str) -> Option<Vec<u8>>,
 ) -> Result<Option<ObjTexcoords>, MeshError> {
+    // Most OBJ files have no texture coordinates: spare them a second parse.
+    if !bytes.windows(3).any(|w| w == b"vt " || w == b"vt\t") {
+        return Ok(None);
+    }
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
