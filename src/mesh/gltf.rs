@@ -301,6 +301,15 @@ pub struct GltfColour {
     pub mime_type: Option<String>,
 }
 
+/// A glTF scene's vertex colours (`COLOR_0` on every triangle primitive), sRGB 8-bit, one per vertex of the mesh
+/// `read_gltf` reads. glTF stores them linear: they are converted.
+pub fn vertex_colours(
+    bytes: &[u8],
+    resolve: &mut Resolver<'_>,
+) -> Result<Option<Vec<[u8; 3]>>, MeshError> {
+    Ok(read_gltf_scan(bytes, resolve)?.2)
+}
+
 /// Reads a `.glb`, or a `.gltf` when `bytes` start with JSON; `resolve` supplies external buffer files by URI.
 pub fn read_gltf(bytes: &[u8], resolve: &mut Resolver<'_>) -> Result<Mesh, MeshError> {
     read_gltf_coloured(bytes, resolve).map(|(mesh, _)| mesh)
@@ -312,6 +321,13 @@ pub fn read_gltf_coloured(
     bytes: &[u8],
     resolve: &mut Resolver<'_>,
 ) -> Result<(Mesh, Option<GltfColour>), MeshError> {
+    read_gltf_scan(bytes, resolve).map(|(mesh, colour, _)| (mesh, colour))
+}
+
+/// The mesh, its base colour texture and its vertex colours, as far as the file has them.
+type Scan = (Mesh, Option<GltfColour>, Option<Vec<[u8; 3]>>);
+
+fn read_gltf_scan(bytes: &[u8], resolve: &mut Resolver<'_>) -> Result<Scan, MeshError> {
     let (json, bin) = if bytes.starts_with(b"glTF") {
         split_glb(bytes)?
     } else {
@@ -335,13 +351,22 @@ pub fn read_gltf_coloured(
     let mut mesh = Mesh::default();
     // Per primitive added: its texture coordinates and base colour image, when it has both.
     let mut colour = Some(ColourScan::default());
+    let mut vertex_colours = Some(Vec::new());
     let meshes = doc.get("meshes").map(Json::arr).unwrap_or(&[]);
     let nodes = doc.get("nodes").map(Json::arr).unwrap_or(&[]);
     let scenes = doc.get("scenes").map(Json::arr).unwrap_or(&[]);
     if scenes.is_empty() {
         // No scene: each mesh once, untransformed.
         for m in 0..meshes.len() {
-            add_mesh(&doc, &buffers, m, &IDENTITY, &mut mesh, &mut colour)?;
+            add_mesh(
+                &doc,
+                &buffers,
+                m,
+                &IDENTITY,
+                &mut mesh,
+                &mut colour,
+                &mut vertex_colours,
+            )?;
         }
     } else {
         let s = index(&doc, "scene", "scene")?.unwrap_or(0);
@@ -365,7 +390,15 @@ pub fn read_gltf_coloured(
             let at = format!("node {k}");
             let world = mul(&parent, &local_transform(node, &at)?);
             if let Some(m) = index(node, "mesh", &at)? {
-                add_mesh(&doc, &buffers, m, &world, &mut mesh, &mut colour)?;
+                add_mesh(
+                    &doc,
+                    &buffers,
+                    m,
+                    &world,
+                    &mut mesh,
+                    &mut colour,
+                    &mut vertex_colours,
+                )?;
             }
             for c in node.get("children").map(Json::arr).unwrap_or(&[]) {
                 stack.push((node_index(c, nodes.len())?, world, depth + 1));
@@ -392,7 +425,19 @@ pub fn read_gltf_coloured(
             }),
         _ => None,
     };
-    Ok((mesh, colour))
+    let vertex_colours = vertex_colours.filter(|c| c.len() == mesh.positions.len());
+    Ok((mesh, colour, vertex_colours))
+}
+
+/// A linear colour component (0–1) in sRGB's 8 bits.
+fn srgb8(linear: f64) -> u8 {
+    let l = linear.clamp(0.0, 1.0);
+    let s = if l <= 0.003_130_8 {
+        12.92 * l
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0).round().clamp(0.0, 255.0) as u8
 }
 
 /// What the scene walk has found of the base colour so far.
@@ -401,6 +446,36 @@ struct ColourScan {
     uvs: Vec<[f64; 2]>,
     /// The image every primitive so far uses.
     image: Option<usize>,
+}
+
+/// A primitive's `COLOR_0` (VEC3 or VEC4; float, or normalized unsigned byte or short) in sRGB 8-bit, `None` when it
+/// has none or it is malformed.
+fn primitive_colours(
+    doc: &Json,
+    buffers: &[Vec<u8>],
+    attrs: &Json,
+    at: &str,
+    nverts: usize,
+) -> Option<Vec<[u8; 3]>> {
+    let k = index(attrs, "COLOR_0", at).ok().flatten()?;
+    let acc = doc.get("accessors").map(Json::arr).and_then(|a| a.get(k))?;
+    let comps = match acc.get("type").and_then(Json::str)? {
+        "VEC3" => 3,
+        "VEC4" => 4,
+        _ => return None,
+    };
+    let scale = match required(acc, "componentType", at).ok()? {
+        5126 => 1.0,
+        5121 => 255.0,
+        5123 => 65535.0,
+        _ => return None,
+    };
+    let v = read_accessor(doc, buffers, k, comps, &[5126, 5121, 5123]).ok()?;
+    (v.len() == comps * nverts).then(|| {
+        v.chunks_exact(comps)
+            .map(|c| [c[0], c[1], c[2]].map(|x| srgb8(x / scale)))
+            .collect()
+    })
 }
 
 /// The base colour image of a primitive's material, by image index.
@@ -649,6 +724,7 @@ fn read_accessor(
     let want = match comps {
         1 => "SCALAR",
         2 => "VEC2",
+        4 => "VEC4",
         _ => "VEC3",
     };
     if acc.get("type").and_then(Json::str) != Some(want) {
@@ -721,6 +797,7 @@ fn add_mesh(
     world: &[f64; 16],
     out: &mut Mesh,
     colour: &mut Option<ColourScan>,
+    vertex_colours: &mut Option<Vec<[u8; 3]>>,
 ) -> Result<(), MeshError> {
     let mat = doc
         .get("meshes")
@@ -784,6 +861,12 @@ fn add_mesh(
                     .uvs
                     .extend(uv.chunks_exact(2).map(|t| [t[0], 1.0 - t[1]])),
                 None => *colour = None,
+            }
+        }
+        if let Some(vc) = vertex_colours.as_mut() {
+            match primitive_colours(doc, buffers, attrs, &at, nverts) {
+                Some(c) => vc.extend(c),
+                None => *vertex_colours = None,
             }
         }
         out.positions.extend(pos.chunks_exact(3).map(|p| {
@@ -918,6 +1001,55 @@ mod tests {
         let (m, none) = read_gltf_coloured(broken.as_bytes(), &mut no_files).unwrap();
         assert!(none.is_none());
         assert_eq!(m, mesh);
+    }
+
+    #[test]
+    fn vertex_colours_come_as_srgb_bytes() {
+        // The tetrahedron with COLOR_0 as normalized RGBA bytes after its positions and indices.
+        let base = tetra("[{\"mesh\":0}]", "[0]");
+        let mut bin = Vec::new();
+        for p in [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.], [0., 0., 1.]] {
+            for c in p {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for i in [0u16, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3] {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        bin.extend_from_slice(&[
+            255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 55, 55, 55, 255,
+        ]);
+        let doc = base
+            .replace(r#""attributes":{"POSITION":0}"#, r#""attributes":{"POSITION":0,"COLOR_0":2}"#)
+            .replace(
+                r#"{"bufferView":1,"componentType":5123,"count":12,"type":"SCALAR"}]"#,
+                r#"{"bufferView":1,"componentType":5123,"count":12,"type":"SCALAR"},{"bufferView":2,"componentType":5121,"normalized":true,"count":4,"type":"VEC4"}]"#,
+            )
+            .replace(
+                r#"{"buffer":0,"byteOffset":48,"byteLength":24}]"#,
+                r#"{"buffer":0,"byteOffset":48,"byteLength":24},{"buffer":0,"byteOffset":72,"byteLength":16}]"#,
+            );
+        let doc = doc
+            .split("data:application/octet-stream;base64,")
+            .next()
+            .unwrap()
+            .to_string()
+            + "data:application/octet-stream;base64,"
+            + &b64(&bin)
+            + "\"}]}";
+        let doc = doc.replace(r#""byteLength":72,"#, r#""byteLength":88,"#);
+        let c = vertex_colours(doc.as_bytes(), &mut no_files)
+            .unwrap()
+            .expect("colours");
+        // Linear 55/255 is sRGB 0.501: 128.
+        assert_eq!(
+            c,
+            vec![[255, 0, 0], [0, 255, 0], [0, 0, 255], [128, 128, 128]]
+        );
+        assert_eq!(
+            vertex_colours(base.as_bytes(), &mut no_files).unwrap(),
+            None
+        );
     }
 
     #[test]

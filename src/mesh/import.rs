@@ -186,6 +186,16 @@ pub fn gltf_colour(path: &Path) -> crate::Result<Option<super::gltf::GltfColour>
     Ok(super::gltf::read_gltf_coloured(&bytes, &mut |uri| read_beside(dir, uri))?.1)
 }
 
+/// The vertex colours (`COLOR_0`, as sRGB) of a glTF/GLB file, one per vertex of the mesh [`load`] reads from it,
+/// when every triangle primitive has them.
+pub fn gltf_vertex_colours(path: &Path) -> crate::Result<Option<Vec<[u8; 3]>>> {
+    let bytes = std::fs::read(path)?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    Ok(super::gltf::vertex_colours(&bytes, &mut |uri| {
+        read_beside(dir, uri)
+    })?)
+}
+
 /// An OBJ's texture coordinates, corner by corner, parallel to the triangles [`load`] reads from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjTexcoords {

@@ -139,7 +139,13 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
         let Some(c) = gimcodec::mesh::gltf_colour(path)
             .with_context(|| format!("reading {}", path.display()))?
         else {
-            return Ok(None);
+            // No texture: vertex colours, if every primitive has them.
+            let colours = gimcodec::mesh::gltf_vertex_colours(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            return Ok(colours.map(|c| ColourSource {
+                mesh: raw.clone(),
+                colours: Colours::Vertex(c),
+            }));
         };
         let texture = match decode_texture(
             &c.image,
