@@ -815,6 +815,21 @@ fn gltf_and_glb_meshes_convert() {
 /// its texture, and the colour coming back as a glTF base colour texture and PLY vertex colours.
 #[test]
 fn textured_meshes_keep_their_colour() {
+    // A quick 129² conversion that must succeed; its stderr.
+    let small_conversion = |input: &str, output: &str| -> String {
+        let o = gim(&[
+            "convert",
+            input,
+            "-o",
+            output,
+            "--size",
+            "129",
+            "--normal-map-size",
+            "64",
+        ]);
+        ok(&o);
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
     let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes");
     let (obj, png) = (corpus.join("spot.obj"), corpus.join("spot_texture.png"));
     assert!(
@@ -867,32 +882,10 @@ fn textured_meshes_keep_their_colour() {
     assert!(String::from_utf8_lossy(&head[..400]).contains("property uchar red"));
     // So does the glb's base colour texture when the glb is converted.
     let from_glb = tmp("spot-from-glb.gim");
-    let o = gim(&[
-        "convert",
-        s(&glb),
-        "-o",
-        s(&from_glb),
-        "--size",
-        "129",
-        "--normal-map-size",
-        "64",
-    ]);
-    ok(&o);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
+    assert!(small_conversion(s(&glb), s(&from_glb)).contains("base colour: "));
     // Those vertex colours come back in when the PLY is converted.
     let again = tmp("spot-vertex-colours.gim");
-    let o = gim(&[
-        "convert",
-        s(&ply),
-        "-o",
-        s(&again),
-        "--size",
-        "129",
-        "--normal-map-size",
-        "64",
-    ]);
-    ok(&o);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
+    assert!(small_conversion(s(&ply), s(&again)).contains("base colour: "));
     // An OBJ whose material names its texture: no flag needed. One naming a file outside its folder: no colour.
     let dir = tmp("textured-obj");
     std::fs::create_dir_all(&dir).unwrap();
@@ -911,30 +904,8 @@ fn textured_meshes_keep_their_colour() {
     )
     .unwrap();
     let out = dir.join("cow.gim");
-    let o = gim(&[
-        "convert",
-        s(&dir.join("cow.obj")),
-        "-o",
-        s(&out),
-        "--size",
-        "129",
-        "--normal-map-size",
-        "64",
-    ]);
-    ok(&o);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("base colour: "));
-    let o = gim(&[
-        "convert",
-        s(&dir.join("away.obj")),
-        "-o",
-        s(&dir.join("away.gim")),
-        "--size",
-        "129",
-        "--normal-map-size",
-        "64",
-    ]);
-    ok(&o);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(small_conversion(s(&dir.join("cow.obj")), s(&out)).contains("base colour: "));
+    let err = small_conversion(s(&dir.join("away.obj")), s(&dir.join("away.gim")));
     assert!(
         err.contains("outside its folder") && !err.contains("base colour: "),
         "{err}"

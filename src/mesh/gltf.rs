@@ -502,6 +502,41 @@ fn base_colour_image(doc: &Json, prim: &Json, at: &str) -> Result<Option<usize>,
     index(texture, "source", at)
 }
 
+/// Buffer view `k`'s bytes, checked against its buffer, and the view itself (for its stride).
+fn view_bytes<'d, 'b>(
+    doc: &'d Json,
+    buffers: &'b [Vec<u8>],
+    k: usize,
+) -> Result<(&'b [u8], &'d Json), MeshError> {
+    let at = format!("bufferView {k}");
+    let view = doc
+        .get("bufferViews")
+        .map(Json::arr)
+        .and_then(|a| a.get(k))
+        .ok_or_else(|| err(&at, "does not exist"))?;
+    let buffer = buffers
+        .get(required(view, "buffer", &at)?)
+        .ok_or_else(|| err(&at, "names a buffer that does not exist"))?;
+    let start = index(view, "byteOffset", &at)?.unwrap_or(0);
+    let len = required(view, "byteLength", &at)?;
+    let end = start
+        .checked_add(len)
+        .filter(|&e| e <= buffer.len())
+        .ok_or_else(|| err(&at, "runs past its buffer"))?;
+    Ok((&buffer[start..end], view))
+}
+
+/// The bytes of a base64 `data:` URI.
+fn data_uri(uri: &str, at: &str) -> Result<Vec<u8>, MeshError> {
+    let comma = uri
+        .find(',')
+        .ok_or_else(|| err(at, "a data URI without ','"))?;
+    if !uri[..comma].ends_with(";base64") {
+        return Err(err(at, "a data URI that is not base64"));
+    }
+    base64(&uri[comma + 1..]).ok_or_else(|| err(at, "bad base64 in the data URI"))
+}
+
 /// An image file's bytes and its MIME type, if the glTF gives one.
 type EncodedImage = (Vec<u8>, Option<String>);
 
@@ -518,32 +553,10 @@ fn image_bytes(
     };
     let mime = img.get("mimeType").and_then(Json::str).map(str::to_string);
     if let Some(v) = index(img, "bufferView", &at)? {
-        let vat = format!("bufferView {v}");
-        let view = doc
-            .get("bufferViews")
-            .map(Json::arr)
-            .and_then(|a| a.get(v))
-            .ok_or_else(|| err(&vat, "does not exist"))?;
-        let buffer = buffers
-            .get(required(view, "buffer", &vat)?)
-            .ok_or_else(|| err(&vat, "names a buffer that does not exist"))?;
-        let start = index(view, "byteOffset", &vat)?.unwrap_or(0);
-        let len = required(view, "byteLength", &vat)?;
-        let end = start
-            .checked_add(len)
-            .filter(|&e| e <= buffer.len())
-            .ok_or_else(|| err(&vat, "runs past its buffer"))?;
-        return Ok(Some((buffer[start..end].to_vec(), mime)));
+        return Ok(Some((view_bytes(doc, buffers, v)?.0.to_vec(), mime)));
     }
     match img.get("uri").and_then(Json::str) {
-        Some(uri) if uri.starts_with("data:") => {
-            let comma = uri
-                .find(',')
-                .ok_or_else(|| err(&at, "a data URI without ','"))?;
-            let data =
-                base64(&uri[comma + 1..]).ok_or_else(|| err(&at, "bad base64 in the data URI"))?;
-            Ok(Some((data, mime)))
-        }
+        Some(uri) if uri.starts_with("data:") => Ok(Some((data_uri(uri, &at)?, mime))),
         Some(uri) => Ok(Some((resolve(uri)?, mime))),
         None => Ok(None),
     }
@@ -616,15 +629,7 @@ fn load_buffers(
         let data = match b.get("uri").and_then(Json::str) {
             None if k == 0 && bin.is_some() => bin.unwrap_or_default().to_vec(),
             None => return Err(err(&at, "no uri and no GLB binary chunk")),
-            Some(uri) if uri.starts_with("data:") => {
-                let comma = uri
-                    .find(',')
-                    .ok_or_else(|| err(&at, "a data URI without ','"))?;
-                if !uri[..comma].ends_with(";base64") {
-                    return Err(err(&at, "a data URI that is not base64"));
-                }
-                base64(&uri[comma + 1..]).ok_or_else(|| err(&at, "bad base64 in the data URI"))?
-            }
+            Some(uri) if uri.starts_with("data:") => data_uri(uri, &at)?,
             Some(uri) => resolve(uri)?,
         };
         if data.len() < len {
@@ -738,22 +743,8 @@ fn read_accessor(
     };
     let view_k = required(acc, "bufferView", &at)?;
     let vat = format!("bufferView {view_k}");
-    let view = doc
-        .get("bufferViews")
-        .map(Json::arr)
-        .and_then(|a| a.get(view_k))
-        .ok_or_else(|| err(&vat, "does not exist"))?;
-    let buffer = buffers
-        .get(required(view, "buffer", &vat)?)
-        .ok_or_else(|| err(&vat, "names a buffer that does not exist"))?;
-    let view_start = index(view, "byteOffset", &vat)?.unwrap_or(0);
-    let view_len = required(view, "byteLength", &vat)?;
-    if view_start
-        .checked_add(view_len)
-        .is_none_or(|e| e > buffer.len())
-    {
-        return Err(err(&vat, "runs past its buffer"));
-    }
+    let (data, view) = view_bytes(doc, buffers, view_k)?;
+    let view_len = data.len();
     let elem = size * comps;
     let stride = index(view, "byteStride", &vat)?.unwrap_or(elem);
     if stride < elem {
@@ -773,7 +764,6 @@ fn read_accessor(
             format!("{count} elements do not fit in its buffer view"),
         ));
     }
-    let data = &buffer[view_start..view_start + view_len];
     let mut out = Vec::with_capacity(count * comps);
     for e in 0..count {
         for c in 0..comps {
