@@ -32,11 +32,15 @@ fn hostile(n: usize, payload: usize) -> Vec<u8> {
             scale: 1.0,
         },
         sideband: None,
+        extra_charts: Vec::new(),
     };
-    let segment = Segment {
-        decisions: u32::MAX,
-        payload: vec![0; payload],
-    };
+    let segment = (
+        0,
+        Segment {
+            decisions: u32::MAX,
+            payload: vec![0; payload],
+        },
+    );
     write_file(&FileParts {
         header,
         metadata: &[],

@@ -178,6 +178,17 @@ pub struct EncodeInput<'a> {
     /// An 8-bit sRGB base colour image on the same parametrization (§8).
     pub colour_map: Option<&'a SampleGrid>,
     pub metadata: &'a [(String, String)],
+    /// Charts 1 … C − 1 of a multi-chart file (one per further part of a mesh, §2.1): each an image in the same
+    /// frame and bit depth as `image`, with its own sideband. Such a file carries no attribute images, and a byte
+    /// budget is shared among all charts by rate-distortion (§9).
+    pub extra_charts: &'a [ChartInput<'a>],
+}
+
+/// A further chart to encode.
+#[derive(Debug, Clone, Copy)]
+pub struct ChartInput<'a> {
+    pub image: &'a GeometryImage,
+    pub sideband: Option<&'a Sideband>,
 }
 
 impl<'a> EncodeInput<'a> {
@@ -188,7 +199,18 @@ impl<'a> EncodeInput<'a> {
             normal_map: None,
             colour_map: None,
             metadata: &[],
+            extra_charts: &[],
         }
+    }
+
+    /// Every chart: `image` and `sideband` first, then `extra_charts`.
+    fn charts(&self) -> Vec<ChartInput<'a>> {
+        std::iter::once(ChartInput {
+            image: self.image,
+            sideband: self.sideband,
+        })
+        .chain(self.extra_charts.iter().copied())
+        .collect()
     }
 }
 
@@ -202,13 +224,45 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         ));
     }
     input.image.frame.validate().map_err(Error::Parameter)?;
-    if let Some(s) = input.sideband {
-        if s.n() != n {
+    let charts = input.charts();
+    if charts.len() as u64 > container::header::MAX_CHARTS {
+        return param(format!(
+            "{} charts is over the format's limit of {}",
+            charts.len(),
+            container::header::MAX_CHARTS
+        ));
+    }
+    for (k, c) in charts.iter().enumerate() {
+        let what = if charts.len() > 1 {
+            format!("chart {k}: ")
+        } else {
+            String::new()
+        };
+        let cn = c.image.n();
+        if cn > container::header::MAX_N {
             return param(format!(
-                "the sideband is for a {0}×{0} image, the image is {n}×{n}",
-                s.n()
+                "{what}grid size {cn} is over the format's limit of {}",
+                container::header::MAX_N
             ));
         }
+        if c.image.frame != input.image.frame || c.image.grid.bit_depth() != input.image.grid.bit_depth() {
+            return param(format!(
+                "{what}the charts of one file share one frame and bit depth (§3)"
+            ));
+        }
+        if let Some(s) = c.sideband {
+            if s.n() != cn {
+                return param(format!(
+                    "{what}the sideband is for a {0}×{0} image, the image is {cn}×{cn}",
+                    s.n()
+                ));
+            }
+        }
+    }
+    if charts.len() > 1 && (input.normal_map.is_some() || input.colour_map.is_some()) {
+        return param(
+            "a file of several charts carries no normal map or base colour image in this version (§2.1)",
+        );
     }
     if let Some(nm) = input.normal_map {
         if nm.bit_depth() < 8 {
@@ -240,7 +294,8 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             if !(r.is_finite() && r > 0.0) {
                 return param(format!("bits per sample {r} must be positive"));
             }
-            Some((r * (n * n) as f64 / 8.0).floor() as usize)
+            let samples: usize = charts.iter().map(|c| c.image.n().pow(2)).sum();
+            Some((r * samples as f64 / 8.0).floor() as usize)
         }
     };
     let mut copts_check = copts;
@@ -270,22 +325,31 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         frame_levels: 0,
         tangent_weight: copts.tangent_weight.min(15),
     };
+    let chart_params = |n: usize| StreamParams {
+        frame_levels: if copts.filter == Filter::Cdf97 {
+            copts.frame_levels.min(
+                copts
+                    .levels
+                    .unwrap_or_else(|| crate::wavelet::default_levels(n)),
+            ) as u8
+        } else {
+            0
+        },
+        ..provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth())
+    };
     let header = GeometryHeader {
         version: container::header::FORMAT_VERSION,
-        stream: StreamParams {
-            frame_levels: if copts.filter == Filter::Cdf97 {
-                copts.frame_levels.min(
-                    copts
-                        .levels
-                        .unwrap_or_else(|| crate::wavelet::default_levels(n)),
-                ) as u8
-            } else {
-                0
-            },
-            ..provisional(n, copts.filter, copts.levels, input.image.grid.bit_depth())
-        },
+        stream: chart_params(n),
         frame: input.image.frame,
         sideband: input.sideband.cloned(),
+        extra_charts: input
+            .extra_charts
+            .iter()
+            .map(|c| container::ChartHeader {
+                stream: chart_params(c.image.n()),
+                sideband: c.sideband.cloned(),
+            })
+            .collect(),
     };
     // Under a byte budget each attribute image gets its share, or is left out when that share cannot hold a
     // segment (the colour first, then the normal map).
@@ -345,7 +409,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             None => break (geo, budgets),
         }
     };
-    let (stream, segments) = coder::encode_grid(&input.image.grid, &copts, geo_budget)?;
+    let (streams, segments) = encode_charts(&charts, &copts, geo_budget)?;
     let mut coded = Vec::with_capacity(attributes.len());
     for ((kind, grid, _), budget) in attributes.iter().zip(attribute_budgets) {
         let mut aopts = copts;
@@ -362,7 +426,17 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         .iter()
         .map(|(k, p, s)| (*k, *p, s.as_slice()))
         .collect();
-    let header = GeometryHeader { stream, ..header };
+    let mut streams = streams.into_iter();
+    let header = GeometryHeader {
+        stream: streams.next().expect("at least one chart"),
+        extra_charts: header
+            .extra_charts
+            .into_iter()
+            .zip(streams)
+            .map(|(c, stream)| container::ChartHeader { stream, ..c })
+            .collect(),
+        ..header
+    };
     let bytes = container::write_file(&FileParts {
         header,
         metadata: input.metadata,
@@ -377,4 +451,97 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         );
     }
     Ok(bytes)
+}
+
+/// Codes every chart's geometry within `budget` file bytes of segments together (§9, rate allocation across
+/// charts): each chart's whole stream is coded once to see what each of its planes costs, the lowest plane that
+/// every chart can finish within the budget is found, and what is left is shared in proportion to the cost of each
+/// chart's next plane. Returns each chart's stream parameters and all segments in file order (by the plane each
+/// starts in, highest first, then by chart).
+fn encode_charts(
+    charts: &[ChartInput<'_>],
+    copts: &CoderOptions,
+    budget: Option<usize>,
+) -> Result<(Vec<StreamParams>, Vec<(usize, crate::stream::Segment)>)> {
+    if charts.len() == 1 {
+        let (p, segs) = coder::encode_grid(&charts[0].image.grid, copts, budget)?;
+        return Ok((vec![p], segs.into_iter().map(|s| (0, s)).collect()));
+    }
+    let code = |k: usize, b: Option<usize>| {
+        coder::encode_grid_traced(&charts[k].image.grid, copts, b, Some(k))
+    };
+    let mut coded: Vec<coder::TracedStream> =
+        (0..charts.len()).map(|k| code(k, None)).collect::<Result<_>>()?;
+    let whole: usize = coded
+        .iter()
+        .enumerate()
+        .flat_map(|(k, c)| {
+            c.segments
+                .iter()
+                .map(move |s| crate::stream::chart_segment_file_bytes(Some(k), s.decisions, s.payload.len()))
+        })
+        .sum();
+    if let Some(b) = budget.filter(|&b| whole > b) {
+        // File bytes of chart c's stream once plane p is done (0 above its top plane).
+        let at = |c: &coder::TracedStream, p: usize| -> usize {
+            c.plane_ends
+                .iter()
+                .find(|&&(q, _)| q == p)
+                .map_or(0, |&(_, bytes)| bytes)
+        };
+        let top = coded.iter().map(|c| usize::from(c.params.planes)).max().unwrap_or(0);
+        // The lowest plane every chart finishes within the budget; `top` when not even the highest fits.
+        let mut done = top;
+        for p in (0..top).rev() {
+            if coded.iter().map(|c| at(c, p)).sum::<usize>() > b {
+                break;
+            }
+            done = p;
+        }
+        let base: Vec<usize> = coded
+            .iter()
+            .map(|c| if done < top { at(c, done) } else { 0 })
+            .collect();
+        let next_plane = if done < top { done.checked_sub(1) } else { top.checked_sub(1) };
+        let next: Vec<usize> = match next_plane {
+            Some(p) => coded
+                .iter()
+                .zip(&base)
+                .map(|(c, &b0)| at(c, p).saturating_sub(b0))
+                .collect(),
+            None => vec![0; coded.len()],
+        };
+        let left = b.saturating_sub(base.iter().sum());
+        let next_total: usize = next.iter().sum();
+        let shares: Vec<usize> = base
+            .iter()
+            .zip(&next)
+            .map(|(&b0, &nx)| {
+                b0 + if next_total > 0 {
+                    (left as u128 * nx as u128 / next_total as u128) as usize
+                } else {
+                    0
+                }
+            })
+            .collect();
+        coded = shares
+            .iter()
+            .enumerate()
+            .map(|(k, &share)| code(k, Some(share)))
+            .collect::<Result<_>>()?;
+    }
+    let params = coded.iter().map(|c| c.params).collect();
+    let mut segments: Vec<(usize, usize, crate::stream::Segment)> = coded
+        .into_iter()
+        .enumerate()
+        .flat_map(|(k, c)| {
+            c.segment_planes
+                .into_iter()
+                .zip(c.segments)
+                .map(move |(p, s)| (p, k, s))
+        })
+        .collect();
+    // Stable: each chart's segments keep their stream order (their planes never rise).
+    segments.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    Ok((params, segments.into_iter().map(|(_, k, s)| (k, s)).collect()))
 }

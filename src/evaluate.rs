@@ -75,7 +75,7 @@ pub fn evaluate(
         ));
     }
     let image_psnr = image_psnr(&source.grid, &d.image.grid);
-    let mesh = d.surface(true).into_level(0)?.into_mesh();
+    let mesh = d.mesh(true, 0)?;
     let mesh_psnr = surface_distance(original, &mesh, sampling.samples, sampling.seed).psnr();
     Ok(Evaluation {
         bytes: file.len(),

@@ -271,6 +271,23 @@ impl GeometryImage {
             ));
         }
         let frame = Frame::fit(positions, bit_depth)?;
+        Self::in_frame(n, positions, frame, bit_depth)
+    }
+
+    /// The image of `positions` in a given frame (positions outside it are clamped to the sample range).
+    pub fn in_frame(
+        n: usize,
+        positions: &[[f64; 3]],
+        frame: Frame,
+        bit_depth: u8,
+    ) -> Result<Self> {
+        if positions.len() != n * n {
+            return param(format!(
+                "{} positions given for a {n}×{n} grid",
+                positions.len()
+            ));
+        }
+        frame.validate().map_err(crate::Error::Parameter)?;
         let samples = positions
             .iter()
             .map(|&p| frame.quantize(p, bit_depth))

@@ -119,8 +119,8 @@ pub mod wavelet;
 #[cfg(not(feature = "benchmarks"))]
 mod wavelet;
 
-pub use decode::{decode, DecodeOptions, Decoded, Decoder, Status};
-pub use encode::{encode, CoderOptions, EncodeInput, EncodeOptions, Encoder, Rate};
+pub use decode::{decode, DecodeOptions, Decoded, DecodedChart, Decoder, Status};
+pub use encode::{encode, ChartInput, CoderOptions, EncodeInput, EncodeOptions, Encoder, Rate};
 pub use error::{Error, FormatError, Result};
 pub use image::{Frame, GeometryImage, SampleGrid};
 pub use limits::Limits;

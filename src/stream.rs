@@ -6,9 +6,9 @@ use crate::wavelet;
 
 // Owned segments are what the encoder makes and the writer takes; public to the benches only.
 #[cfg(feature = "benchmarks")]
-pub use segment::{segment_file_bytes, Segment};
+pub use segment::{chart_segment_file_bytes, segment_file_bytes, Segment};
 #[cfg(not(feature = "benchmarks"))]
-pub(crate) use segment::{segment_file_bytes, Segment};
+pub(crate) use segment::{chart_segment_file_bytes, segment_file_bytes, Segment};
 
 mod segment {
     /// One coded segment: its decision count and its range-coded payload (the data of a `GDAT`/`nDAT` chunk).
@@ -21,8 +21,14 @@ mod segment {
     /// Bytes a segment of `decisions` decisions and `payload` bytes takes in the file (`spec/gim.md` §2, §6.6): chunk
     /// type, varint length, varint decision count, payload and CRC-32.
     pub fn segment_file_bytes(decisions: u32, payload: usize) -> usize {
+        chart_segment_file_bytes(None, decisions, payload)
+    }
+
+    /// `segment_file_bytes` of a `GDAT` that starts with a chart index (files of several charts, §2.1).
+    pub fn chart_segment_file_bytes(chart: Option<usize>, decisions: u32, payload: usize) -> usize {
         let varint_len = |v: u64| (64 - v.max(1).leading_zeros() as usize).div_ceil(7);
-        let data = varint_len(u64::from(decisions)) + payload;
+        let index = chart.map_or(0, |k| varint_len(k as u64));
+        let data = index + varint_len(u64::from(decisions)) + payload;
         1 + varint_len(data as u64) + data + 4
     }
 }

@@ -9,7 +9,7 @@ mod frames;
 use crate::entropy::{BitModel, RangeDecoder, RangeEncoder};
 use crate::error::{param, Error, FormatError, Result};
 use crate::image::{max_sample, SampleGrid};
-use crate::stream::{segment_file_bytes, Filter, Segment, SegmentRef, StreamParams};
+use crate::stream::{chart_segment_file_bytes, Filter, Segment, SegmentRef, StreamParams};
 use crate::wavelet;
 use bands::{band_layout, Band};
 use context::{ContextLayout, Neighbourhood};
@@ -208,6 +208,8 @@ impl Truth {
 /// A source or sink of binary decisions. `None` ends the scan: the budget is spent or the data ran out.
 trait Decisions {
     fn code(&mut self, model: &mut BitModel, truth: impl FnOnce() -> bool) -> Option<bool>;
+    /// Plane `p` has been coded whole.
+    fn plane_done(&mut self, _p: usize) {}
 }
 
 /// Side of the square blocks whose activation flags let the scan skip insignificant regions (§6.7).
@@ -513,6 +515,7 @@ fn scan<D: Decisions>(
         }
         state.band = 0;
         state.planes_left -= 1;
+        io.plane_done(plane);
     }
     Some(())
 }
@@ -560,18 +563,33 @@ struct EncoderSink {
     bytes_done: usize,
     budget: Option<usize>,
     segment_bytes: usize,
+    /// The chart index each `GDAT` starts with, in a file of several charts.
+    chart: Option<usize>,
+    /// The plane being coded.
+    plane: usize,
+    /// The plane each finished segment's first decision is in.
+    segment_planes: Vec<usize>,
+    /// The plane the open segment's first decision is in.
+    open_plane: usize,
+    /// File bytes of the stream at the end of each plane coded whole, with the plane.
+    plane_ends: Vec<(usize, usize)>,
 }
 
 impl EncoderSink {
+    fn file_bytes(&self, decisions: u32, payload: usize) -> usize {
+        chart_segment_file_bytes(self.chart, decisions, payload)
+    }
+
     fn close_segment(&mut self) {
         let enc = std::mem::take(&mut self.enc);
         if self.decisions > 0 {
             let payload = enc.finish();
-            self.bytes_done += segment_file_bytes(self.decisions, payload.len());
+            self.bytes_done += self.file_bytes(self.decisions, payload.len());
             self.segments.push(Segment {
                 decisions: self.decisions,
                 payload,
             });
+            self.segment_planes.push(self.open_plane);
         }
         self.decisions = 0;
     }
@@ -584,7 +602,7 @@ impl Decisions for EncoderSink {
         let mark = self.enc.checkpoint();
         self.enc.encode(bit, model.p1());
         if let Some(budget) = self.budget {
-            if self.bytes_done + segment_file_bytes(self.decisions + 1, self.enc.flushed_len())
+            if self.bytes_done + self.file_bytes(self.decisions + 1, self.enc.flushed_len())
                 > budget
             {
                 self.enc.rollback(mark);
@@ -592,11 +610,23 @@ impl Decisions for EncoderSink {
             }
         }
         model.update(bit);
+        if self.decisions == 0 {
+            self.open_plane = self.plane;
+        }
         self.decisions += 1;
         if self.enc.flushed_len() >= self.segment_bytes || self.decisions == u32::MAX {
             self.close_segment();
         }
         Some(bit)
+    }
+
+    fn plane_done(&mut self, p: usize) {
+        let open = match self.decisions {
+            0 => 0,
+            d => self.file_bytes(d, self.enc.flushed_len()),
+        };
+        self.plane_ends.push((p, self.bytes_done + open));
+        self.plane = p.saturating_sub(1);
     }
 }
 
@@ -636,6 +666,28 @@ pub fn encode_grid(
     opts: &CoderOptions,
     budget: Option<usize>,
 ) -> Result<(StreamParams, Vec<Segment>)> {
+    let c = encode_grid_traced(grid, opts, budget, None)?;
+    Ok((c.params, c.segments))
+}
+
+/// A coded stream with what the encoder saw of its rate: the plane each segment starts in, and the stream's file
+/// bytes at the end of each plane coded whole (highest plane first).
+#[derive(Debug, Clone)]
+pub(crate) struct TracedStream {
+    pub params: StreamParams,
+    pub segments: Vec<Segment>,
+    pub segment_planes: Vec<usize>,
+    pub plane_ends: Vec<(usize, usize)>,
+}
+
+/// `encode_grid` for chart `chart` of a file of several charts (its `GDAT`s start with the index, which the budget
+/// counts), with its rate trace.
+pub(crate) fn encode_grid_traced(
+    grid: &SampleGrid,
+    opts: &CoderOptions,
+    budget: Option<usize>,
+    chart: Option<usize>,
+) -> Result<TracedStream> {
     let n = grid.n();
     let levels = opts.levels.unwrap_or_else(|| wavelet::default_levels(n));
     if levels > wavelet::max_levels(n) {
@@ -788,6 +840,11 @@ pub fn encode_grid(
         bytes_done: 0,
         budget,
         segment_bytes: opts.segment_bytes.max(64),
+        chart,
+        plane: usize::from(planes).saturating_sub(1),
+        segment_planes: Vec::new(),
+        open_plane: 0,
+        plane_ends: Vec::new(),
     };
     scan(
         &params,
@@ -800,7 +857,12 @@ pub fn encode_grid(
         &mut state,
     );
     sink.close_segment();
-    Ok((params, sink.segments))
+    Ok(TracedStream {
+        params,
+        segments: sink.segments,
+        segment_planes: sink.segment_planes,
+        plane_ends: sink.plane_ends,
+    })
 }
 
 /// What decoding a stream found.

@@ -13,13 +13,47 @@ pub const MAX_N: usize = 65537;
 /// The most charts a `HEAD` may declare (§3).
 pub(crate) const MAX_CHARTS: u64 = 65536;
 
-/// The geometry header: stream parameters, the world frame and the sideband of the file's one chart.
+/// The geometry header: the world frame, and the stream parameters and sideband of each chart. Chart 0 is in
+/// `stream` and `sideband` (a one-chart file has no other); the others of a multi-chart file (§2.1) follow in
+/// `extra_charts`, in chart order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeometryHeader {
     pub version: u8,
     pub stream: StreamParams,
     pub frame: Frame,
     pub sideband: Option<Sideband>,
+    /// Charts 1 … C − 1.
+    pub extra_charts: Vec<ChartHeader>,
+}
+
+/// One chart's record of `HEAD` (§3): its stream and its sideband.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChartHeader {
+    pub stream: StreamParams,
+    pub sideband: Option<Sideband>,
+}
+
+impl GeometryHeader {
+    /// C, the number of charts.
+    pub fn chart_count(&self) -> usize {
+        1 + self.extra_charts.len()
+    }
+
+    /// Chart `k`'s stream parameters (`k` < `chart_count()`).
+    pub fn chart_stream(&self, k: usize) -> &StreamParams {
+        match k {
+            0 => &self.stream,
+            _ => &self.extra_charts[k - 1].stream,
+        }
+    }
+
+    /// Chart `k`'s sideband.
+    pub fn chart_sideband(&self, k: usize) -> Option<&Sideband> {
+        match k {
+            0 => self.sideband.as_ref(),
+            _ => self.extra_charts[k - 1].sideband.as_ref(),
+        }
+    }
 }
 
 fn header_err(s: impl Into<String>) -> FormatError {
@@ -207,7 +241,7 @@ impl GeometryHeader {
         let mut w = BitWriter::endian(Vec::new(), BigEndian);
         // Writes to a Vec cannot fail.
         let _ = (|| -> std::io::Result<()> {
-            write_gamma(&mut w, 1)?;
+            write_gamma(&mut w, self.chart_count() as u64)?;
             w.write_var::<u8>(4, s.bit_depth - 1)?;
             match self.frame.compact(s.bit_depth) {
                 Some((scale_hi, e)) => {
@@ -225,11 +259,15 @@ impl GeometryHeader {
                     }
                 }
             }
-            write_n(&mut w, s.n)?;
-            write_stream_fields(&mut w, s)?;
-            w.write_bit(self.sideband.is_some())?;
-            if let Some(sb) = &self.sideband {
-                sb.write_bits(&mut w)?;
+            for k in 0..self.chart_count() {
+                let s = self.chart_stream(k);
+                write_n(&mut w, s.n)?;
+                write_stream_fields(&mut w, s)?;
+                let sideband = self.chart_sideband(k);
+                w.write_bit(sideband.is_some())?;
+                if let Some(sb) = sideband {
+                    sb.write_bits(&mut w)?;
+                }
             }
             w.byte_align()
         })();
@@ -242,11 +280,6 @@ impl GeometryHeader {
         if charts > MAX_CHARTS {
             return Err(header_err(format!(
                 "{charts} charts (at most {MAX_CHARTS})"
-            )));
-        }
-        if charts != 1 {
-            return Err(header_err(format!(
-                "{charts} charts: this decoder reads files of one chart"
             )));
         }
         let bit_depth = r.read_var::<u8>(4).map_err(eof("HEAD"))? + 1;
@@ -273,19 +306,27 @@ impl GeometryHeader {
             frame
         };
         frame.validate().map_err(header_err)?;
-        let n = read_n(&mut r, "HEAD")?;
-        let stream = read_stream_fields(&mut r, n, bit_depth, "HEAD")?;
-        let sideband = if r.read_bit().map_err(eof("HEAD"))? {
-            Some(Sideband::read_bits(&mut r, n)?)
-        } else {
-            None
-        };
+        // Each chart record takes at least 26 bits, so a short chunk cannot make this loop long.
+        let mut records = Vec::new();
+        for _ in 0..charts {
+            let n = read_n(&mut r, "HEAD")?;
+            let stream = read_stream_fields(&mut r, n, bit_depth, "HEAD")?;
+            let sideband = if r.read_bit().map_err(eof("HEAD"))? {
+                Some(Sideband::read_bits(&mut r, n)?)
+            } else {
+                None
+            };
+            records.push(ChartHeader { stream, sideband });
+        }
         check_padding(&mut r).map_err(|e| header_err(format!("HEAD: {e}")))?;
+        let mut records = records.into_iter();
+        let first = records.next().expect("at least one chart");
         Ok(GeometryHeader {
             version: FORMAT_VERSION,
-            stream,
+            stream: first.stream,
             frame,
-            sideband,
+            sideband: first.sideband,
+            extra_charts: records.collect(),
         })
     }
 }

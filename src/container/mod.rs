@@ -16,7 +16,7 @@ use crate::limits::{Limits, GEOMETRY_BYTES_PER_SAMPLE, NORMAL_BYTES_PER_SAMPLE};
 use crate::sideband::Sideband;
 use crate::stream::{SegmentRef, StreamParams};
 use chunk::*;
-pub use header::{AttributeKind, GeometryHeader, FORMAT_VERSION};
+pub use header::{AttributeKind, ChartHeader, GeometryHeader, FORMAT_VERSION};
 
 /// One chunk as `info` shows it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -34,7 +34,8 @@ pub struct GimFile<'a> {
     pub header: GeometryHeader,
     pub sideband: Option<Sideband>,
     pub metadata: Vec<(String, String)>,
-    pub geometry: Vec<SegmentRef<'a>>,
+    /// Each chart's geometry segments, in stream order, by chart index.
+    pub geometry: Vec<Vec<SegmentRef<'a>>>,
     pub normal: Option<(StreamParams, Vec<SegmentRef<'a>>)>,
     /// The base colour image's stream (§8), when the file has one.
     pub colour: Option<(StreamParams, Vec<SegmentRef<'a>>)>,
@@ -80,6 +81,27 @@ fn segment(data: &[u8], complete: bool) -> Result<Option<SegmentRef<'_>>> {
     }
 }
 
+/// A `GDAT`'s chart index (only when the file has more than one chart, §2.1) and segment. `None` when a cut chunk
+/// does not yet hold them.
+fn geometry_segment(
+    data: &[u8],
+    complete: bool,
+    charts: usize,
+) -> Result<Option<(usize, SegmentRef<'_>)>> {
+    if charts == 1 {
+        return Ok(segment(data, complete)?.map(|s| (0, s)));
+    }
+    match read_varint(data, 3, "a GDAT's chart index")? {
+        Varint::Cut if !complete => Ok(None),
+        Varint::Cut => Err(FormatError::Stream("a GDAT ends inside its chart index".into()).into()),
+        Varint::Value(k, _) if k >= charts as u64 => Err(FormatError::Stream(format!(
+            "a GDAT for chart {k} of a file of {charts} charts"
+        ))
+        .into()),
+        Varint::Value(k, len) => Ok(segment(&data[len..], complete)?.map(|s| (k as usize, s))),
+    }
+}
+
 fn order(msg: impl Into<String>) -> Error {
     Error::Format(FormatError::ChunkOrder(msg.into()))
 }
@@ -89,7 +111,8 @@ fn order(msg: impl Into<String>) -> Error {
 pub(crate) enum Part<'a> {
     Header,
     Metadata,
-    Geometry(SegmentRef<'a>),
+    /// A segment of the chart with this index.
+    Geometry(usize, SegmentRef<'a>),
     AttributeHeader(AttributeKind),
     Attribute(AttributeKind, SegmentRef<'a>),
     End,
@@ -154,7 +177,10 @@ impl ChunkRules {
     pub fn cut_segment<'a>(&self, c: &RawChunk<'a>) -> Option<Part<'a>> {
         match c.ty {
             GDAT if matches!(self.stage, Stage::Header | Stage::Geometry) => {
-                segment(c.data, false).ok().flatten().map(Part::Geometry)
+                geometry_segment(c.data, false, self.charts())
+                    .ok()
+                    .flatten()
+                    .map(|(k, s)| Part::Geometry(k, s))
             }
             NDAT => match self.stage {
                 Stage::Attribute(k) => segment(c.data, false)
@@ -200,12 +226,19 @@ impl ChunkRules {
                     return Err(order("a second HEAD chunk"));
                 }
                 let h = GeometryHeader::parse(c.data)?;
-                self.accounted = self.limits.check_stream(
-                    h.stream.n,
-                    GEOMETRY_BYTES_PER_SAMPLE,
-                    0,
-                    "geometry image",
-                )?;
+                self.accounted = 0;
+                for k in 0..h.chart_count() {
+                    self.accounted = self.limits.check_stream(
+                        h.chart_stream(k).n,
+                        GEOMETRY_BYTES_PER_SAMPLE,
+                        self.accounted,
+                        if k == 0 {
+                            "geometry image"
+                        } else {
+                            "geometry image (with the charts before it)"
+                        },
+                    )?;
+                }
                 self.sideband = h.sideband.clone();
                 self.header = Some(h);
                 self.stage = Stage::Header;
@@ -226,13 +259,20 @@ impl ChunkRules {
                 if !matches!(self.stage, Stage::Header | Stage::Geometry) {
                     return Err(order("a GDAT chunk after the attribute groups"));
                 }
-                let s = segment(c.data, true)?.expect("a complete chunk");
+                let (k, s) =
+                    geometry_segment(c.data, true, self.charts())?.expect("a complete chunk");
                 self.stage = Stage::Geometry;
-                Part::Geometry(s)
+                Part::Geometry(k, s)
             }
             NHDR => {
                 // A new group: whatever it holds, the previous group and the geometry run are over.
                 self.stage = Stage::SkippedGroup;
+                if self.charts() > 1 {
+                    return Ok(self.skip(format!(
+                        "skipped the attribute group at offset {}: attribute images of multi-chart files are not read by this version",
+                        c.offset
+                    )));
+                }
                 match header::parse_attribute_header(c.data) {
                     Ok((kind, _)) if self.taken[kind.index()] => self.skip(format!(
                         "skipped the attribute group at offset {}: the file's {} came earlier",
@@ -286,6 +326,11 @@ impl ChunkRules {
                 c.offset
             )),
         })
+    }
+
+    /// C, once the header is known (1 before).
+    fn charts(&self) -> usize {
+        self.header.as_ref().map_or(1, GeometryHeader::chart_count)
     }
 
     /// A damaged `nDAT`: its attribute image goes, and the rest of its group is skipped.
@@ -369,7 +414,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
             break;
         }
         match rules.accept(c)? {
-            Part::Geometry(s) => geometry.push(s),
+            Part::Geometry(k, s) => {
+                geometry.resize_with(geometry.len().max(k + 1), Vec::new);
+                geometry[k].push(s)
+            }
             Part::AttributeHeader(k) => attribute_bytes[k.index()] += c.size,
             Part::Attribute(k, s) => {
                 attribute_bytes[k.index()] += c.size;
@@ -384,7 +432,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         return Err(FormatError::TrailingData.into());
     }
     match rules.finish(cut)? {
-        Some(Part::Geometry(s)) => geometry.push(s),
+        Some(Part::Geometry(k, s)) => {
+            geometry.resize_with(geometry.len().max(k + 1), Vec::new);
+            geometry[k].push(s)
+        }
         Some(Part::Attribute(k, s)) => {
             attribute_bytes[k.index()] += cut.map_or(0, |c| c.size);
             attribute_segments[k.index()].push(s)
@@ -401,8 +452,10 @@ pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFi
         ..
     } = rules;
     let [normal_segments, colour_segments] = attribute_segments;
+    let header = header.expect("finish checked the header");
+    geometry.resize_with(header.chart_count(), Vec::new);
     Ok(GimFile {
-        header: header.expect("finish checked the header"),
+        header,
         sideband,
         metadata,
         geometry,

@@ -9,7 +9,9 @@ use crate::stream::{Segment, StreamParams};
 pub struct FileParts<'a> {
     pub header: GeometryHeader,
     pub metadata: &'a [(String, String)],
-    pub geometry: &'a [Segment],
+    /// Geometry segments with their chart index, in file order (each chart's in stream order). The index is
+    /// written only when the header has more than one chart.
+    pub geometry: &'a [(usize, Segment)],
     /// Attribute images, each written as its own group (§8), in this order.
     pub attributes: &'a [(AttributeKind, StreamParams, &'a [Segment])],
 }
@@ -25,18 +27,24 @@ pub fn write_file(parts: &FileParts<'_>) -> Vec<u8> {
         d.extend_from_slice(v.as_bytes());
         write_chunk(&mut out, META, &d);
     }
-    let write_segments = |out: &mut Vec<u8>, ty, segs: &[Segment]| {
-        for s in segs {
-            let mut d = Vec::with_capacity(5 + s.payload.len());
-            write_varint(&mut d, u64::from(s.decisions));
-            d.extend_from_slice(&s.payload);
-            write_chunk(out, ty, &d);
+    let write_segment = |out: &mut Vec<u8>, ty, chart: Option<usize>, s: &Segment| {
+        let mut d = Vec::with_capacity(8 + s.payload.len());
+        if let Some(k) = chart {
+            write_varint(&mut d, k as u64);
         }
+        write_varint(&mut d, u64::from(s.decisions));
+        d.extend_from_slice(&s.payload);
+        write_chunk(out, ty, &d);
     };
-    write_segments(&mut out, GDAT, parts.geometry);
+    let multi = parts.header.chart_count() > 1;
+    for (k, s) in parts.geometry {
+        write_segment(&mut out, GDAT, multi.then_some(*k), s);
+    }
     for (kind, p, segs) in parts.attributes {
         write_chunk(&mut out, NHDR, &header::attribute_header_bytes(*kind, p));
-        write_segments(&mut out, NDAT, segs);
+        for s in *segs {
+            write_segment(&mut out, NDAT, None, s);
+        }
     }
     out.push(END);
     out

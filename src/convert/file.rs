@@ -1,9 +1,12 @@
 //! A mesh file all the way to a geometry image, as `gimcodec convert` does it: read, clean, check, convert, and
 //! measure what the conversion cost, with the metadata (`spec/gim.md` §4) a lossless file records.
 
-use super::{convert_coloured, ColourSource, Conversion, ConvertOptions, Progress};
+use super::{convert_in_frame, ColourSource, Conversion, ConvertOptions, Progress};
 use crate::error::Result;
-use crate::mesh::{clean, load, repair, validate, CleanReport, Mesh, RepairReport, Validated};
+use crate::image::Frame;
+use crate::mesh::{
+    clean, load, repair, validate, validate_parts, CleanReport, Mesh, RepairReport, Validated,
+};
 use crate::metric::{folded_quads, surface_distance};
 use crate::reconstruct::remesh;
 use std::path::Path;
@@ -20,29 +23,101 @@ pub struct ConvertedMesh {
     pub cleaning: CleanReport,
     /// What repair changed (nothing when `ConvertOptions::repair` is off).
     pub repair: RepairReport,
-    /// The cleaned, repaired, checked original: what coded files of it are measured against.
+    /// The cleaned, repaired, checked original (of a mesh of several parts, the largest part: chart 0).
     pub original: Validated,
     pub conversion: Conversion,
-    /// The paper's PSNR of the lossless image's fused mesh against the original (200,000 samples each way).
+    /// The paper's PSNR of the lossless image's fused mesh (every chart) against the original (every part),
+    /// 200,000 samples each way.
     pub remesh_psnr: f64,
-    /// Grid cells where the sampled surface doubles back (`metric::folded_quads`).
+    /// Grid cells where the sampled surface doubles back (`metric::folded_quads`), in chart 0.
     pub folded_quads: usize,
     /// Seconds, reading included.
     pub seconds: f64,
+    /// The other connected components of a mesh of several, largest first, each converted to its own chart in
+    /// chart 0's frame (§2.1): charts 1 … C − 1.
+    pub extra_parts: Vec<ConvertedPart>,
+}
+
+/// A further part of a mesh of several connected components, converted to its own chart.
+#[derive(Debug, Clone)]
+pub struct ConvertedPart {
+    pub original: Validated,
+    pub conversion: Conversion,
+    pub folded_quads: usize,
+}
+
+/// The geometry image size of a part of `area` when the largest part, of `largest_area`, gets `n`: the same area
+/// per sample, rounded to the nearest 2^k + 1 on a log scale, at least 17 and at most `n`.
+pub fn chart_size(n: usize, area: f64, largest_area: f64) -> usize {
+    let ideal = (n - 1) as f64 * (area / largest_area).max(0.0).sqrt();
+    let k = ideal.max(1.0).log2().round().max(4.0) as u32;
+    ((1usize << k) + 1).min(n)
+}
+
+fn mesh_area(m: &Mesh) -> f64 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| m.positions[v as usize]);
+            let (u, v) = (
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            let x = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+        })
+        .sum()
 }
 
 impl ConvertedMesh {
+    /// C: one chart per part.
+    pub fn chart_count(&self) -> usize {
+        1 + self.extra_parts.len()
+    }
+
+    /// Every part of the original, one after another (what coded files of it are measured against).
+    pub fn original_mesh(&self) -> Mesh {
+        if self.extra_parts.is_empty() {
+            return self.original.mesh.clone();
+        }
+        let parts: Vec<Mesh> = std::iter::once(&self.original)
+            .chain(self.extra_parts.iter().map(|p| &p.original))
+            .map(|v| v.mesh.clone())
+            .collect();
+        Mesh::concat(&parts)
+    }
+
+    /// Faces and vertices of every part together.
+    pub fn totals(&self) -> (usize, usize) {
+        std::iter::once(&self.original)
+            .chain(self.extra_parts.iter().map(|p| &p.original))
+            .fold((0, 0), |(f, v), o| (f + o.faces, v + o.vertices))
+    }
+
     /// The metadata a lossless file of this conversion carries: the source's name and topology, and the
     /// conversion's quality.
     pub fn metadata(&self) -> Vec<(String, String)> {
         let (v, c) = (&self.original, &self.conversion);
+        let (faces, vertices) = self.totals();
+        // Per part, comma-separated, when there are several.
+        let each = |f: fn(&Validated) -> i64| {
+            std::iter::once(v)
+                .chain(self.extra_parts.iter().map(|p| &p.original))
+                .map(|o| f(o).to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
         [
             ("source", self.source.clone()),
-            ("source.faces", v.faces.to_string()),
-            ("source.vertices", v.vertices.to_string()),
-            ("source.genus", v.genus.to_string()),
-            ("source.boundary_loops", v.boundary_loops.to_string()),
-            ("source.euler", v.euler.to_string()),
+            ("source.faces", faces.to_string()),
+            ("source.vertices", vertices.to_string()),
+            ("source.genus", each(|o| o.genus)),
+            ("source.boundary_loops", each(|o| o.boundary_loops as i64)),
+            ("source.euler", each(|o| o.euler)),
             ("remesh.psnr_db", format!("{:.2}", self.remesh_psnr)),
             (
                 "remesh.stretch_efficiency",
@@ -63,6 +138,10 @@ impl ConvertedMesh {
         .chain(
             (c.subdivisions > 0)
                 .then(|| ("param.subdivisions".to_string(), c.subdivisions.to_string())),
+        )
+        .chain(
+            (self.chart_count() > 1)
+                .then(|| ("source.parts".to_string(), self.chart_count().to_string())),
         )
         .collect()
     }
@@ -112,21 +191,91 @@ pub fn convert_mesh_coloured(
     } else {
         (mesh, RepairReport::default())
     };
-    let original = validate(&mesh, opts.largest_component)?;
-    let conversion = convert_coloured(&original, colour, opts, progress)?;
-    let n = conversion.image.n();
-    let positions = conversion.image.positions();
-    let lossless = remesh(n, &positions, Some(&conversion.sideband.fuse_map()));
-    let remesh_psnr = surface_distance(&original.mesh, &lossless, REMESH_SAMPLES, 1).psnr();
-    let folded_quads = folded_quads(n, &positions);
-    Ok(ConvertedMesh {
+    let parts = if opts.largest_component {
+        vec![validate(&mesh, true)?]
+    } else {
+        validate_parts(&mesh)?
+    };
+    if parts.len() == 1 {
+        let original = parts.into_iter().next().expect("one part");
+        let conversion = convert_in_frame(&original, colour, None, opts, progress)?;
+        let n = conversion.image.n();
+        let positions = conversion.image.positions();
+        let lossless = remesh(n, &positions, Some(&conversion.sideband.fuse_map()));
+        let remesh_psnr = surface_distance(&original.mesh, &lossless, REMESH_SAMPLES, 1).psnr();
+        let folded_quads = folded_quads(n, &positions);
+        return Ok(ConvertedMesh {
+            source: source.to_string(),
+            cleaning,
+            repair: repaired,
+            original,
+            conversion,
+            remesh_psnr,
+            folded_quads,
+            seconds: start.elapsed().as_secs_f64(),
+            extra_parts: Vec::new(),
+        });
+    }
+    // Several parts: one chart each, all in the frame of the whole mesh, sized for the same area per sample.
+    let all: Vec<[f64; 3]> = parts
+        .iter()
+        .flat_map(|p| p.mesh.positions.iter().copied())
+        .collect();
+    let frame = Frame::fit(&all, 12)?;
+    let areas: Vec<f64> = parts.iter().map(|p| mesh_area(&p.mesh)).collect();
+    let largest = areas.iter().copied().fold(0.0, f64::max);
+    let faces: usize = parts.iter().map(|p| p.faces).sum();
+    let mut converted = Vec::with_capacity(parts.len());
+    let mut done = 0;
+    for (p, &area) in parts.into_iter().zip(&areas) {
+        let size = if largest > 0.0 {
+            chart_size(opts.size, area, largest)
+        } else {
+            opts.size
+        };
+        let popts = ConvertOptions { size, ..*opts };
+        let (lo, share) = (
+            done as f64 / faces as f64,
+            p.faces as f64 / faces as f64,
+        );
+        let conversion = convert_in_frame(&p, None, Some(frame), &popts, &mut |stage, f| {
+            progress(stage, lo + share * f)
+        })?;
+        done += p.faces;
+        let n = conversion.image.n();
+        let folded = folded_quads(n, &conversion.image.positions());
+        converted.push(ConvertedPart {
+            original: p,
+            conversion,
+            folded_quads: folded,
+        });
+    }
+    let lossless: Vec<Mesh> = converted
+        .iter()
+        .map(|c| {
+            let n = c.conversion.image.n();
+            remesh(
+                n,
+                &c.conversion.image.positions(),
+                Some(&c.conversion.sideband.fuse_map()),
+            )
+        })
+        .collect();
+    let mut converted = converted.into_iter();
+    let first = converted.next().expect("several parts");
+    let mut c = ConvertedMesh {
         source: source.to_string(),
         cleaning,
         repair: repaired,
-        original,
-        conversion,
-        remesh_psnr,
-        folded_quads,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+        original: first.original,
+        conversion: first.conversion,
+        remesh_psnr: 0.0,
+        folded_quads: first.folded_quads,
+        seconds: 0.0,
+        extra_parts: converted.collect(),
+    };
+    c.remesh_psnr =
+        surface_distance(&c.original_mesh(), &Mesh::concat(&lossless), REMESH_SAMPLES, 1).psnr();
+    c.seconds = start.elapsed().as_secs_f64();
+    Ok(c)
 }

@@ -13,12 +13,14 @@ mod shapes;
 mod square;
 mod topo;
 
-pub use file::{convert_file, convert_mesh, convert_mesh_coloured, ConvertedMesh};
+pub use file::{
+    chart_size, convert_file, convert_mesh, convert_mesh_coloured, ConvertedMesh, ConvertedPart,
+};
 pub use param::Stretch;
 pub use shapes::holed_slab;
 
 use crate::error::{param as param_err, ConvertError, Error, Result};
-use crate::image::{GeometryImage, SampleGrid};
+use crate::image::{Frame, GeometryImage, SampleGrid};
 use crate::mesh::{Mesh, Validated};
 use crate::sideband::Sideband;
 pub use colour::{ColourSource, Colours, Texture};
@@ -515,6 +517,18 @@ pub fn convert_coloured(
     opts: &ConvertOptions,
     progress: Progress<'_>,
 ) -> Result<Conversion> {
+    convert_in_frame(mesh, colour, None, opts, progress)
+}
+
+/// `convert_coloured` with the samples quantized in `frame` (which must hold the mesh) instead of the frame fitted
+/// to them: the charts of one file share a frame (§3).
+pub fn convert_in_frame(
+    mesh: &Validated,
+    colour: Option<&ColourSource>,
+    frame: Option<Frame>,
+    opts: &ConvertOptions,
+    progress: Progress<'_>,
+) -> Result<Conversion> {
     if let Some(c) = colour {
         c.validate()
             .map_err(|e| Error::Parameter(format!("the colour source does not fit: {e}")))?;
@@ -524,13 +538,13 @@ pub fn convert_coloured(
         return param_err(format!("image size {n} must be 2^k + 1 (for example 257)"));
     }
     let Some((refined, k)) = refine::refine_coarse(&mesh.mesh) else {
-        return convert_faces(mesh, &mesh.mesh, 0, colour, opts, progress);
+        return convert_faces(mesh, &mesh.mesh, 0, colour, frame, opts, progress);
     };
     // A coarse mesh converts both as it is and subdivided, and the one nearer the surface is kept (the paper's
     // metric on a quick sample): subdividing wins on most such meshes (a lone triangle 85.5 → 91.6 dB at 257²,
     // a 12-triangle box 74.7 → 77.3 dB), not on all (a tetrahedron 85.4 → 82.2 dB). Both are cheap at this size.
-    let fine = convert_faces(mesh, &refined, k, colour, opts, progress);
-    let plain = convert_faces(mesh, &mesh.mesh, 0, colour, opts, &mut |_, _| {});
+    let fine = convert_faces(mesh, &refined, k, colour, frame, opts, progress);
+    let plain = convert_faces(mesh, &mesh.mesh, 0, colour, frame, opts, &mut |_, _| {});
     match (plain, fine) {
         (Ok(p), Ok(f)) => Ok(if quick_psnr(mesh, &p) > quick_psnr(mesh, &f) {
             p
@@ -558,6 +572,7 @@ fn convert_faces(
     source: &Mesh,
     subdivisions: usize,
     colour: Option<&ColourSource>,
+    frame: Option<Frame>,
     opts: &ConvertOptions,
     progress: Progress<'_>,
 ) -> Result<Conversion> {
@@ -674,7 +689,10 @@ fn convert_faces(
     times.param = t2.elapsed().as_secs_f64();
     progress("sample", 0.0);
     let t3 = Instant::now();
-    let image = GeometryImage::from_positions(n, &positions, 12)?;
+    let image = match frame {
+        Some(f) => GeometryImage::in_frame(n, &positions, f, 12)?,
+        None => GeometryImage::from_positions(n, &positions, 12)?,
+    };
     let normal_map = sample::sample_normals(&map.disk, &map.uv, &map.normals, opts.normal_map);
     let colour_map = colour.map(|c| {
         let m = opts.normal_map;

@@ -63,15 +63,18 @@ pub enum Status {
 struct Queued {
     /// `None`: geometry.
     attribute: Option<AttributeKind>,
+    /// The geometry chart (0 for attributes).
+    chart: usize,
     decisions: u32,
     payload: Vec<u8>,
     complete: bool,
 }
 
 impl Queued {
-    fn new(attribute: Option<AttributeKind>, s: &SegmentRef<'_>) -> Self {
+    fn new(attribute: Option<AttributeKind>, chart: usize, s: &SegmentRef<'_>) -> Self {
         Queued {
             attribute,
+            chart,
             decisions: s.decisions,
             payload: s.payload.to_vec(),
             complete: s.complete,
@@ -105,7 +108,8 @@ pub struct Decoder {
     base: usize,
     rules: ChunkRules,
     chunks: Vec<ChunkInfo>,
-    geometry: Option<StreamDecoder>,
+    /// Each chart's geometry decoder, once the header has arrived.
+    geometry: Vec<StreamDecoder>,
     /// The attribute images' decoders, by `AttributeKind::index`.
     attributes: [Option<StreamDecoder>; 2],
     /// Segments accepted but not yet decoded (`from_bytes` and `from_reader` read the whole file first).
@@ -125,7 +129,7 @@ impl Decoder {
             base: 0,
             rules: ChunkRules::new(opts.strict, opts.limits),
             chunks: Vec::new(),
-            geometry: None,
+            geometry: Vec::new(),
             attributes: [None, None],
             queue: VecDeque::new(),
             warnings: Vec::new(),
@@ -223,8 +227,7 @@ impl Decoder {
     pub fn snapshot(&mut self) -> Result<Option<Decoded>> {
         self.guard(|d| {
             d.drain()?;
-            let (Some(header), Some(geometry)) = (d.rules.header.clone(), d.geometry.as_ref())
-            else {
+            let Some(header) = d.rules.header.clone() else {
                 return Ok(None);
             };
             let mut warnings = d.rules.warnings.clone();
@@ -238,14 +241,23 @@ impl Decoder {
                     .filter(|c| !c.complete)
             };
             let cut_part = cut.and_then(|c| d.rules.cut_segment(&c));
-            let (grid, stats) = match cut_part {
-                Some(Part::Geometry(s)) => match geometry.grid_with(&s) {
-                    Ok(r) => r,
-                    // The rest of the segment may still arrive; its error, if any, surfaces then.
-                    Err(_) => (geometry.grid()?, geometry.stats()),
-                },
-                _ => (geometry.grid()?, geometry.stats()),
+            let mut charts = Vec::with_capacity(d.geometry.len());
+            for (k, geometry) in d.geometry.iter().enumerate() {
+                charts.push(match cut_part {
+                    Some(Part::Geometry(c, s)) if c == k => match geometry.grid_with(&s) {
+                        Ok(r) => r,
+                        // The rest of the segment may still arrive; its error, if any, surfaces then.
+                        Err(_) => (geometry.grid()?, geometry.stats()),
+                    },
+                    _ => (geometry.grid()?, geometry.stats()),
+                });
+            }
+            let stats = StreamStats {
+                decisions: charts.iter().map(|c| c.1.decisions).sum(),
+                complete: charts.iter().all(|c| c.1.complete),
             };
+            let mut charts = charts.into_iter();
+            let (grid, _) = charts.next().expect("a header has a chart");
             let [normal_map, colour_map] = AttributeKind::ALL.map(|kind| {
                 let decoder = d.attributes[kind.index()].as_ref()?;
                 let r = match cut_part {
@@ -260,6 +272,14 @@ impl Decoder {
                     })
             });
             let frame = header.frame;
+            let extra_charts = charts
+                .zip(&header.extra_charts)
+                .map(|((grid, stats), h)| DecodedChart {
+                    image: GeometryImage { grid, frame },
+                    sideband: h.sideband.clone(),
+                    stats,
+                })
+                .collect();
             Ok(Some(Decoded {
                 header,
                 image: GeometryImage { grid, frame },
@@ -267,6 +287,7 @@ impl Decoder {
                 metadata: d.rules.metadata.clone(),
                 normal_map,
                 colour_map,
+                extra_charts,
                 stats,
                 truncated: !d.rules.ended(),
                 warnings,
@@ -302,16 +323,29 @@ impl Decoder {
         &self.chunks
     }
 
-    /// How many mip levels the surface has (see [`Surface::level_count`]), once header and sideband are known.
+    /// How many mip levels the surface has (see [`Surface::level_count`]; with several charts, the most any
+    /// chart has, `spec/gim.md` §9), once header and sideband are known.
     pub fn level_count(&self) -> Option<usize> {
         let header = self.rules.header.as_ref()?;
-        (self.header_ready() || self.finished)
-            .then(|| crate::reconstruct::level_count(header.stream.n, self.rules.sideband.as_ref()))
+        (self.header_ready() || self.finished).then(|| {
+            (0..header.chart_count())
+                .map(|k| {
+                    crate::reconstruct::level_count(
+                        header.chart_stream(k).n,
+                        header.chart_sideband(k),
+                    )
+                })
+                .max()
+                .unwrap_or(1)
+        })
     }
 
-    /// Decisions decoded so far and whether the geometry stream is complete.
+    /// Decisions decoded so far (all charts together) and whether every chart's geometry stream is complete.
     pub fn stats(&self) -> Option<StreamStats> {
-        self.geometry.as_ref().map(StreamDecoder::stats)
+        (!self.geometry.is_empty()).then(|| StreamStats {
+            decisions: self.geometry.iter().map(|g| g.stats().decisions).sum(),
+            complete: self.geometry.iter().all(|g| g.stats().complete),
+        })
     }
 
     /// `END` has been read: the file is complete.
@@ -442,9 +476,9 @@ impl Decoder {
         }
         let cut: Option<RawChunk<'_>> = chunk_at(&self.buf, 0, self.base)?.filter(|c| !c.complete);
         match self.rules.finish(cut.as_ref())? {
-            Some(Part::Geometry(s)) => self.queue.push_back(Queued::new(None, &s)),
+            Some(Part::Geometry(c, s)) => self.queue.push_back(Queued::new(None, c, &s)),
             Some(Part::Attribute(k, s)) if self.attributes[k.index()].is_some() => {
-                self.queue.push_back(Queued::new(Some(k), &s))
+                self.queue.push_back(Queued::new(Some(k), 0, &s))
             }
             _ => {}
         }
@@ -477,8 +511,8 @@ impl Decoder {
                 }
             } else {
                 self.geometry
-                    .as_mut()
-                    .expect("segments come after the header")
+                    .get_mut(q.chart)
+                    .expect("segments come after the header, for its charts")
                     .push(&q.segment())?;
             }
         }
@@ -490,7 +524,7 @@ impl Decoder {
 fn accept(
     opts: &DecodeOptions,
     rules: &mut ChunkRules,
-    geometry: &mut Option<StreamDecoder>,
+    geometry: &mut Vec<StreamDecoder>,
     attributes: &mut [Option<StreamDecoder>; 2],
     queue: &mut VecDeque<Queued>,
     warnings: &mut Vec<String>,
@@ -499,7 +533,9 @@ fn accept(
     match rules.accept(c)? {
         Part::Header => {
             let h = rules.header.as_ref().expect("Part::Header sets the header");
-            *geometry = Some(StreamDecoder::new(&h.stream)?);
+            *geometry = (0..h.chart_count())
+                .map(|k| StreamDecoder::new(h.chart_stream(k)))
+                .collect::<Result<_>>()?;
         }
         Part::AttributeHeader(kind) if opts.wants(kind) => {
             let p = rules.attributes[kind.index()].expect("Part::AttributeHeader sets it");
@@ -508,9 +544,9 @@ fn accept(
                 Err(e) => warnings.push(format!("ignored the {}: {e}", kind.name())),
             }
         }
-        Part::Geometry(s) => queue.push_back(Queued::new(None, &s)),
+        Part::Geometry(c, s) => queue.push_back(Queued::new(None, c, &s)),
         Part::Attribute(k, s) if attributes[k.index()].is_some() => {
-            queue.push_back(Queued::new(Some(k), &s))
+            queue.push_back(Queued::new(Some(k), 0, &s))
         }
         // Queued segments of a dropped image go with it: `drain` skips them once its decoder is `None`.
         Part::AttributeDropped(k) => attributes[k.index()] = None,
@@ -569,10 +605,22 @@ pub struct Decoded {
     pub normal_map: Option<SampleGrid>,
     /// The 8-bit sRGB base colour image (§8), when the file has one and it was asked for.
     pub colour_map: Option<SampleGrid>,
+    /// Charts 1 … C − 1 of a file of several charts (§2.1), in chart order; chart 0 is `image` and `sideband`.
+    /// Empty for a one-chart file.
+    pub extra_charts: Vec<DecodedChart>,
+    /// Decisions of all charts together; complete when every chart's stream is.
     pub stats: StreamStats,
     /// The file was cut before its end.
     pub truncated: bool,
     pub warnings: Vec<String>,
+}
+
+/// A chart of a multi-chart file after the first: its samples, sideband and stream statistics.
+#[derive(Debug, Clone)]
+pub struct DecodedChart {
+    pub image: GeometryImage,
+    pub sideband: Option<Sideband>,
+    pub stats: StreamStats,
 }
 
 /// The fused reconstruction, taking the decoded parts without copying them.
@@ -605,6 +653,51 @@ impl Decoded {
         } else {
             Surface::unfused(self.image, self.sideband, self.normal_map)
         }
+    }
+
+    /// C, the number of charts.
+    pub fn chart_count(&self) -> usize {
+        1 + self.extra_charts.len()
+    }
+
+    /// Every chart's surface, in chart order (chart 0 is `surface`); fused with `fuse_cut` as `surface` is. The
+    /// extra charts carry no attribute images (§2.1).
+    pub fn chart_surfaces(&self, fuse_cut: bool) -> Vec<Surface> {
+        std::iter::once(self.surface(fuse_cut))
+            .chain(self.extra_charts.iter().map(|c| {
+                if fuse_cut {
+                    Surface::new(c.image.clone(), c.sideband.clone(), None)
+                } else {
+                    Surface::unfused(c.image.clone(), c.sideband.clone(), None)
+                }
+            }))
+            .collect()
+    }
+
+    /// How many mip levels the file has: the most any chart has (§9, several charts).
+    pub fn level_count(&self) -> usize {
+        std::iter::once((self.image.n(), self.sideband.as_ref()))
+            .chain(self.extra_charts.iter().map(|c| (c.image.n(), c.sideband.as_ref())))
+            .map(|(n, s)| crate::reconstruct::level_count(n, s))
+            .max()
+            .unwrap_or(1)
+    }
+
+    /// The mesh of every chart at mip level `k` (each chart at its level min(k, L_c − 1), §9), charts' vertices
+    /// and triangles one after another in chart order: for a one-chart file, `surface(fuse_cut).level(k)`'s mesh.
+    pub fn mesh(&self, fuse_cut: bool, k: usize) -> Result<crate::Mesh> {
+        if k >= self.level_count() {
+            return Err(Error::Parameter(format!(
+                "level {k} does not exist: the file has {} levels",
+                self.level_count()
+            )));
+        }
+        let mut parts = Vec::with_capacity(self.chart_count());
+        for s in self.chart_surfaces(fuse_cut) {
+            let k = k.min(s.level_count() - 1);
+            parts.push(s.into_level(k)?.into_mesh());
+        }
+        Ok(crate::Mesh::concat(&parts))
     }
 
     pub fn meta(&self, key: &str) -> Option<&str> {

@@ -26,7 +26,7 @@ pub use import::{
 #[cfg(feature = "convert")]
 pub use repair::{repair, RepairReport, WELD_TOLERANCE};
 #[cfg(feature = "convert")]
-pub use validate::{validate, Validated};
+pub use validate::{validate, validate_parts, Validated};
 
 pub use crate::error::MeshError;
 use std::collections::{HashMap, HashSet};
@@ -65,6 +65,22 @@ impl Topology {
 }
 
 impl Mesh {
+    /// The meshes one after another: vertices and triangles in order, each part's indices offset past the parts
+    /// before it (the parts share no vertex).
+    pub fn concat(parts: &[Mesh]) -> Mesh {
+        let mut m = Mesh {
+            positions: Vec::with_capacity(parts.iter().map(|p| p.positions.len()).sum()),
+            triangles: Vec::with_capacity(parts.iter().map(|p| p.triangles.len()).sum()),
+        };
+        for p in parts {
+            let base = m.positions.len() as u32;
+            m.positions.extend_from_slice(&p.positions);
+            m.triangles
+                .extend(p.triangles.iter().map(|t| t.map(|v| v + base)));
+        }
+        m
+    }
+
     pub fn topology(&self) -> Topology {
         let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
         for t in &self.triangles {

@@ -55,7 +55,59 @@ pub(super) fn edge_groups(mesh: &Mesh) -> Vec<(u32, u32, u32, u8)> {
     e
 }
 
+/// What validation does with a mesh of several connected components.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Parts {
+    /// Refuse it.
+    One,
+    /// Keep the largest.
+    Largest,
+    /// Keep every one, each validated on its own.
+    All,
+}
+
 pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshError> {
+    let parts = if largest_component {
+        Parts::Largest
+    } else {
+        Parts::One
+    };
+    let mut v = validate_inner(mesh, parts)?;
+    Ok(v.swap_remove(0))
+}
+
+/// Validates a mesh of one or more connected components: each component becomes its own `Validated` (vertices
+/// renumbered in their original order), the largest first (ties in order of their first face). The checks that do
+/// not depend on components (finite coordinates, edge- and vertex-manifold) apply to the whole mesh first.
+pub fn validate_parts(mesh: &Mesh) -> Result<Vec<Validated>, MeshError> {
+    validate_inner(mesh, Parts::All)
+}
+
+/// The sub-mesh of the faces `keep` selects: only the vertices they use, renumbered in their original order; no
+/// welding, which would undo a repair's split of a pinch vertex whose fans are both in this component.
+fn sub_mesh(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Mesh {
+    let kept: Vec<[u32; 3]> = (0..mesh.triangles.len())
+        .filter(|&f| keep(f))
+        .map(|f| mesh.triangles[f])
+        .collect();
+    let mut index = vec![u32::MAX; mesh.positions.len()];
+    for t in &kept {
+        for &v in t {
+            index[v as usize] = 0;
+        }
+    }
+    let mut sub = Mesh::default();
+    for (v, i) in index.iter_mut().enumerate() {
+        if *i == 0 {
+            *i = sub.positions.len() as u32;
+            sub.positions.push(mesh.positions[v]);
+        }
+    }
+    sub.triangles = kept.iter().map(|t| t.map(|v| index[v as usize])).collect();
+    sub
+}
+
+fn validate_inner(mesh: &Mesh, parts: Parts) -> Result<Vec<Validated>, MeshError> {
     if mesh.triangles.is_empty() {
         return Err(MeshError::Empty);
     }
@@ -143,37 +195,29 @@ pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshE
     if sizes.len() > 1 {
         let mut list: Vec<(usize, u32)> = sizes.iter().map(|(&r, &s)| (s, r)).collect();
         list.sort_unstable_by(|a, b| b.cmp(a));
-        if !largest_component {
+        if parts == Parts::One {
             return Err(MeshError::Components {
                 count: list.len(),
                 sizes: list.iter().map(|x| x.0).collect(),
             });
         }
+        let roots: Vec<u32> = (0..nf as u32).map(|f| comp.find(f)).collect();
+        if parts == Parts::All {
+            // Largest first; equal sizes in order of their first face (the union-find root is the smallest face).
+            list.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+            return list
+                .iter()
+                .map(|&(_, r)| {
+                    let sub = sub_mesh(mesh, |f| roots[f] == r);
+                    validate_inner(&sub, Parts::One).map(|mut v| v.swap_remove(0))
+                })
+                .collect();
+        }
         let keep = list[0].1;
-        let kept: Vec<[u32; 3]> = (0..nf)
-            .filter(|&f| comp.find(f as u32) == keep)
-            .map(|f| mesh.triangles[f])
-            .collect();
-        // Only the vertices the kept faces use, renumbered; no welding, which would undo a repair's split of a
-        // pinch vertex whose fans are both in this component.
-        // (Numbered in the original order, as cleaning numbers them.)
-        let mut index = vec![u32::MAX; mesh.positions.len()];
-        for t in &kept {
-            for &v in t {
-                index[v as usize] = 0;
-            }
-        }
-        let mut sub = Mesh::default();
-        for (v, i) in index.iter_mut().enumerate() {
-            if *i == 0 {
-                *i = sub.positions.len() as u32;
-                sub.positions.push(mesh.positions[v]);
-            }
-        }
-        sub.triangles = kept.iter().map(|t| t.map(|v| index[v as usize])).collect();
-        let mut v = validate(&sub, false)?;
+        let sub = sub_mesh(mesh, |f| roots[f] == keep);
+        let mut v = validate_inner(&sub, Parts::One)?.swap_remove(0);
         v.dropped_faces = nf - sub.triangles.len();
-        return Ok(v);
+        return Ok(vec![v]);
     }
     // Orientation: neighbours across an edge must traverse it in opposite directions.
     let dir = |f: u32, k: u8| {
@@ -263,7 +307,7 @@ pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshE
         }
         flipped = nf - flipped;
     }
-    Ok(Validated {
+    Ok(vec![Validated {
         mesh: out,
         vertices: used,
         edges: nedges,
@@ -273,7 +317,7 @@ pub fn validate(mesh: &Mesh, largest_component: bool) -> Result<Validated, MeshE
         genus: genus2 / 2,
         flipped_faces: flipped,
         dropped_faces: 0,
-    })
+    }])
 }
 
 #[cfg(test)]

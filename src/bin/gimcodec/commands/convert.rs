@@ -19,6 +19,15 @@ pub fn run(a: ConvertArgs) -> Result<()> {
         bail!("convert needs a --size (2^k + 1, e.g. 257); auto is for encode with a budget or --psnr");
     };
     let src = Source::from_conversion(convert_mesh(&a.mesh, &a.mesh_opts, n)?);
+    if !src.extra_charts.is_empty() && ext != "gim" {
+        bail!(
+            "{} has {} parts, one chart each: write a .gim ({} holds one geometry image), or pass --largest-component",
+            a.mesh.display(),
+            1 + src.extra_charts.len(),
+            ext.to_uppercase()
+        );
+    }
+    let charts = src.chart_inputs();
     let bytes = match ext.as_str() {
         "exr" => export::write_exr(
             n,
@@ -28,17 +37,17 @@ pub fn run(a: ConvertArgs) -> Result<()> {
         )?,
         "png" => export::grid_png(&src.image.grid)?,
         _ => encode(
-            &src.input(&src.metadata(true)),
+            &src.input(&src.metadata(true), &charts),
             &EncodeOptions::at(Rate::Lossless),
         )?,
     };
     write_atomic(&a.output, &bytes)?;
-    // The normal map also goes out as a picture beside the output (it is inside the .gim as well).
-    if let Some(nm) = &src.normal_map {
+    // The normal map also goes out as a picture beside the output (it is inside the .gim as well, for one chart).
+    if let Some(nm) = src.normal_map.as_ref().filter(|_| charts.is_empty()) {
         write_atomic(&normals, &export::grid_png(nm)?)?;
         eprintln!("normal map: {} ({}×{})", normals.display(), nm.n(), nm.n());
     }
-    if let Some(cm) = &src.colour_map {
+    if let Some(cm) = src.colour_map.as_ref().filter(|_| charts.is_empty()) {
         write_atomic(&colour, &export::grid_png(cm)?)?;
         eprintln!("base colour: {} ({}×{})", colour.display(), cm.n(), cm.n());
     }
@@ -60,18 +69,53 @@ pub fn check(
     } else {
         gimcodec::mesh::repair(&mesh)
     };
-    let v = gimcodec::mesh::validate(&mesh, largest_component)
-        .with_context(|| format!("checking {}", path.display()))?;
-    outln!(
-        "{}: {} faces, {} vertices, {} edges, genus {}, {} boundary loops, Euler characteristic {}",
-        path.display(),
-        v.faces,
-        v.vertices,
-        v.edges,
-        v.genus,
-        v.boundary_loops,
-        v.euler
-    );
+    let parts = if largest_component {
+        vec![gimcodec::mesh::validate(&mesh, true)]
+    } else {
+        gimcodec::mesh::validate_parts(&mesh).map(|p| p.into_iter().map(Ok).collect())?
+    }
+    .into_iter()
+    .collect::<Result<Vec<_>, _>>()
+    .with_context(|| format!("checking {}", path.display()))?;
+    let v = &parts[0];
+    if parts.len() == 1 {
+        outln!(
+            "{}: {} faces, {} vertices, {} edges, genus {}, {} boundary loops, Euler characteristic {}",
+            path.display(),
+            v.faces,
+            v.vertices,
+            v.edges,
+            v.genus,
+            v.boundary_loops,
+            v.euler
+        );
+    } else {
+        outln!(
+            "{}: {} faces, {} vertices in {} parts (connected components), one chart each",
+            path.display(),
+            parts.iter().map(|p| p.faces).sum::<usize>(),
+            parts.iter().map(|p| p.vertices).sum::<usize>(),
+            parts.len()
+        );
+        const SHOWN: usize = 12;
+        for (k, p) in parts.iter().enumerate().take(SHOWN) {
+            outln!(
+                "  part {k}: {} faces, {} vertices, genus {}, {} boundary loops, Euler characteristic {}",
+                p.faces,
+                p.vertices,
+                p.genus,
+                p.boundary_loops,
+                p.euler
+            );
+        }
+        if parts.len() > SHOWN {
+            outln!(
+                "  … {} more parts, {} faces in all",
+                parts.len() - SHOWN,
+                parts[SHOWN..].iter().map(|p| p.faces).sum::<usize>()
+            );
+        }
+    }
     outln!(
         "  cleaning: {} welded, {} unreferenced and {} degenerate dropped, {} duplicate faces dropped, {} zero-area faces kept",
         r.welded,
@@ -85,7 +129,7 @@ pub fn check(
     }
     outln!(
         "  orientation: {} faces flipped{}; {:.2} s",
-        v.flipped_faces,
+        parts.iter().map(|p| p.flipped_faces).sum::<usize>(),
         if v.dropped_faces > 0 {
             format!("; {} faces of smaller components dropped", v.dropped_faces)
         } else {
@@ -107,10 +151,15 @@ pub fn check(
             gimcodec::convert::convert_mesh("", &raw, &opts.convert_options(size), &mut |_, _| {})
                 .with_context(|| format!("converting {}", path.display()))?;
         outln!(
-            "  conversion at {size}×{size}: {} cut-paths, {}; {:.2} s",
+            "  conversion at {size}×{size}: {} cut-paths, {}; {:.2} s{}",
             c.conversion.cut_paths,
             conversion_quality(&c),
-            c.seconds
+            c.seconds,
+            if c.extra_parts.is_empty() {
+                String::new()
+            } else {
+                format!(" (chart 0; {} charts in all)", c.chart_count())
+            }
         );
     }
     Ok(())

@@ -36,6 +36,9 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     for w in &d.warnings {
         eprintln!("gimcodec: warning: {w}");
     }
+    if d.chart_count() > 1 {
+        return write_charts(&a, &ext, d, bytes.len());
+    }
     if d.sideband.is_none() && !a.no_fuse {
         eprintln!("gimcodec: note: the file has no sideband, so the cut cannot be fused");
     }
@@ -147,6 +150,60 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         },
         stats.decisions,
         if stats.complete {
+            ", every bit plane"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+/// A file of several charts (one per part of a mesh) to one mesh holding every part.
+fn write_charts(a: &DecodeArgs, ext: &str, d: gimcodec::Decoded, read: usize) -> Result<()> {
+    if !matches!(ext, "obj" | "ply") {
+        anyhow::bail!(
+            "{} holds {} charts (one per part of a mesh): decode it to .obj or .ply; {} output takes one chart",
+            a.input.display(),
+            d.chart_count(),
+            ext
+        );
+    }
+    if a.hash {
+        anyhow::bail!("--hash takes a file of one chart");
+    }
+    let mesh = d.mesh(!a.no_fuse, a.level)?;
+    if a.topology {
+        let t = mesh.topology();
+        eprintln!(
+            "mesh: {} vertices, {} triangles in {} charts, {} boundary edges, {} boundary loops, Euler characteristic {}",
+            t.vertices,
+            t.faces,
+            d.chart_count(),
+            t.boundary_edges,
+            t.boundary_loops,
+            t.euler
+        );
+    } else {
+        eprintln!(
+            "mesh: {} vertices, {} triangles in {} charts",
+            mesh.positions.len(),
+            mesh.triangles.len(),
+            d.chart_count()
+        );
+    }
+    write_mesh(&a.output, &mesh, ext)?;
+    eprintln!(
+        "{}: decoded {} of {} bytes{}, {} decisions{}",
+        a.output.display(),
+        read,
+        std::fs::metadata(&a.input).map(|m| m.len()).unwrap_or(0),
+        if d.truncated {
+            " (cut file: progressive decode)"
+        } else {
+            ""
+        },
+        d.stats.decisions,
+        if d.stats.complete {
             ", every bit plane"
         } else {
             ""

@@ -49,7 +49,8 @@ pub fn run(a: EncodeArgs) -> Result<()> {
     // Lossless and full-stream files keep the metadata; a budgeted one only when asked.
     let meta = src.metadata(a.meta || matches!(rate, Rate::Lossless | Rate::Full));
     let start = std::time::Instant::now();
-    let bytes = encode(&src.input(&meta), &a.options(rate)?)?;
+    let charts = src.chart_inputs();
+    let bytes = encode(&src.input(&meta, &charts), &a.options(rate)?)?;
     let secs = start.elapsed().as_secs_f64();
     write_atomic(&a.output, &bytes)?;
     let n = src.image.n();
@@ -85,11 +86,12 @@ fn best_size(a: &EncodeArgs) -> Result<()> {
     let mut best: Option<(usize, f64, Vec<u8>)> = None;
     for n in [129usize, 257, 513] {
         let c = convert_mesh(&a.input, &a.mesh_opts, n)?;
-        let original = c.original.mesh.clone();
+        let original = c.original_mesh();
         let src = Source::from_conversion(c);
         let budget = a.budget(src.vertices)?.expect("--bytes or --bpv is set");
         let meta = src.metadata(a.meta);
-        let file = encode(&src.input(&meta), &a.options(Rate::Bytes(budget))?)?;
+        let charts = src.chart_inputs();
+        let file = encode(&src.input(&meta, &charts), &a.options(Rate::Bytes(budget))?)?;
         let e = evaluate(&original, &src.image, &file, SEARCH_SAMPLING)?;
         eprintln!(
             "size {n}: {} bytes, mesh PSNR {:.2} dB",
@@ -127,10 +129,11 @@ fn to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
     let mut best: Option<(usize, f64, Vec<u8>)> = None;
     for n in sizes {
         let c = convert_mesh(&a.input, &a.mesh_opts, n)?;
-        let original = c.original.mesh.clone();
+        let original = c.original_mesh();
         let src = Source::from_conversion(c);
         let meta = src.metadata(a.meta);
-        match smallest_reaching(&original, &src.input(&meta), &opts, db, SEARCH_SAMPLING)? {
+        let charts = src.chart_inputs();
+        match smallest_reaching(&original, &src.input(&meta, &charts), &opts, db, SEARCH_SAMPLING)? {
             Some(r) => {
                 let (len, reached) = (r.file.len(), r.evaluation.mesh_psnr);
                 eprintln!("size {n}: {len} bytes reach {reached:.2} dB");

@@ -14,7 +14,7 @@ use crate::output::{extension, read_input, write_atomic_with};
 use anyhow::{Context, Result};
 use gimcodec::convert::{convert_mesh_coloured, ColourSource, Colours, ConvertedMesh, Texture};
 use gimcodec::image::GeometryImage;
-use gimcodec::{export, DecodeOptions, EncodeInput, Mesh, SampleGrid, Sideband};
+use gimcodec::{export, ChartInput, DecodeOptions, EncodeInput, Mesh, SampleGrid, Sideband};
 use std::path::Path;
 
 /// A geometry image and what travels with it, read from .gim or .exr or converted from a mesh.
@@ -26,6 +26,8 @@ pub struct Source {
     pub metadata: Vec<(String, String)>,
     /// The original mesh's vertex count, when known (for `--bpv`).
     pub vertices: Option<usize>,
+    /// Charts 1 … C − 1 of a mesh of several parts (same frame as `image`), with their sidebands.
+    pub extra_charts: Vec<(GeometryImage, Option<Sideband>)>,
 }
 
 impl Source {
@@ -44,20 +46,43 @@ impl Source {
         m
     }
 
-    /// What to encode, with `metadata`.
-    pub fn input<'a>(&'a self, metadata: &'a [(String, String)]) -> EncodeInput<'a> {
+    /// The further charts as `EncodeInput::extra_charts` takes them.
+    pub fn chart_inputs(&self) -> Vec<ChartInput<'_>> {
+        self.extra_charts
+            .iter()
+            .map(|(image, sideband)| ChartInput {
+                image,
+                sideband: sideband.as_ref(),
+            })
+            .collect()
+    }
+
+    /// What to encode, with `metadata` and the further charts of `chart_inputs`. A file of several charts
+    /// carries no attribute images (`spec/gim.md` §2.1).
+    pub fn input<'a>(
+        &'a self,
+        metadata: &'a [(String, String)],
+        charts: &'a [ChartInput<'a>],
+    ) -> EncodeInput<'a> {
+        let single = charts.is_empty();
         EncodeInput {
             image: &self.image,
             sideband: self.sideband.as_ref(),
-            normal_map: self.normal_map.as_ref(),
-            colour_map: self.colour_map.as_ref(),
+            normal_map: self.normal_map.as_ref().filter(|_| single),
+            colour_map: self.colour_map.as_ref().filter(|_| single),
             metadata,
+            extra_charts: charts,
         }
     }
 
     fn from_conversion(c: ConvertedMesh) -> Source {
         let metadata = c.metadata();
-        let vertices = Some(c.original.vertices);
+        let vertices = Some(c.totals().1);
+        let extra_charts = c
+            .extra_parts
+            .into_iter()
+            .map(|p| (p.conversion.image, Some(p.conversion.sideband)))
+            .collect();
         let c = c.conversion;
         Source {
             image: c.image,
@@ -66,6 +91,7 @@ impl Source {
             colour_map: c.colour_map,
             metadata,
             vertices,
+            extra_charts,
         }
     }
 }
@@ -93,6 +119,7 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
             colour_map: None,
             metadata: Vec::new(),
             vertices: None,
+            extra_charts: Vec::new(),
         });
     }
     let opts = DecodeOptions::default().with_normal_map(normal_map);
@@ -112,6 +139,11 @@ pub fn read_source(path: &Path, mesh: &MeshArgs, n: usize, normal_map: bool) -> 
         colour_map: d.colour_map,
         metadata: d.metadata,
         vertices,
+        extra_charts: d
+            .extra_charts
+            .into_iter()
+            .map(|c| (c.image, c.sideband))
+            .collect(),
     })
 }
 
@@ -291,6 +323,10 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
     if c.repair.changed() {
         eprintln!("{}: repaired: {}", path.display(), c.repair.summary());
     }
+    if !c.extra_parts.is_empty() {
+        print_parts(path, &c, colour.is_some());
+        return Ok(c);
+    }
     eprintln!(
         "{}: {} faces{}, genus {}, {} boundary loops, {} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
         path.display(),
@@ -322,6 +358,52 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
     Ok(c)
 }
 
+/// What the conversion of a mesh of several parts did: a line per chart (the first dozen), then the totals.
+fn print_parts(path: &Path, c: &ConvertedMesh, had_colour: bool) {
+    const SHOWN: usize = 12;
+    let parts: Vec<(&gimcodec::mesh::Validated, &gimcodec::convert::Conversion, usize)> =
+        std::iter::once((&c.original, &c.conversion, c.folded_quads))
+            .chain(
+                c.extra_parts
+                    .iter()
+                    .map(|p| (&p.original, &p.conversion, p.folded_quads)),
+            )
+            .collect();
+    for (k, (v, conv, folds)) in parts.iter().enumerate().take(SHOWN) {
+        let n = conv.image.n();
+        eprintln!(
+            "  chart {k}: {n}×{n}, {} faces, genus {}, {} boundary loops, {} cut-paths ({}), {} folded quads",
+            v.faces,
+            v.genus,
+            v.boundary_loops,
+            conv.cut_paths,
+            conv.sideband.label_string(),
+            folds
+        );
+    }
+    if parts.len() > SHOWN {
+        eprintln!(
+            "  … {} more charts, {} faces",
+            parts.len() - SHOWN,
+            parts[SHOWN..].iter().map(|p| p.0.faces).sum::<usize>()
+        );
+    }
+    let (faces, _) = c.totals();
+    let samples: usize = parts.iter().map(|p| p.1.image.n().pow(2)).sum();
+    eprintln!(
+        "{}: {faces} faces in {} parts, one chart each ({samples} samples in all), remesh PSNR {:.2} dB, {:.2} s",
+        path.display(),
+        parts.len(),
+        c.remesh_psnr,
+        c.seconds
+    );
+    if had_colour {
+        eprintln!(
+            "gimcodec: note: files of several charts carry no base colour in this version; the colour was left out"
+        );
+    }
+}
+
 /// Stretch, flipped parameter triangles and folded quads of a conversion, as `convert` and `check` print them.
 pub fn conversion_quality(c: &ConvertedMesh) -> String {
     let n = c.conversion.image.n();
@@ -351,7 +433,7 @@ pub fn load_any_mesh(path: &Path) -> Result<(Mesh, Vec<(String, String)>)> {
     extension(path, &["gim", "obj", "ply", "off", "stl"])?;
     let d = gimcodec::decode(&read_input(path)?, &DecodeOptions::default())
         .with_context(|| format!("decoding {}", path.display()))?;
-    let mesh = d.surface(true).into_level(0)?.into_mesh();
+    let mesh = d.mesh(true, 0)?;
     Ok((mesh, d.metadata))
 }
 
