@@ -6,10 +6,12 @@
 use gimcodec::container::parse as parse_file;
 use gimcodec::image::{Frame, GeometryImage, SampleGrid};
 use gimcodec::mesh::{
-    clean, read_mesh, read_obj_texcoords, repair, validate, MeshError, MeshFormat,
+    clean, read_mesh, read_obj_texcoords, repair, validate, validate_parts, MeshError, MeshFormat,
 };
 use gimcodec::Sideband;
-use gimcodec::{decode as decode_file, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::{
+    decode as decode_file, encode, ChartInput, DecodeOptions, EncodeInput, EncodeOptions, Rate,
+};
 use gimcodec::{Decoder, Limits};
 
 /// Small limits keep every input fast (decode time grows with n²) and refuse huge allocations.
@@ -41,6 +43,17 @@ pub fn decode(data: &[u8]) {
     // Fusing and remeshing cost O(n²) each: keep the fuzzer fast on small grids, where hostile sidebands are as
     // varied as on large ones.
     if d.image.n() > 65 {
+        return;
+    }
+    if d.chart_count() > 1 {
+        // Every chart's mesh at every level of the file, if the charts are few and small.
+        if d.chart_count() <= 8 && d.extra_charts.iter().all(|c| c.image.n() <= 65) {
+            for k in 0..d.level_count() {
+                let m = d.mesh(true, k).expect("level below level_count");
+                assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
+            }
+            assert!(d.mesh(true, d.level_count()).is_err());
+        }
         return;
     }
     let surface = d.surface(true);
@@ -98,6 +111,11 @@ pub fn chunked_decode(data: &[u8]) {
     match (&whole, &pieces) {
         (Ok(x), Ok(y)) => {
             assert_eq!(x.image.grid, y.image.grid);
+            assert_eq!(x.extra_charts.len(), y.extra_charts.len());
+            for (a, b) in x.extra_charts.iter().zip(&y.extra_charts) {
+                assert_eq!(a.image.grid, b.image.grid);
+                assert_eq!(a.stats, b.stats);
+            }
             assert_eq!(x.stats, y.stats);
             assert_eq!(x.truncated, y.truncated);
             assert_eq!(x.normal_map, y.normal_map);
@@ -148,14 +166,35 @@ pub fn roundtrip(data: &[u8]) {
             scale: 1.0,
         },
     };
-    let input = EncodeInput::new(&image);
+    // An odd third byte adds a second chart (a file of two parts) from the bytes after the first image's.
+    let second = (data[2] & 1 == 1).then(|| {
+        let m = 2 + usize::from(data[2] >> 1) % 17;
+        let rest = body.get(3 * n * n..).unwrap_or(&[]);
+        let samples = (0..m * m)
+            .map(|k| [0, 1, 2].map(|c| u16::from(*rest.get(3 * k + c).unwrap_or(&7)) % (max as u16 + 1)))
+            .collect();
+        GeometryImage {
+            grid: SampleGrid::new(m, bits, samples).unwrap(),
+            frame: image.frame,
+        }
+    });
+    let extra: Vec<ChartInput<'_>> = second
+        .iter()
+        .map(|image| ChartInput {
+            image,
+            sideband: None,
+        })
+        .collect();
+    let input = EncodeInput {
+        extra_charts: &extra,
+        ..EncodeInput::new(&image)
+    };
     let lossless = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();
+    let d = decode_file(&lossless, &DecodeOptions::default()).unwrap();
+    assert_eq!(d.image.grid, image.grid);
     assert_eq!(
-        decode_file(&lossless, &DecodeOptions::default())
-            .unwrap()
-            .image
-            .grid,
-        image.grid
+        d.extra_charts.first().map(|c| &c.image.grid),
+        second.as_ref().map(|i| &i.grid)
     );
     let budget = 120 + usize::from(u16::from_le_bytes([data[2], data[3]]) % 4000);
     if let Ok(f) = encode(&input, &EncodeOptions::at(Rate::Bytes(budget))) {
@@ -202,6 +241,14 @@ pub fn mesh_import(data: &[u8]) {
             validate(&fixed, pick & 0x80 != 0)
         {
             panic!("repair left {e}")
+        }
+        // Split into parts (one chart each), every part is one valid component and no face is lost.
+        if let Ok(parts) = validate_parts(&fixed) {
+            assert_eq!(
+                parts.iter().map(|p| p.faces).sum::<usize>(),
+                fixed.triangles.len()
+            );
+            assert!(parts.windows(2).all(|w| w[0].faces >= w[1].faces));
         }
     }
 }

@@ -143,6 +143,7 @@ fn build(case: &Case) -> Vec<u8> {
         normal_map: nm.as_ref(),
         colour_map: None,
         metadata: &meta,
+        extra_charts: &[],
     };
     let opts = EncodeOptions::at(case.rate)
         .with_coder(CoderOptions::default().with_contexts(case.contexts));
@@ -476,6 +477,7 @@ fn regenerate() {
             normal_map: Some(&nm),
             colour_map: None,
             metadata: &meta,
+            extra_charts: &[],
         };
         let bytes = encode(&input, &EncodeOptions::at(Rate::Lossless)).unwrap();
         let path =

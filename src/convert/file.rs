@@ -46,10 +46,12 @@ pub struct ConvertedPart {
     pub folded_quads: usize,
 }
 
-/// The geometry image size of a part of `area` when the largest part, of `largest_area`, gets `n`: the same area
-/// per sample, rounded to the nearest 2^k + 1 on a log scale, at least 17 and at most `n`.
-pub fn chart_size(n: usize, area: f64, largest_area: f64) -> usize {
-    let ideal = (n - 1) as f64 * (area / largest_area).max(0.0).sqrt();
+/// The geometry image size of a part when the largest part gets `n`: `share` is the part's area over the largest
+/// part's area, or its faces over the largest part's faces where that is more (a small, finely detailed part needs
+/// more samples than its area gives it). The same share of samples, rounded to the nearest 2^k + 1 on a log scale,
+/// at least 17 and at most `n`.
+pub fn chart_size(n: usize, share: f64) -> usize {
+    let ideal = (n - 1) as f64 * share.max(0.0).sqrt();
     let k = ideal.max(1.0).log2().round().max(4.0) as u32;
     ((1usize << k) + 1).min(n)
 }
@@ -225,14 +227,12 @@ pub fn convert_mesh_coloured(
     let areas: Vec<f64> = parts.iter().map(|p| mesh_area(&p.mesh)).collect();
     let largest = areas.iter().copied().fold(0.0, f64::max);
     let faces: usize = parts.iter().map(|p| p.faces).sum();
+    let most_faces = parts[0].faces as f64;
     let mut converted = Vec::with_capacity(parts.len());
     let mut done = 0;
     for (p, &area) in parts.into_iter().zip(&areas) {
-        let size = if largest > 0.0 {
-            chart_size(opts.size, area, largest)
-        } else {
-            opts.size
-        };
+        let by_area = if largest > 0.0 { area / largest } else { 1.0 };
+        let size = chart_size(opts.size, by_area.max(p.faces as f64 / most_faces));
         let popts = ConvertOptions { size, ..*opts };
         let (lo, share) = (
             done as f64 / faces as f64,

@@ -63,11 +63,20 @@ pub fn run(a: EncodeArgs) -> Result<()> {
         (Some(_), None) => ", base colour left out (its share of the budget is too small)".into(),
         _ => String::new(),
     };
+    let samples = n * n + src.extra_charts.iter().map(|c| c.0.n().pow(2)).sum::<usize>();
+    let size = if src.extra_charts.is_empty() {
+        format!("{n}×{n}, image PSNR")
+    } else {
+        format!(
+            "{} charts ({n}×{n} and smaller), chart 0 image PSNR",
+            1 + src.extra_charts.len()
+        )
+    };
     eprintln!(
-        "{}: {} bytes, {:.4} bits/sample, {n}×{n}, image PSNR {}{colour}, {:.3} s",
+        "{}: {} bytes, {:.4} bits/sample, {size} {}{colour}, {:.3} s",
         a.output.display(),
         bytes.len(),
-        bytes.len() as f64 * 8.0 / (n * n) as f64,
+        bytes.len() as f64 * 8.0 / samples as f64,
         fmt_db(image_psnr(&src.image.grid, &check.image.grid)),
         secs
     );

@@ -21,7 +21,24 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         .sum();
     let [nrm_bytes, colour_bytes] = f.attribute_bytes;
     let side_bytes = f.sideband.as_ref().map_or(0, |sb| sb.pack().len());
-    let bps = bytes.len() as f64 * 8.0 / (s.n * s.n) as f64;
+    let samples: usize = (0..h.chart_count()).map(|k| h.chart_stream(k).n.pow(2)).sum();
+    let bps = bytes.len() as f64 * 8.0 / samples as f64;
+    // Charts after the first: size, bit planes, sideband and segments (a file of several, one per part of a mesh).
+    let extra: Vec<(usize, u8, String, usize)> = h
+        .extra_charts
+        .iter()
+        .zip(f.geometry.iter().skip(1))
+        .map(|(c, segs)| {
+            (
+                c.stream.n,
+                c.stream.planes,
+                c.sideband
+                    .as_ref()
+                    .map_or_else(|| "no sideband".into(), |sb| sb.label_string()),
+                segs.len(),
+            )
+        })
+        .collect();
     let mip: Vec<usize> = (0..gimcodec::reconstruct::level_count(s.n, f.sideband.as_ref()))
         .map(|k| (s.n - 1) / (1 << k) + 1)
         .collect();
@@ -96,6 +113,23 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
                 ]),
             ),
             ("sideband", sideband.unwrap_or(Json::Null)),
+            ("charts", h.chart_count().into()),
+            (
+                "extra_charts",
+                Json::Arr(
+                    extra
+                        .iter()
+                        .map(|(n, planes, labels, segs)| {
+                            obj([
+                                ("n", (*n).into()),
+                                ("planes", (*planes).into()),
+                                ("sideband", labels.as_str().into()),
+                                ("segments", (*segs).into()),
+                            ])
+                        })
+                        .collect(),
+                ),
+            ),
             ("geometry_bytes", geo_bytes.into()),
             ("normal_map_bytes", nrm_bytes.into()),
             ("normal_map", normal_map.unwrap_or(Json::Null)),
@@ -201,10 +235,22 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if !extra.is_empty() {
+        outln!(
+            "  charts        {} (one per part of a mesh); chart 0 is described above",
+            h.chart_count()
+        );
+        for (k, (n, planes, labels, segs)) in extra.iter().enumerate() {
+            outln!(
+                "    chart {:<4}  {n}×{n}, {planes} bit planes, {labels}, {segs} segments",
+                k + 1
+            );
+        }
+    }
     outln!(
         "  geometry      {} bytes in {} segments",
         geo_bytes,
-        f.geometry.len()
+        f.geometry.iter().map(Vec::len).sum::<usize>()
     );
     if let Some((p, segs)) = &f.normal {
         outln!(
