@@ -50,7 +50,11 @@ pub fn decode(data: &[u8]) {
         if d.chart_count() <= 8 && d.extra_charts.iter().all(|c| c.image.n() <= 65) {
             for k in 0..d.level_count() {
                 let m = d.mesh(true, k).expect("level below level_count");
-                assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
+                assert!(m
+                    .triangles
+                    .iter()
+                    .flatten()
+                    .all(|&i| (i as usize) < m.positions.len()));
             }
             assert!(d.mesh(true, d.level_count()).is_err());
         }
@@ -171,7 +175,9 @@ pub fn roundtrip(data: &[u8]) {
         let m = 2 + usize::from(data[2] >> 1) % 17;
         let rest = body.get(3 * n * n..).unwrap_or(&[]);
         let samples = (0..m * m)
-            .map(|k| [0, 1, 2].map(|c| u16::from(*rest.get(3 * k + c).unwrap_or(&7)) % (max as u16 + 1)))
+            .map(|k| {
+                [0, 1, 2].map(|c| u16::from(*rest.get(3 * k + c).unwrap_or(&7)) % (max as u16 + 1))
+            })
             .collect();
         GeometryImage {
             grid: SampleGrid::new(m, bits, samples).unwrap(),

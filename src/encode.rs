@@ -245,7 +245,9 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
                 container::header::MAX_N
             ));
         }
-        if c.image.frame != input.image.frame || c.image.grid.bit_depth() != input.image.grid.bit_depth() {
+        if c.image.frame != input.image.frame
+            || c.image.grid.bit_depth() != input.image.grid.bit_depth()
+        {
             return param(format!(
                 "{what}the charts of one file share one frame and bit depth (§3)"
             ));
@@ -470,15 +472,16 @@ fn encode_charts(
     let code = |k: usize, b: Option<usize>| {
         coder::encode_grid_traced(&charts[k].image.grid, copts, b, Some(k))
     };
-    let mut coded: Vec<coder::TracedStream> =
-        (0..charts.len()).map(|k| code(k, None)).collect::<Result<_>>()?;
+    let mut coded: Vec<coder::TracedStream> = (0..charts.len())
+        .map(|k| code(k, None))
+        .collect::<Result<_>>()?;
     let whole: usize = coded
         .iter()
         .enumerate()
         .flat_map(|(k, c)| {
-            c.segments
-                .iter()
-                .map(move |s| crate::stream::chart_segment_file_bytes(Some(k), s.decisions, s.payload.len()))
+            c.segments.iter().map(move |s| {
+                crate::stream::chart_segment_file_bytes(Some(k), s.decisions, s.payload.len())
+            })
         })
         .sum();
     if let Some(b) = budget.filter(|&b| whole > b) {
@@ -489,7 +492,11 @@ fn encode_charts(
                 .find(|&&(q, _)| q == p)
                 .map_or(0, |&(_, bytes)| bytes)
         };
-        let top = coded.iter().map(|c| usize::from(c.params.planes)).max().unwrap_or(0);
+        let top = coded
+            .iter()
+            .map(|c| usize::from(c.params.planes))
+            .max()
+            .unwrap_or(0);
         // The lowest plane every chart finishes within the budget; `top` when not even the highest fits.
         let mut done = top;
         for p in (0..top).rev() {
@@ -502,7 +509,11 @@ fn encode_charts(
             .iter()
             .map(|c| if done < top { at(c, done) } else { 0 })
             .collect();
-        let next_plane = if done < top { done.checked_sub(1) } else { top.checked_sub(1) };
+        let next_plane = if done < top {
+            done.checked_sub(1)
+        } else {
+            top.checked_sub(1)
+        };
         let next: Vec<usize> = match next_plane {
             Some(p) => coded
                 .iter()
@@ -543,5 +554,8 @@ fn encode_charts(
         .collect();
     // Stable: each chart's segments keep their stream order (their planes never rise).
     segments.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    Ok((params, segments.into_iter().map(|(_, k, s)| (k, s)).collect()))
+    Ok((
+        params,
+        segments.into_iter().map(|(_, k, s)| (k, s)).collect(),
+    ))
 }

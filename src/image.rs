@@ -275,12 +275,7 @@ impl GeometryImage {
     }
 
     /// The image of `positions` in a given frame (positions outside it are clamped to the sample range).
-    pub fn in_frame(
-        n: usize,
-        positions: &[[f64; 3]],
-        frame: Frame,
-        bit_depth: u8,
-    ) -> Result<Self> {
+    pub fn in_frame(n: usize, positions: &[[f64; 3]], frame: Frame, bit_depth: u8) -> Result<Self> {
         if positions.len() != n * n {
             return param(format!(
                 "{} positions given for a {n}×{n} grid",

@@ -56,7 +56,10 @@ fn two_charts_round_trip_losslessly_and_fuse_each_part() {
     let d = decode(&file, &DecodeOptions::default()).unwrap();
     assert_eq!(d.chart_count(), 2);
     assert_eq!(d.header.chart_stream(1).n, 33);
-    assert_eq!(grids(&d), vec![parts[0].0.grid.clone(), parts[1].0.grid.clone()]);
+    assert_eq!(
+        grids(&d),
+        vec![parts[0].0.grid.clone(), parts[1].0.grid.clone()]
+    );
     assert_eq!(d.extra_charts[0].sideband.as_ref(), Some(&parts[1].1));
     assert!(d.stats.complete);
     // Every mip level: a closed torus and a closed ellipsoid, watertight, χ = 0 + 2; the 33² chart stops at its
@@ -77,7 +80,11 @@ fn one_budget_is_shared_by_every_chart() {
     for budget in [250usize, 700, 2000, 4000] {
         let file = encode_parts(&parts, Rate::Bytes(budget));
         assert!(file.len() <= budget, "{} > {budget}", file.len());
-        assert!(file.len() + 40 >= budget, "{} bytes of {budget}", file.len());
+        assert!(
+            file.len() + 40 >= budget,
+            "{} bytes of {budget}",
+            file.len()
+        );
         let d = decode(&file, &DecodeOptions::default()).unwrap();
         assert!(d.extra_charts[0].stats.decisions > 0, "at {budget} B");
         let psnr = [
@@ -85,7 +92,10 @@ fn one_budget_is_shared_by_every_chart() {
             image_psnr(&parts[1].0.grid, &d.extra_charts[0].image.grid),
         ];
         for c in 0..2 {
-            assert!(psnr[c] > last[c], "chart {c} at {budget} B: {psnr:?} after {last:?}");
+            assert!(
+                psnr[c] > last[c],
+                "chart {c} at {budget} B: {psnr:?} after {last:?}"
+            );
         }
         // Equal step, equal planes: the charts end up near the same quality rather than one starving.
         assert!((psnr[0] - psnr[1]).abs() < 12.0, "{psnr:?} at {budget} B");
@@ -96,10 +106,7 @@ fn one_budget_is_shared_by_every_chart() {
 #[test]
 fn cut_and_streamed_multi_chart_files_decode_like_whole_ones() {
     let parts = two_parts();
-    let file = encode_parts(
-        &parts,
-        Rate::Bytes(6000),
-    );
+    let file = encode_parts(&parts, Rate::Bytes(6000));
     let whole = decode(&file, &DecodeOptions::default()).unwrap();
     let mut d = Decoder::new(DecodeOptions::default());
     for piece in file.chunks(37) {
@@ -114,9 +121,12 @@ fn cut_and_streamed_multi_chart_files_decode_like_whole_ones() {
         let p = decode(&file[..cut], &DecodeOptions::default()).unwrap();
         assert!(p.truncated);
         let g = grids(&p);
-        let err: f64 = [image_psnr(&parts[0].0.grid, &g[0]), image_psnr(&parts[1].0.grid, &g[1])]
-            .iter()
-            .sum();
+        let err: f64 = [
+            image_psnr(&parts[0].0.grid, &g[0]),
+            image_psnr(&parts[1].0.grid, &g[1]),
+        ]
+        .iter()
+        .sum();
         assert!(err >= last - 1e-9, "cut at {cut}");
         last = err;
     }
@@ -149,7 +159,9 @@ fn hostile_chart_indices_and_attribute_groups() {
         }
         Some(d)
     });
-    let e = decode(&bad, &DecodeOptions::default()).unwrap_err().to_string();
+    let e = decode(&bad, &DecodeOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("chart 7") && e.contains("2 charts"), "{e}");
     // An attribute group in a multi-chart file is skipped with a warning, and the geometry decodes as before.
     let mut with_group = file[..file.len() - 1].to_vec();
@@ -183,7 +195,9 @@ fn encoder_refuses_charts_that_do_not_fit_together() {
         extra_charts: &extra,
         ..EncodeInput::new(&parts[0].0)
     };
-    let e = encode(&input, &EncodeOptions::at(Rate::Full)).unwrap_err().to_string();
+    let e = encode(&input, &EncodeOptions::at(Rate::Full))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("chart 1") && e.contains("frame"), "{e}");
     let extra = [ChartInput {
         image: &parts[1].0,
@@ -193,7 +207,9 @@ fn encoder_refuses_charts_that_do_not_fit_together() {
         extra_charts: &extra,
         ..input
     };
-    let e = encode(&input, &EncodeOptions::at(Rate::Full)).unwrap_err().to_string();
+    let e = encode(&input, &EncodeOptions::at(Rate::Full))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("chart 1") && e.contains("sideband"), "{e}");
 }
 
@@ -205,8 +221,12 @@ fn assets_of_several_parts_keep_every_part() {
     use gimcodec::convert::{convert_file, ConvertOptions};
     for (name, charts) in [("suzanne.obj", 4), ("teapot.obj", 4), ("ogre.obj", 44)] {
         let path = common::corpus_mesh_path(name);
-        let c = convert_file(&path, &ConvertOptions::default().with_size(65), &mut |_, _| {})
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let c = convert_file(
+            &path,
+            &ConvertOptions::default().with_size(65),
+            &mut |_, _| {},
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(c.chart_count(), charts, "{name}");
         let mut extra = Vec::new();
         for p in &c.extra_parts {
@@ -225,7 +245,12 @@ fn assets_of_several_parts_keep_every_part() {
         let originals: Vec<&gimcodec::mesh::Validated> = std::iter::once(&c.original)
             .chain(c.extra_parts.iter().map(|p| &p.original))
             .collect();
-        for (k, (s, o)) in d.chart_surfaces(true).into_iter().zip(&originals).enumerate() {
+        for (k, (s, o)) in d
+            .chart_surfaces(true)
+            .into_iter()
+            .zip(&originals)
+            .enumerate()
+        {
             let t = s.into_level(0).unwrap().into_mesh().topology();
             assert_eq!(
                 (t.genus(), t.boundary_loops),

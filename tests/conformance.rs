@@ -30,6 +30,8 @@ struct Case {
     contexts: bool,
     normal_map: Option<usize>,
     cut: Option<usize>,
+    /// A second chart: this surface at this size, beside the first, in the frame of both (§2.1).
+    second: Option<(Shape, usize)>,
     what: &'static str,
 }
 
@@ -42,9 +44,10 @@ fn cases() -> Vec<Case> {
         contexts,
         normal_map,
         cut,
+        second: None,
         what,
     };
-    vec![
+    let mut v = vec![
         c(
             "sphere-9-lossless.gim",
             Shape::Sphere,
@@ -125,11 +128,48 @@ fn cases() -> Vec<Case> {
             Some(1234),
             "a 2000-byte file cut at byte 1234 inside its GDAT",
         ),
-    ]
+    ];
+    v.push(Case {
+        second: Some((Shape::Sphere, 17)),
+        ..c(
+            "parts-2-1500B.gim",
+            Shape::Torus,
+            33,
+            Rate::Bytes(1500),
+            true,
+            None,
+            None,
+            "two charts, a torus (33×33) and an ellipsoid beside it (17×17), sharing 1500 bytes",
+        )
+    });
+    v
 }
 
 fn build(case: &Case) -> Vec<u8> {
-    let (image, sideband) = case.surface.geometry_image(case.n).unwrap();
+    let (mut image, sideband) = case.surface.geometry_image(case.n).unwrap();
+    let second = case.second.map(|(shape, n)| {
+        let (other, sb) = shape.geometry_image(n).unwrap();
+        let first = image.positions();
+        let moved: Vec<[f64; 3]> = other
+            .positions()
+            .iter()
+            .map(|p| [p[0] + 3.0, p[1], p[2]])
+            .collect();
+        let all: Vec<[f64; 3]> = first.iter().chain(&moved).copied().collect();
+        let frame = gimcodec::Frame::fit(&all, 12).unwrap();
+        image = gimcodec::GeometryImage::in_frame(case.n, &first, frame, 12).unwrap();
+        (
+            gimcodec::GeometryImage::in_frame(n, &moved, frame, 12).unwrap(),
+            sb,
+        )
+    });
+    let extra: Vec<gimcodec::ChartInput<'_>> = second
+        .iter()
+        .map(|(image, sideband)| gimcodec::ChartInput {
+            image,
+            sideband: Some(sideband),
+        })
+        .collect();
     let nm = case
         .normal_map
         .map(|m| case.surface.normal_map(m, 8).unwrap());
@@ -143,7 +183,7 @@ fn build(case: &Case) -> Vec<u8> {
         normal_map: nm.as_ref(),
         colour_map: None,
         metadata: &meta,
-        extra_charts: &[],
+        extra_charts: &extra,
     };
     let opts = EncodeOptions::at(case.rate)
         .with_coder(CoderOptions::default().with_contexts(case.contexts));
@@ -292,7 +332,7 @@ fn hashes(d: &gimcodec::Decoded) -> String {
     let nm = d.normal_map.as_ref().map_or("none".to_string(), |m| {
         format!("{:08x}", m.conformance_hash())
     });
-    format!("{:08x}/{nm}", d.image.grid.conformance_hash())
+    format!("{:08x}/{nm}", d.conformance_hash())
 }
 
 fn error_kind(e: &Error) -> String {

@@ -234,10 +234,7 @@ pub fn convert_mesh_coloured(
         let by_area = if largest > 0.0 { area / largest } else { 1.0 };
         let size = chart_size(opts.size, by_area.max(p.faces as f64 / most_faces));
         let popts = ConvertOptions { size, ..*opts };
-        let (lo, share) = (
-            done as f64 / faces as f64,
-            p.faces as f64 / faces as f64,
-        );
+        let (lo, share) = (done as f64 / faces as f64, p.faces as f64 / faces as f64);
         let conversion = convert_in_frame(&p, None, Some(frame), &popts, &mut |stage, f| {
             progress(stage, lo + share * f)
         })?;
@@ -274,8 +271,13 @@ pub fn convert_mesh_coloured(
         seconds: 0.0,
         extra_parts: converted.collect(),
     };
-    c.remesh_psnr =
-        surface_distance(&c.original_mesh(), &Mesh::concat(&lossless), REMESH_SAMPLES, 1).psnr();
+    c.remesh_psnr = surface_distance(
+        &c.original_mesh(),
+        &Mesh::concat(&lossless),
+        REMESH_SAMPLES,
+        1,
+    )
+    .psnr();
     c.seconds = start.elapsed().as_secs_f64();
     Ok(c)
 }

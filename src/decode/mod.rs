@@ -677,7 +677,11 @@ impl Decoded {
     /// How many mip levels the file has: the most any chart has (§9, several charts).
     pub fn level_count(&self) -> usize {
         std::iter::once((self.image.n(), self.sideband.as_ref()))
-            .chain(self.extra_charts.iter().map(|c| (c.image.n(), c.sideband.as_ref())))
+            .chain(
+                self.extra_charts
+                    .iter()
+                    .map(|c| (c.image.n(), c.sideband.as_ref())),
+            )
             .map(|(n, s)| crate::reconstruct::level_count(n, s))
             .max()
             .unwrap_or(1)
@@ -698,6 +702,52 @@ impl Decoded {
             parts.push(s.into_level(k)?.into_mesh());
         }
         Ok(crate::Mesh::concat(&parts))
+    }
+
+    /// Engine buffers of mip level `k`, fused: for a one-chart file `surface(true).level(k)`'s render buffers with
+    /// the normal map; for several charts every chart's buffers one after another (each chart at its level
+    /// min(k, L_c − 1)), indices offset past the charts before, and no normal map.
+    pub fn render_buffers(self, k: usize) -> Result<crate::RenderBuffers> {
+        if self.extra_charts.is_empty() {
+            let map = self.normal_map.clone();
+            return self
+                .into_surface(true)
+                .into_level(k)?
+                .render_buffers(map.as_ref());
+        }
+        if k >= self.level_count() {
+            return Err(Error::Parameter(format!(
+                "level {k} does not exist: the file has {} levels",
+                self.level_count()
+            )));
+        }
+        let mut out = crate::RenderBuffers::default();
+        for s in self.chart_surfaces(true) {
+            let last = s.level_count() - 1;
+            let b = s.into_level(k.min(last))?.render_buffers(None)?;
+            let base = (out.positions.len() / 3) as u32;
+            out.positions.extend_from_slice(&b.positions);
+            out.normals.extend_from_slice(&b.normals);
+            out.uvs.extend_from_slice(&b.uvs);
+            out.indices.extend(b.indices.iter().map(|i| i + base));
+        }
+        Ok(out)
+    }
+
+    /// The conformance hash of the decoded geometry (§6.5): CRC-32 of every chart's samples, chart after chart, in
+    /// raster order, channels x, y, z, each as u16 little-endian.
+    pub fn conformance_hash(&self) -> u32 {
+        let mut h = crate::crc::Crc32::new();
+        for grid in
+            std::iter::once(&self.image.grid).chain(self.extra_charts.iter().map(|c| &c.image.grid))
+        {
+            for s in grid.samples() {
+                for v in s {
+                    h.update(&v.to_le_bytes());
+                }
+            }
+        }
+        h.finalize()
     }
 
     pub fn meta(&self, key: &str) -> Option<&str> {

@@ -7,7 +7,7 @@
 
 #![forbid(unsafe_code)]
 
-use gimcodec::{DecodeOptions, Decoder, Level, Limits, Status};
+use gimcodec::{DecodeOptions, Decoder, Limits, Status};
 use wasm_bindgen::prelude::*;
 
 fn js_error(e: gimcodec::Error) -> JsError {
@@ -123,12 +123,11 @@ impl MeshData {
     }
 }
 
-fn mesh_data(
-    level: &Level,
-    normal_map: Option<&gimcodec::SampleGrid>,
-    stats: (u64, bool),
-) -> Result<MeshData, JsError> {
-    let b = level.render_buffers(normal_map).map_err(js_error)?;
+/// The mesh of a decoded file at mip level `level` (a file of several charts: all of them, `Decoded::render_buffers`).
+fn decoded_mesh_data(d: gimcodec::Decoded, level: u32) -> Result<MeshData, JsError> {
+    let stats = (d.stats.decisions, d.stats.complete);
+    let n = d.image.n() as u32;
+    let b = d.render_buffers(level as usize).map_err(js_error)?;
     Ok(MeshData {
         positions: b.positions,
         normals: b.normals,
@@ -136,8 +135,12 @@ fn mesh_data(
         tangents: b.tangents,
         indices: b.indices,
         normal_map: b.normal_map_rgba,
-        n: level.n() as u32,
-        level: level.index() as u32,
+        n: if level == 0 {
+            n
+        } else {
+            (n - 1) / (1 << level.min(31)) + 1
+        },
+        level,
         normal_map_size: b.normal_map_size as u32,
         decisions: stats.0 as f64,
         complete: stats.1,
@@ -224,13 +227,7 @@ impl RawDecoder {
         let Some(d) = self.inner.snapshot().map_err(js_error)? else {
             return Ok(None);
         };
-        let stats = (d.stats.decisions, d.stats.complete);
-        let normal_map = d.normal_map.clone();
-        let level = d
-            .into_surface(true)
-            .into_level(level as usize)
-            .map_err(js_error)?;
-        mesh_data(&level, normal_map.as_ref(), stats).map(Some)
+        decoded_mesh_data(d, level).map(Some)
     }
 }
 
@@ -246,11 +243,5 @@ pub fn decode(
 ) -> Result<MeshData, JsError> {
     let d = gimcodec::decode(bytes, &options(max_n, max_alloc_mib, strict, normal_map))
         .map_err(js_error)?;
-    let stats = (d.stats.decisions, d.stats.complete);
-    let map = d.normal_map.clone();
-    let level = d
-        .into_surface(true)
-        .into_level(level as usize)
-        .map_err(js_error)?;
-    mesh_data(&level, map.as_ref(), stats)
+    decoded_mesh_data(d, level)
 }

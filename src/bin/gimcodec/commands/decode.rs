@@ -168,10 +168,10 @@ fn write_charts(a: &DecodeArgs, ext: &str, d: gimcodec::Decoded, read: usize) ->
             ext
         );
     }
-    if a.hash {
-        anyhow::bail!("--hash takes a file of one chart");
-    }
     let mesh = d.mesh(!a.no_fuse, a.level)?;
+    if a.hash {
+        outln!("{}", d.clone().render_buffers(a.level)?.hash_line());
+    }
     if a.topology {
         let t = mesh.topology();
         eprintln!(

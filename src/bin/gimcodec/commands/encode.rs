@@ -63,7 +63,12 @@ pub fn run(a: EncodeArgs) -> Result<()> {
         (Some(_), None) => ", base colour left out (its share of the budget is too small)".into(),
         _ => String::new(),
     };
-    let samples = n * n + src.extra_charts.iter().map(|c| c.0.n().pow(2)).sum::<usize>();
+    let samples = n * n
+        + src
+            .extra_charts
+            .iter()
+            .map(|c| c.0.n().pow(2))
+            .sum::<usize>();
     let size = if src.extra_charts.is_empty() {
         format!("{n}×{n}, image PSNR")
     } else {
@@ -142,7 +147,13 @@ fn to_psnr(a: &EncodeArgs, db: f64) -> Result<()> {
         let src = Source::from_conversion(c);
         let meta = src.metadata(a.meta);
         let charts = src.chart_inputs();
-        match smallest_reaching(&original, &src.input(&meta, &charts), &opts, db, SEARCH_SAMPLING)? {
+        match smallest_reaching(
+            &original,
+            &src.input(&meta, &charts),
+            &opts,
+            db,
+            SEARCH_SAMPLING,
+        )? {
             Some(r) => {
                 let (len, reached) = (r.file.len(), r.evaluation.mesh_psnr);
                 eprintln!("size {n}: {len} bytes reach {reached:.2} dB");

@@ -21,7 +21,9 @@ pub fn run(path: &Path, json: bool) -> Result<()> {
         .sum();
     let [nrm_bytes, colour_bytes] = f.attribute_bytes;
     let side_bytes = f.sideband.as_ref().map_or(0, |sb| sb.pack().len());
-    let samples: usize = (0..h.chart_count()).map(|k| h.chart_stream(k).n.pow(2)).sum();
+    let samples: usize = (0..h.chart_count())
+        .map(|k| h.chart_stream(k).n.pow(2))
+        .sum();
     let bps = bytes.len() as f64 * 8.0 / samples as f64;
     // Charts after the first: size, bit planes, sideband and segments (a file of several, one per part of a mesh).
     let extra: Vec<(usize, u8, String, usize)> = h

@@ -361,14 +361,17 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
 /// What the conversion of a mesh of several parts did: a line per chart (the first dozen), then the totals.
 fn print_parts(path: &Path, c: &ConvertedMesh, had_colour: bool) {
     const SHOWN: usize = 12;
-    let parts: Vec<(&gimcodec::mesh::Validated, &gimcodec::convert::Conversion, usize)> =
-        std::iter::once((&c.original, &c.conversion, c.folded_quads))
-            .chain(
-                c.extra_parts
-                    .iter()
-                    .map(|p| (&p.original, &p.conversion, p.folded_quads)),
-            )
-            .collect();
+    let parts: Vec<(
+        &gimcodec::mesh::Validated,
+        &gimcodec::convert::Conversion,
+        usize,
+    )> = std::iter::once((&c.original, &c.conversion, c.folded_quads))
+        .chain(
+            c.extra_parts
+                .iter()
+                .map(|p| (&p.original, &p.conversion, p.folded_quads)),
+        )
+        .collect();
     for (k, (v, conv, folds)) in parts.iter().enumerate().take(SHOWN) {
         let n = conv.image.n();
         eprintln!(
