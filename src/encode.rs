@@ -455,6 +455,9 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
     Ok(bytes)
 }
 
+/// A geometry segment with the index of its chart.
+type ChartSegment = (usize, crate::stream::Segment);
+
 /// Codes every chart's geometry within `budget` file bytes of segments together (§9, rate allocation across
 /// charts): each chart's whole stream is coded once to see what each of its planes costs, the lowest plane that
 /// every chart can finish within the budget is found, and what is left is shared in proportion to the cost of each
@@ -464,7 +467,7 @@ fn encode_charts(
     charts: &[ChartInput<'_>],
     copts: &CoderOptions,
     budget: Option<usize>,
-) -> Result<(Vec<StreamParams>, Vec<(usize, crate::stream::Segment)>)> {
+) -> Result<(Vec<StreamParams>, Vec<ChartSegment>)> {
     if charts.len() == 1 {
         let (p, segs) = coder::encode_grid(&charts[0].image.grid, copts, budget)?;
         return Ok((vec![p], segs.into_iter().map(|s| (0, s)).collect()));
