@@ -924,3 +924,81 @@ fn textured_meshes_keep_their_colour() {
     assert!(e.contains("no texture coordinates"), "{e}");
     assert!(!plain.exists());
 }
+
+/// A mesh of several parts (Suzanne: head, two eyes and a loose triangle) through every command: one chart per
+/// part, every part decoded, formats that hold one image refused with a clear message.
+#[test]
+fn meshes_of_several_parts_become_charts() {
+    let suzanne = common::corpus_mesh_path("suzanne.obj");
+    let o = gim(&["check", s(&suzanne)]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("in 4 parts") && text.contains("part 3: 1 faces"),
+        "{text}"
+    );
+    let g = tmp("suzanne-parts.gim");
+    let o = gim(&["convert", s(&suzanne), "-o", s(&g), "--size", "65"]);
+    ok(&o);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        log.contains("in 4 parts, one chart each") && log.contains("chart 3: 17×17"),
+        "{log}"
+    );
+    let o = gim(&["info", s(&g)]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("charts        4"));
+    let ply = tmp("suzanne-parts.ply");
+    let o = gim(&["decode", s(&g), "-o", s(&ply), "--topology"]);
+    ok(&o);
+    let log = String::from_utf8_lossy(&o.stderr);
+    // Head (two boundary loops: the eye sockets) and three open parts of one loop each.
+    assert!(
+        log.contains("in 4 charts") && log.contains("5 boundary loops"),
+        "{log}"
+    );
+    let glb = tmp("suzanne-parts.glb");
+    ok(&gim(&["decode", s(&g), "-o", s(&glb), "--level", "1"]));
+    assert!(std::fs::metadata(&glb).unwrap().len() > 1000);
+    let e = fails_cleanly(&gim(&["decode", s(&g), "-o", s(&tmp("x.exr"))]));
+    assert!(e.contains("4 charts") && e.contains(".ply"), "{e}");
+    let e = fails_cleanly(&gim(&[
+        "convert",
+        s(&suzanne),
+        "-o",
+        s(&tmp("x.png")),
+        "--size",
+        "65",
+    ]));
+    assert!(
+        e.contains("4 parts") && e.contains("--largest-component"),
+        "{e}"
+    );
+    let o = gim(&["psnr", s(&suzanne), s(&g), "--samples", "100000"]);
+    ok(&o);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let db: f64 = out.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(db > 50.0, "{out}");
+    // At a budget every chart still gets its share.
+    let small = tmp("suzanne-parts-2k.gim");
+    ok(&gim(&["encode", s(&g), "-o", s(&small), "--bytes", "2000"]));
+    assert!(std::fs::metadata(&small).unwrap().len() <= 2000);
+    ok(&gim(&[
+        "decode",
+        s(&small),
+        "-o",
+        s(&tmp("suzanne-parts-2k.obj")),
+    ]));
+    let one = tmp("suzanne-largest.gim");
+    let o = gim(&[
+        "convert",
+        s(&suzanne),
+        "-o",
+        s(&one),
+        "--size",
+        "65",
+        "--largest-component",
+    ]);
+    ok(&o);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("chart 1"));
+}

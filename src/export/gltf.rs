@@ -228,6 +228,54 @@ impl Gltf {
         })
     }
 
+    /// An untextured asset of render buffers (positions, normals, indices; one primitive): what a file of several
+    /// charts decodes to (`Decoded::render_buffers`), every part in one mesh.
+    pub fn from_render_buffers(b: &crate::RenderBuffers, name: &str) -> Result<Gltf> {
+        let count = b.positions.len() / 3;
+        if b.normals.len() != b.positions.len() || b.indices.iter().any(|&i| i as usize >= count) {
+            return Err(Error::Parameter(
+                "render buffers of different lengths, or an index past the vertices".into(),
+            ));
+        }
+        let mut bin = Vec::with_capacity(count * 24 + b.indices.len() * 4 + 16);
+        let mut views = Vec::new();
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for p in b.positions.chunks_exact(3) {
+            for c in 0..3 {
+                lo[c] = lo[c].min(p[c]);
+                hi[c] = hi[c].max(p[c]);
+            }
+        }
+        let vp = f32_view(&mut bin, &mut views, b.positions.iter().copied());
+        let vn = f32_view(&mut bin, &mut views, b.normals.iter().copied());
+        let vi = view_of(&mut bin, &mut views, Some(34963), |bin| {
+            for i in &b.indices {
+                bin.extend_from_slice(&i.to_le_bytes());
+            }
+        });
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        let name = name.replace(['"', '\\'], "");
+        let json = format!(
+            r#"{{"asset":{{"version":"2.0","generator":"gimcodec {}"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"name":"{name}"}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1}},"indices":2,"material":0,"mode":4}}]}}],"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.8,0.8,0.8,1.0],"metallicFactor":0.0,"roughnessFactor":0.6}}}}],"accessors":[{{"bufferView":{vp},"componentType":5126,"count":{count},"type":"VEC3","min":[{},{},{}],"max":[{},{},{}]}},{{"bufferView":{vn},"componentType":5126,"count":{count},"type":"VEC3"}},{{"bufferView":{vi},"componentType":5125,"count":{},"type":"SCALAR"}}],"bufferViews":[{}],"buffers":[{{"byteLength":{}BUFFER_URI}}]}}"#,
+            env!("CARGO_PKG_VERSION"),
+            lo[0],
+            lo[1],
+            lo[2],
+            hi[0],
+            hi[1],
+            hi[2],
+            b.indices.len(),
+            views.join(","),
+            bin.len()
+        );
+        Ok(Gltf {
+            json_without_buffer_uri: json,
+            bin,
+        })
+    }
+
     /// The binary container: header, JSON chunk, BIN chunk.
     pub fn to_glb(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(self.bin.len() + self.json_without_buffer_uri.len() + 28);

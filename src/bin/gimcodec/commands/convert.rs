@@ -18,15 +18,28 @@ pub fn run(a: ConvertArgs) -> Result<()> {
     let GridSize::Fixed(n) = a.mesh_opts.size else {
         bail!("convert needs a --size (2^k + 1, e.g. 257); auto is for encode with a budget or --psnr");
     };
-    let src = Source::from_conversion(convert_mesh(&a.mesh, &a.mesh_opts, n)?);
-    if !src.extra_charts.is_empty() && ext != "gim" {
-        bail!(
-            "{} has {} parts, one chart each: write a .gim ({} holds one geometry image), or pass --largest-component",
-            a.mesh.display(),
-            1 + src.extra_charts.len(),
-            ext.to_uppercase()
-        );
+    if ext != "gim" && !a.mesh_opts.largest_component {
+        // Known before converting: EXR and PNG hold one geometry image, so a mesh of several parts cannot go there.
+        let raw = gimcodec::mesh::load(&a.mesh)
+            .with_context(|| format!("reading {}", a.mesh.display()))?;
+        let (mesh, _) = gimcodec::mesh::clean(&raw);
+        let mesh = if a.mesh_opts.strict {
+            mesh
+        } else {
+            gimcodec::mesh::repair(&mesh).0
+        };
+        if let Ok(parts) = gimcodec::mesh::validate_parts(&mesh) {
+            if parts.len() > 1 {
+                bail!(
+                    "{} has {} parts, one chart each: write a .gim ({} holds one geometry image), or pass --largest-component",
+                    a.mesh.display(),
+                    parts.len(),
+                    ext.to_uppercase()
+                );
+            }
+        }
     }
+    let src = Source::from_conversion(convert_mesh(&a.mesh, &a.mesh_opts, n)?);
     let charts = src.chart_inputs();
     let bytes = match ext.as_str() {
         "exr" => export::write_exr(

@@ -160,13 +160,32 @@ pub fn run(a: DecodeArgs) -> Result<()> {
 
 /// A file of several charts (one per part of a mesh) to one mesh holding every part.
 fn write_charts(a: &DecodeArgs, ext: &str, d: gimcodec::Decoded, read: usize) -> Result<()> {
-    if !matches!(ext, "obj" | "ply") {
+    if !matches!(ext, "obj" | "ply" | "glb" | "gltf") {
         anyhow::bail!(
-            "{} holds {} charts (one per part of a mesh): decode it to .obj or .ply; {} output takes one chart",
+            "{} holds {} charts (one per part of a mesh): decode it to .obj, .ply, .glb or .gltf; {} output takes one chart",
             a.input.display(),
             d.chart_count(),
             ext
         );
+    }
+    if matches!(ext, "glb" | "gltf") {
+        let charts = d.chart_count();
+        let b = d.render_buffers(a.level)?;
+        let asset = Gltf::from_render_buffers(
+            &b,
+            &format!("{charts} geometry image charts, level {}", a.level),
+        )?;
+        eprintln!(
+            "glTF: {} vertices, {} triangles in {charts} charts (no textures: files of several charts carry none)",
+            b.positions.len() / 3,
+            b.indices.len() / 3
+        );
+        if ext == "glb" {
+            write_atomic_with(&a.output, |w| asset.write_glb(w))?;
+        } else {
+            write_atomic(&a.output, asset.to_gltf_json().as_bytes())?;
+        }
+        return Ok(());
     }
     let mesh = d.mesh(!a.no_fuse, a.level)?;
     if a.hash {
