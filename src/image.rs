@@ -124,14 +124,22 @@ impl SampleGrid {
     /// CRC-32 of the samples in raster order, channels in order, each as u16 little-endian: the conformance hash
     /// of `spec/gim.md` §6.5.
     pub fn conformance_hash(&self) -> u32 {
-        let mut h = crate::crc::Crc32::new();
-        for s in &self.samples {
+        conformance_hash(&[self])
+    }
+}
+
+/// The conformance hash of several grids (the charts of one file, §6.5): CRC-32 of their samples one grid after
+/// another, each in raster order, channels x, y, z, as u16 little-endian.
+pub fn conformance_hash(grids: &[&SampleGrid]) -> u32 {
+    let mut h = crate::crc::Crc32::new();
+    for g in grids {
+        for s in &g.samples {
             for v in s {
                 h.update(&v.to_le_bytes());
             }
         }
-        h.finalize()
     }
+    h.finalize()
 }
 
 /// The smallest value ≥ `v` of the compact scale form: an f32 whose low 8 mantissa bits are zero.

@@ -737,17 +737,10 @@ impl Decoded {
     /// The conformance hash of the decoded geometry (§6.5): CRC-32 of every chart's samples, chart after chart, in
     /// raster order, channels x, y, z, each as u16 little-endian.
     pub fn conformance_hash(&self) -> u32 {
-        let mut h = crate::crc::Crc32::new();
-        for grid in
-            std::iter::once(&self.image.grid).chain(self.extra_charts.iter().map(|c| &c.image.grid))
-        {
-            for s in grid.samples() {
-                for v in s {
-                    h.update(&v.to_le_bytes());
-                }
-            }
-        }
-        h.finalize()
+        let grids: Vec<&SampleGrid> = std::iter::once(&self.image.grid)
+            .chain(self.extra_charts.iter().map(|c| &c.image.grid))
+            .collect();
+        crate::image::conformance_hash(&grids)
     }
 
     pub fn meta(&self, key: &str) -> Option<&str> {
