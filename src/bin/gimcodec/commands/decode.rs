@@ -92,24 +92,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
                     .collect::<Vec<_>>()
             });
             let mesh = level.into_mesh();
-            if a.topology {
-                let t = mesh.topology();
-                eprintln!(
-                    "mesh: {} vertices, {} triangles, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
-                    t.vertices,
-                    t.faces,
-                    t.boundary_edges,
-                    t.boundary_loops,
-                    t.euler,
-                    t.genus().map(|g| format!(", genus {g}")).unwrap_or_default()
-                );
-            } else {
-                eprintln!(
-                    "mesh: {} vertices, {} triangles",
-                    mesh.positions.len(),
-                    mesh.triangles.len()
-                );
-            }
+            print_mesh(&mesh, a.topology, "");
             match &colours {
                 Some(c) => {
                     write_atomic_with(&a.output, |w| export::write_ply_coloured(&mesh, Some(c), w))?
@@ -138,23 +121,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             ),
         }
     }
-    eprintln!(
-        "{}: decoded {} of {} bytes{}, {} decisions{}",
-        a.output.display(),
-        bytes.len(),
-        std::fs::metadata(&a.input).map(|m| m.len()).unwrap_or(0),
-        if truncated {
-            " (cut file: progressive decode)"
-        } else {
-            ""
-        },
-        stats.decisions,
-        if stats.complete {
-            ", every bit plane"
-        } else {
-            ""
-        }
-    );
+    print_decoded(&a, bytes.len(), truncated, stats);
     Ok(())
 }
 
@@ -169,7 +136,7 @@ fn write_charts(a: &DecodeArgs, ext: &str, d: gimcodec::Decoded, read: usize) ->
         );
     }
     if matches!(ext, "glb" | "gltf") {
-        let charts = d.chart_count();
+        let (charts, truncated, stats) = (d.chart_count(), d.truncated, d.stats);
         let b = d.render_buffers(a.level)?;
         let asset = Gltf::from_render_buffers(
             &b,
@@ -185,48 +152,71 @@ fn write_charts(a: &DecodeArgs, ext: &str, d: gimcodec::Decoded, read: usize) ->
         } else {
             write_atomic(&a.output, asset.to_gltf_json().as_bytes())?;
         }
+        print_decoded(a, read, truncated, stats);
         return Ok(());
     }
     let mesh = d.mesh(!a.no_fuse, a.level)?;
     if a.hash {
         outln!("{}", d.clone().render_buffers(a.level)?.hash_line());
     }
-    if a.topology {
+    print_mesh(
+        &mesh,
+        a.topology,
+        &format!(" in {} charts", d.chart_count()),
+    );
+    write_mesh(&a.output, &mesh, ext)?;
+    print_decoded(a, read, d.truncated, d.stats);
+    Ok(())
+}
+
+/// The decoded mesh's size (and its topology with `--topology`); `parts` follows the triangle count.
+fn print_mesh(mesh: &gimcodec::Mesh, topology: bool, parts: &str) {
+    if topology {
         let t = mesh.topology();
         eprintln!(
-            "mesh: {} vertices, {} triangles in {} charts, {} boundary edges, {} boundary loops, Euler characteristic {}",
+            "mesh: {} vertices, {} triangles{parts}, {} boundary edges, {} boundary loops, Euler characteristic {}{}",
             t.vertices,
             t.faces,
-            d.chart_count(),
             t.boundary_edges,
             t.boundary_loops,
-            t.euler
+            t.euler,
+            // The genus of a union of parts says nothing: each part has its own.
+            t.genus()
+                .filter(|_| parts.is_empty())
+                .map(|g| format!(", genus {g}"))
+                .unwrap_or_default()
         );
     } else {
         eprintln!(
-            "mesh: {} vertices, {} triangles in {} charts",
+            "mesh: {} vertices, {} triangles{parts}",
             mesh.positions.len(),
-            mesh.triangles.len(),
-            d.chart_count()
+            mesh.triangles.len()
         );
     }
-    write_mesh(&a.output, &mesh, ext)?;
+}
+
+/// What was decoded: bytes read of the file, whether it was cut, decisions.
+fn print_decoded(
+    a: &DecodeArgs,
+    read: usize,
+    truncated: bool,
+    stats: gimcodec::decode::StreamStats,
+) {
     eprintln!(
         "{}: decoded {} of {} bytes{}, {} decisions{}",
         a.output.display(),
         read,
         std::fs::metadata(&a.input).map(|m| m.len()).unwrap_or(0),
-        if d.truncated {
+        if truncated {
             " (cut file: progressive decode)"
         } else {
             ""
         },
-        d.stats.decisions,
-        if d.stats.complete {
+        stats.decisions,
+        if stats.complete {
             ", every bit plane"
         } else {
             ""
         }
     );
-    Ok(())
 }
