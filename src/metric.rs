@@ -348,14 +348,30 @@ impl Rng {
     }
 }
 
+/// Area of the triangle (a, b, c).
+pub(crate) fn triangle_area(a: V3, b: V3, c: V3) -> f64 {
+    let x = cross(sub(b, a), sub(c, a));
+    0.5 * dot(x, x).sqrt()
+}
+
+/// A mesh's surface area.
+pub(crate) fn surface_area(mesh: &Mesh) -> f64 {
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+            triangle_area(a, b, c)
+        })
+        .sum()
+}
+
 /// `count` area-uniform random points on a mesh.
 pub(crate) fn sample_surface(mesh: &Mesh, count: usize, seed: u64) -> Vec<V3> {
     let mut cum = Vec::with_capacity(mesh.triangles.len());
     let mut total = 0.0;
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-        let x = cross(sub(b, a), sub(c, a));
-        total += 0.5 * dot(x, x).sqrt();
+        total += triangle_area(a, b, c);
         cum.push(total);
     }
     let mut rng = Rng(seed);

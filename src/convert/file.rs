@@ -56,25 +56,6 @@ pub fn chart_size(n: usize, share: f64) -> usize {
     ((1usize << k) + 1).min(n)
 }
 
-fn mesh_area(m: &Mesh) -> f64 {
-    m.triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|v| m.positions[v as usize]);
-            let (u, v) = (
-                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-            );
-            let x = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
-            0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
-        })
-        .sum()
-}
-
 impl ConvertedMesh {
     /// C: one chart per part.
     pub fn chart_count(&self) -> usize {
@@ -224,7 +205,10 @@ pub fn convert_mesh_coloured(
         .flat_map(|p| p.mesh.positions.iter().copied())
         .collect();
     let frame = Frame::fit(&all, 12)?;
-    let areas: Vec<f64> = parts.iter().map(|p| mesh_area(&p.mesh)).collect();
+    let areas: Vec<f64> = parts
+        .iter()
+        .map(|p| crate::metric::surface_area(&p.mesh))
+        .collect();
     let largest = areas.iter().copied().fold(0.0, f64::max);
     let faces: usize = parts.iter().map(|p| p.faces).sum();
     let most_faces = parts[0].faces as f64;
