@@ -355,6 +355,7 @@ pub(crate) fn triangle_area(a: V3, b: V3, c: V3) -> f64 {
 }
 
 /// A mesh's surface area.
+#[cfg(feature = "convert")]
 pub(crate) fn surface_area(mesh: &Mesh) -> f64 {
     mesh.triangles
         .iter()
