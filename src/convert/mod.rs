@@ -179,7 +179,7 @@ impl ParamState {
         reweight: param::Reweight,
     ) -> Result<(Vec<[f64; 2]>, Stretch, bool)> {
         let (mut w, mut uv) = (self.weights.clone(), self.uv.clone());
-        let (s, converged) = param::minimize_stretch(
+        let result = param::minimize_stretch(
             &mut self.solver,
             &disk.positions,
             &disk.faces,
@@ -188,7 +188,10 @@ impl ParamState {
             iterations,
             reweight,
         )
-        .map_err(|e| Error::from(ConvertError::Solver(e)))?;
+        .map_err(|e| Error::from(ConvertError::Solver(e)));
+        // The kept map holds on to its solver for a later reweighting; the factor's storage is not worth keeping.
+        self.solver.release();
+        let (s, converged) = result?;
         Ok((uv, s, converged))
     }
 }
@@ -351,7 +354,6 @@ fn square_map(
     opts: &ConvertOptions,
     method: ParamMethod,
     iterations: usize,
-    alternative: Option<param::Reweight>,
 ) -> Result<SquareMap> {
     let mut disk = disk.clone();
     let mut normals: Vec<[f64; 3]> = disk
@@ -375,7 +377,7 @@ fn square_map(
     }
     split_flat(&mut disk, &mut uv, &mut normals);
     let (stretch, state) = parametrize(&disk, &mut uv, method, iterations)?;
-    let mut map = SquareMap {
+    Ok(SquareMap {
         disk,
         uv,
         alternative: None,
@@ -383,11 +385,7 @@ fn square_map(
         boundary,
         stretch,
         state,
-    };
-    if let Some(r) = alternative {
-        map.add_alternative(iterations, r)?;
-    }
-    Ok(map)
+    })
 }
 
 /// A cut the augmentation settled on: its trial stretch, the opened disk, the paths added and the trial's map.
@@ -421,19 +419,15 @@ fn augmented_cut(
     // best cut so far before it stops, and keeps that best cut.
     const PATIENCE: usize = 3;
     let (mut uv_c, _) = circle_param(&disk, 0)?;
-    let first = square_map(
-        &disk,
-        vn,
-        opts,
-        ParamMethod::Stretch,
-        TRIAL_ITERATIONS,
-        None,
-    )
-    .ok();
-    let mut current = first.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
+    let trial =
+        |disk: &Disk| square_map(disk, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS).ok();
+    let score = |map: &Option<SquareMap>| map.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
+    // A closed genus-0 mesh's arbitrary initial cut is replaced at the first step whatever it scores, so its trial
+    // is made only if no step is taken.
+    let first = if closed_genus0 { None } else { trial(&disk) };
     // The best trial's map is kept: when its minimization converged it is the final L2 map already.
     let mut best = CutChoice {
-        score: current,
+        score: score(&first),
         disk: disk.clone(),
         steps: 0,
         map: first,
@@ -464,23 +458,14 @@ fn augmented_cut(
         let Ok(next) = cut::open(topo, &candidate) else {
             break;
         };
-        let trial_map = square_map(
-            &next,
-            vn,
-            opts,
-            ParamMethod::Stretch,
-            TRIAL_ITERATIONS,
-            None,
-        )
-        .ok();
-        let trial = trial_map.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
+        let trial_map = trial(&next);
+        let current = score(&trial_map);
         // An infinite trial (a map that collapsed numerically, as long protrusions do behind a short cut) is just the
         // worst score: the next path usually opens the protrusion up.
         let (uv_next, _) = circle_param(&next, 0)?;
         cutset = candidate;
         disk = next;
         uv_c = uv_next;
-        current = trial;
         progress("cut", (step + 1) as f64 / opts.max_augment as f64);
         if current < best.score || replace {
             best = CutChoice {
@@ -496,6 +481,10 @@ fn augmented_cut(
                 break;
             }
         }
+    }
+    if closed_genus0 && best.steps == 0 {
+        best.map = trial(&best.disk);
+        best.score = score(&best.map);
     }
     Ok(best)
 }
@@ -652,29 +641,21 @@ fn convert_faces(
             && m.state.as_ref().is_some_and(|s| s.converged)
     });
     let mut map = match reusable {
-        Some(mut m) => {
-            if let Some(r) = bounded {
-                m.add_alternative(opts.stretch_iterations, r)?;
-            }
-            m
-        }
-        None => square_map(
-            &disk,
-            &vn,
-            opts,
-            opts.param,
-            opts.stretch_iterations,
-            bounded,
-        )?,
+        Some(m) => m,
+        None => square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?,
     };
     let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
+    // The bounded map replaces the L2 one only where it removes at least one fold in a thousand cells, so it is not
+    // computed for a map with fewer folds than that (igea at 1M faces: 7 solves, 10 s).
+    let min_gain = (n - 1) * (n - 1) / 1000;
+    let before = crate::metric::folded_quads(n, &positions);
+    if let Some(r) = bounded.filter(|_| before >= min_gain.max(1)) {
+        map.add_alternative(opts.stretch_iterations, r)?;
+    }
     if let Some((uv, s)) = map.alternative.take().filter(|(_, s)| s.flipped == 0) {
         let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
-        let (before, after) = (
-            crate::metric::folded_quads(n, &positions),
-            crate::metric::folded_quads(n, &other),
-        );
-        if after + after / 9 < before && before - after >= (n - 1) * (n - 1) / 1000 {
+        let after = crate::metric::folded_quads(n, &other);
+        if after + after / 9 < before && before - after >= min_gain {
             map.uv = uv;
             map.stretch = s;
             positions = other;

@@ -3,10 +3,12 @@
 //! geometric stretch (Sander's L2). Each iteration is one sparse Cholesky solve that reuses the symbolic
 //! factorization.
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, Mat, Par, Side};
 
 /// Sander's stretch of a parametrized triangle mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,14 +89,31 @@ pub fn stretch(positions: &[[f64; 3]], faces: &[[u32; 3]], uv: &[[f64; 2]]) -> S
     }
 }
 
-/// A sparse SPD system over the interior vertices of a disk, its pattern fixed, its weights changing.
+/// A sparse SPD system over the interior vertices of a disk, its pattern fixed, its weights changing: the lower
+/// triangle is assembled in place (every edge owns one slot), and the symbolic factorization, the factor's storage
+/// and the workspace are kept from one solve to the next (each reweighting of a 1M-face mesh is one factorization
+/// of half a million unknowns; allocating its ~200 MB afresh cost a fifth of it in page faults).
 pub struct Solver {
     /// Interior index of each vertex, or usize::MAX on the boundary.
     index: Vec<usize>,
     interior: Vec<u32>,
     /// Undirected edges (a, b) with their current weight.
     pub edges: Vec<(u32, u32)>,
-    symbolic: Option<SymbolicLlt<usize>>,
+    /// Lower triangle, column-major: column starts, row indices (the diagonal first in each column) and values.
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// The value slot of each edge between two interior vertices (usize::MAX otherwise), and of each diagonal.
+    edge_slot: Vec<usize>,
+    diag_slot: Vec<usize>,
+    factor: Option<Factor>,
+}
+
+/// What a factorization of one pattern keeps: its symbolic analysis, and while solves go on the factor's values and
+/// the scratch memory (`Solver::release` gives them back between runs of solves).
+struct Factor {
+    symbolic: SymbolicCholesky<usize>,
+    numeric: Option<(Vec<f64>, MemBuffer)>,
 }
 
 impl Solver {
@@ -113,11 +132,53 @@ impl Solver {
             .collect();
         edges.sort_unstable();
         edges.dedup();
+        // Entries (row, column) of the lower triangle, with the edge each comes from.
+        let n = interior.len();
+        let mut count = vec![1usize; n];
+        for &(a, b) in &edges {
+            let (ia, ib) = (index[a as usize], index[b as usize]);
+            if ia != usize::MAX && ib != usize::MAX {
+                count[ia.min(ib)] += 1;
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        col_ptr.push(0);
+        for &c in &count {
+            col_ptr.push(col_ptr.last().copied().unwrap_or(0) + c);
+        }
+        let nnz = col_ptr[n];
+        let mut row_idx = vec![0usize; nnz];
+        let mut next: Vec<usize> = col_ptr[..n].to_vec();
+        let mut diag_slot = vec![0usize; n];
+        for (i, slot) in diag_slot.iter_mut().enumerate() {
+            row_idx[next[i]] = i;
+            *slot = next[i];
+            next[i] += 1;
+        }
+        let mut entries: Vec<(usize, usize, usize)> = Vec::with_capacity(nnz - n);
+        for (e, &(a, b)) in edges.iter().enumerate() {
+            let (ia, ib) = (index[a as usize], index[b as usize]);
+            if ia != usize::MAX && ib != usize::MAX {
+                entries.push((ia.min(ib), ia.max(ib), e));
+            }
+        }
+        entries.sort_unstable();
+        let mut edge_slot = vec![usize::MAX; edges.len()];
+        for (col, row, e) in entries {
+            row_idx[next[col]] = row;
+            edge_slot[e] = next[col];
+            next[col] += 1;
+        }
         Solver {
             index,
             interior,
             edges,
-            symbolic: None,
+            col_ptr,
+            row_idx,
+            values: vec![0.0; nnz],
+            edge_slot,
+            diag_slot,
+            factor: None,
         }
     }
 
@@ -128,9 +189,8 @@ impl Solver {
             return Ok(());
         }
         let mut diag = vec![0.0; n];
-        let mut trip = Vec::with_capacity(self.edges.len() * 2 + n);
         let mut rhs = Mat::<f64>::zeros(n, 2);
-        for (&(a, b), &w) in self.edges.iter().zip(weights) {
+        for ((&(a, b), &w), &slot) in self.edges.iter().zip(weights).zip(&self.edge_slot) {
             let (ia, ib) = (self.index[a as usize], self.index[b as usize]);
             if ia != usize::MAX {
                 diag[ia] += w;
@@ -139,9 +199,7 @@ impl Solver {
                 diag[ib] += w;
             }
             match (ia != usize::MAX, ib != usize::MAX) {
-                (true, true) => {
-                    trip.push(Triplet::new(ia.max(ib), ia.min(ib), -w));
-                }
+                (true, true) => self.values[slot] = -w,
                 (true, false) => {
                     rhs[(ia, 0)] += w * uv[b as usize][0];
                     rhs[(ia, 1)] += w * uv[b as usize][1];
@@ -153,24 +211,66 @@ impl Solver {
                 _ => {}
             }
         }
-        for (i, &d) in diag.iter().enumerate() {
-            trip.push(Triplet::new(i, i, d));
+        for (&d, &slot) in diag.iter().zip(&self.diag_slot) {
+            self.values[slot] = d;
         }
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
+        let mat = SparseColMatRef::new(pattern, &self.values);
+        if self.factor.is_none() {
+            let symbolic = factorize_symbolic_cholesky(
+                pattern,
+                Side::Lower,
+                SymmetricOrdering::Amd,
+                Default::default(),
+            )
             .map_err(|e| format!("{e:?}"))?;
-        if self.symbolic.is_none() {
-            self.symbolic = Some(
-                SymbolicLlt::try_new(mat.symbolic(), Side::Lower).map_err(|e| format!("{e:?}"))?,
-            );
+            self.factor = Some(Factor {
+                symbolic,
+                numeric: None,
+            });
         }
-        let symbolic = self.symbolic.clone().expect("set above");
-        let llt = Llt::try_new_with_symbolic(symbolic, mat.as_ref(), Side::Lower)
+        let f = self.factor.as_mut().expect("set above");
+        if f.numeric.is_none() {
+            let scratch = MemBuffer::try_new(StackReq::or(
+                f.symbolic
+                    .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+                f.symbolic.solve_in_place_scratch::<f64>(2, Par::Seq),
+            ))
             .map_err(|e| format!("{e:?}"))?;
-        llt.solve_in_place(rhs.as_mut());
+            f.numeric = Some((vec![0.0; f.symbolic.len_val()], scratch));
+        }
+        let (l_values, scratch) = f.numeric.as_mut().expect("set above");
+        // The supernodal factorization clears its values itself (half a gigabyte on a 1M-face mesh); the simplicial
+        // one of small systems is given zeros.
+        if !matches!(f.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)) {
+            l_values.fill(0.0);
+        }
+        let llt = f
+            .symbolic
+            .factorize_numeric_llt(
+                l_values,
+                mat,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(scratch),
+                Default::default(),
+            )
+            .map_err(|e| format!("{e:?}"))?;
+        llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), Par::Seq, MemStack::new(scratch));
         for (i, &v) in self.interior.iter().enumerate() {
             uv[v as usize] = [rhs[(i, 0)], rhs[(i, 1)]];
         }
         Ok(())
+    }
+
+    /// Gives back the factor's values and the scratch memory (the next solve allocates them again); the pattern and
+    /// its symbolic analysis stay.
+    pub fn release(&mut self) {
+        if let Some(f) = self.factor.as_mut() {
+            f.numeric = None;
+        }
     }
 }
 
