@@ -1,6 +1,7 @@
 //! Conversion of the real corpus, end to end, once per mesh and method: prints seconds per stage, peak memory,
 //! cut-paths, stretch efficiency, L∞ stretch, flipped parameter triangles, folded quads and the lossless 257² PSNR (10^6 samples each way), stretch vs Floater.
-//! `cargo bench --bench convert [-- MESH...]` on corpus/meshes.
+//! `cargo bench --bench convert [-- MESH...]` on corpus/meshes; `igea-1m` is igea midpoint-subdivided once (1.07M
+//! faces, the scale bound of issue 13: ≤ 30 s and ≤ 2 GB), converted with the stretch map only.
 
 use gimcodec::convert::{convert, ConvertOptions, ParamMethod};
 use gimcodec::mesh::{clean, load, validate};
@@ -36,6 +37,7 @@ fn main() {
         "stanford-bunny.obj",
         "horse.ply",
         "igea.obj",
+        "igea-1m",
     ];
     println!(
         "| mesh | faces | genus | method | cut-paths | stretch eff. | L∞ stretch | flipped | folded quads | PSNR dB | load s | cut s | param s | sample s | total s | peak MB |"
@@ -45,12 +47,22 @@ fn main() {
         .iter()
         .filter(|n| wanted.is_empty() || wanted.iter().any(|w| n.contains(w.as_str())))
     {
-        for (label, param) in [
-            ("stretch", ParamMethod::Stretch),
-            ("floater", ParamMethod::Floater),
-        ] {
+        let subdivide = *name == "igea-1m";
+        let methods: &[(&str, ParamMethod)] = if subdivide {
+            &[("stretch", ParamMethod::Stretch)]
+        } else {
+            &[
+                ("stretch", ParamMethod::Stretch),
+                ("floater", ParamMethod::Floater),
+            ]
+        };
+        for &(label, param) in methods {
             let t0 = Instant::now();
-            let (mesh, _) = clean(&load(&dir.join(name)).expect("corpus mesh loads"));
+            let file = if subdivide { "igea.obj" } else { name };
+            let (mut mesh, _) = clean(&load(&dir.join(file)).expect("corpus mesh loads"));
+            if subdivide {
+                mesh = mesh.subdivided();
+            }
             let v = validate(&mesh, false).expect("corpus mesh is valid");
             let load_s = t0.elapsed().as_secs_f64();
             let c = convert(

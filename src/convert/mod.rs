@@ -6,6 +6,7 @@
 mod colour;
 mod cut;
 mod file;
+mod order;
 mod param;
 mod refine;
 mod sample;
@@ -205,7 +206,12 @@ fn parametrize(
     iterations: usize,
 ) -> Result<(Stretch, Option<ParamState>)> {
     let mut solver = Solver::new(disk.positions.len(), &disk.faces, &fixed_mask(disk));
-    let weights = param::mean_value_weights(&disk.positions, &disk.faces, &solver.edges);
+    let weights = param::mean_value_weights(
+        &disk.positions,
+        &disk.faces,
+        &solver.edges,
+        &solver.face_edges,
+    );
     solver
         .solve(&weights, uv)
         .map_err(|e| Error::from(ConvertError::Solver(e)))?;
@@ -400,13 +406,14 @@ struct CutChoice {
 const TRIAL_ITERATIONS: usize = 8;
 
 /// The initial cut from `seed`, augmented while a trial stretch parametrization improves; returns the best cut with
-/// its trial map.
+/// its trial map. `overlap`: each step's two maps are made on two threads.
 fn augmented_cut(
     topo: &Topo,
     vn: &[[f64; 3]],
     opts: &ConvertOptions,
     closed_genus0: bool,
     seed: usize,
+    overlap: bool,
     progress: Progress<'_>,
 ) -> Result<CutChoice> {
     let mut cutset = cut::initial_cut(topo, seed);
@@ -458,11 +465,21 @@ fn augmented_cut(
         let Ok(next) = cut::open(topo, &candidate) else {
             break;
         };
-        let trial_map = trial(&next);
+        // The circle map that finds the next extremum does not depend on the trial: alone on its seed's thread
+        // (one seed), it is made on a second one meanwhile.
+        let (trial_map, circle) = if overlap {
+            std::thread::scope(|s| {
+                let circle = s.spawn(|| circle_param(&next, 0));
+                let t = trial(&next);
+                (t, circle.join().expect("circle map worker"))
+            })
+        } else {
+            (trial(&next), circle_param(&next, 0))
+        };
         let current = score(&trial_map);
         // An infinite trial (a map that collapsed numerically, as long protrusions do behind a short cut) is just the
         // worst score: the next path usually opens the protrusion up.
-        let (uv_next, _) = circle_param(&next, 0)?;
+        let (uv_next, _) = circle?;
         cutset = candidate;
         disk = next;
         uv_c = uv_next;
@@ -584,6 +601,7 @@ fn convert_faces(
             opts,
             closed_genus0,
             0,
+            true,
             &mut *progress,
         )]
     } else {
@@ -598,6 +616,7 @@ fn convert_faces(
                             opts,
                             closed_genus0,
                             k * nf / seeds,
+                            false,
                             &mut |_, _| {},
                         )
                     })

@@ -4,6 +4,7 @@
 //! factorization.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
@@ -63,10 +64,26 @@ pub fn triangle_stretch(q: [[f64; 3]; 3], p: [[f64; 2]; 3]) -> (f64, f64, f64, f
 }
 
 pub fn stretch(positions: &[[f64; 3]], faces: &[[u32; 3]], uv: &[[f64; 2]]) -> Stretch {
+    stretch_of_faces(positions, faces, uv, None)
+}
+
+/// `stretch`, also keeping each face's (3-D area, L2², L∞²) in `per_face` when given (the reweighting's input).
+fn stretch_of_faces(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    uv: &[[f64; 2]],
+    mut per_face: Option<&mut Vec<[f64; 3]>>,
+) -> Stretch {
+    if let Some(p) = per_face.as_deref_mut() {
+        p.clear();
+    }
     let (mut sum3, mut sum2, mut acc, mut worst, mut flipped) = (0.0, 0.0, 0.0, 0.0f64, 0);
     for f in faces {
         let (a3, a2, l2sq, linfsq) =
             triangle_stretch(f.map(|v| positions[v as usize]), f.map(|v| uv[v as usize]));
+        if let Some(p) = per_face.as_deref_mut() {
+            p.push([a3, l2sq, linfsq]);
+        }
         if a2 <= 0.0 {
             flipped += 1;
         }
@@ -89,6 +106,11 @@ pub fn stretch(positions: &[[f64; 3]], faces: &[[u32; 3]], uv: &[[f64; 2]]) -> S
     }
 }
 
+/// Interior unknowns from which the factorization is ordered by nested dissection (`order`) instead of minimum
+/// degree: a quarter faster there; below it no faster, and a different rounding sends the corpus meshes' cut
+/// augmentation elsewhere (horse: 76.4 → 71.0 dB), so they keep the order they were tuned with.
+const NESTED_DISSECTION_MIN: usize = 200_000;
+
 /// A sparse SPD system over the interior vertices of a disk, its pattern fixed, its weights changing: the lower
 /// triangle is assembled in place (every edge owns one slot), and the symbolic factorization, the factor's storage
 /// and the workspace are kept from one solve to the next (each reweighting of a 1M-face mesh is one factorization
@@ -97,11 +119,13 @@ pub struct Solver {
     /// Interior index of each vertex, or usize::MAX on the boundary.
     index: Vec<usize>,
     interior: Vec<u32>,
-    /// Undirected edges (a, b) with their current weight.
+    /// Undirected edges (a, b), a < b, sorted.
     pub edges: Vec<(u32, u32)>,
+    /// The edge of each face's side k (from corner k to corner k + 1).
+    pub face_edges: Vec<[u32; 3]>,
     /// Lower triangle, column-major: column starts, row indices (the diagonal first in each column) and values.
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
+    col_ptr: Vec<u32>,
+    row_idx: Vec<u32>,
     values: Vec<f64>,
     /// The value slot of each edge between two interior vertices (usize::MAX otherwise), and of each diagonal.
     edge_slot: Vec<usize>,
@@ -112,7 +136,7 @@ pub struct Solver {
 /// What a factorization of one pattern keeps: its symbolic analysis, and while solves go on the factor's values and
 /// the scratch memory (`Solver::release` gives them back between runs of solves).
 struct Factor {
-    symbolic: SymbolicCholesky<usize>,
+    symbolic: SymbolicCholesky<u32>,
     numeric: Option<(Vec<f64>, MemBuffer)>,
 }
 
@@ -126,12 +150,26 @@ impl Solver {
                 interior.push(v as u32);
             }
         }
-        let mut edges: Vec<(u32, u32)> = faces
+        // Every face side (a, b) with its corner, sorted: equal sides are one edge.
+        let mut sides: Vec<(u32, u32, u32)> = faces
             .iter()
-            .flat_map(|f| (0..3).map(move |k| (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]))))
+            .enumerate()
+            .flat_map(|(f, t)| {
+                (0..3).map(move |k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    (a.min(b), a.max(b), (3 * f + k) as u32)
+                })
+            })
             .collect();
-        edges.sort_unstable();
-        edges.dedup();
+        sides.sort_unstable();
+        let mut edges: Vec<(u32, u32)> = Vec::with_capacity(sides.len() / 2 + 1);
+        let mut face_edges = vec![[0u32; 3]; faces.len()];
+        for &(a, b, corner) in &sides {
+            if edges.last() != Some(&(a, b)) {
+                edges.push((a, b));
+            }
+            face_edges[corner as usize / 3][corner as usize % 3] = (edges.len() - 1) as u32;
+        }
         // Entries (row, column) of the lower triangle, with the edge each comes from.
         let n = interior.len();
         let mut count = vec![1usize; n];
@@ -141,17 +179,17 @@ impl Solver {
                 count[ia.min(ib)] += 1;
             }
         }
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        col_ptr.push(0);
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
         for &c in &count {
-            col_ptr.push(col_ptr.last().copied().unwrap_or(0) + c);
+            start.push(start.last().copied().unwrap_or(0) + c);
         }
-        let nnz = col_ptr[n];
-        let mut row_idx = vec![0usize; nnz];
-        let mut next: Vec<usize> = col_ptr[..n].to_vec();
+        let nnz = start[n];
+        let mut row_idx = vec![0u32; nnz];
+        let mut next: Vec<usize> = start[..n].to_vec();
         let mut diag_slot = vec![0usize; n];
         for (i, slot) in diag_slot.iter_mut().enumerate() {
-            row_idx[next[i]] = i;
+            row_idx[next[i]] = i as u32;
             *slot = next[i];
             next[i] += 1;
         }
@@ -165,7 +203,7 @@ impl Solver {
         entries.sort_unstable();
         let mut edge_slot = vec![usize::MAX; edges.len()];
         for (col, row, e) in entries {
-            row_idx[next[col]] = row;
+            row_idx[next[col]] = row as u32;
             edge_slot[e] = next[col];
             next[col] += 1;
         }
@@ -173,7 +211,13 @@ impl Solver {
             index,
             interior,
             edges,
-            col_ptr,
+            face_edges,
+            // 32-bit indices halve the pattern and the symbolic factor; a system of 2^32 entries or more (which
+            // `solve` refuses) shows as a last column start that is not its entry count.
+            col_ptr: start
+                .iter()
+                .map(|&s| u32::try_from(s).unwrap_or(u32::MAX))
+                .collect(),
             row_idx,
             values: vec![0.0; nnz],
             edge_slot,
@@ -187,6 +231,13 @@ impl Solver {
         let n = self.interior.len();
         if n == 0 {
             return Ok(());
+        }
+        if self.col_ptr[n] as usize != self.values.len() {
+            return Err(format!(
+                "{} unknowns with {} matrix entries: more than 32-bit indices hold",
+                n,
+                self.values.len()
+            ));
         }
         let mut diag = vec![0.0; n];
         let mut rhs = Mat::<f64>::zeros(n, 2);
@@ -218,12 +269,23 @@ impl Solver {
             SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
         let mat = SparseColMatRef::new(pattern, &self.values);
         if self.factor.is_none() {
-            let symbolic = factorize_symbolic_cholesky(
-                pattern,
-                Side::Lower,
-                SymmetricOrdering::Amd,
-                Default::default(),
-            )
+            let symbolic = if n >= NESTED_DISSECTION_MIN {
+                let (fwd, inv) = self.dissection();
+                let perm = PermRef::new_checked(&fwd, &inv, n);
+                factorize_symbolic_cholesky(
+                    pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Custom(perm),
+                    Default::default(),
+                )
+            } else {
+                factorize_symbolic_cholesky(
+                    pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Amd,
+                    Default::default(),
+                )
+            }
             .map_err(|e| format!("{e:?}"))?;
             self.factor = Some(Factor {
                 symbolic,
@@ -265,6 +327,43 @@ impl Solver {
         Ok(())
     }
 
+    /// The nested-dissection order of the interior graph, forward and inverse.
+    fn dissection(&self) -> (Vec<u32>, Vec<u32>) {
+        let n = self.interior.len();
+        let below =
+            |c: usize| &self.row_idx[self.col_ptr[c] as usize + 1..self.col_ptr[c + 1] as usize];
+        let mut ptr = vec![0usize; n + 1];
+        for c in 0..n {
+            for &r in below(c) {
+                ptr[r as usize + 1] += 1;
+                ptr[c + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            ptr[i + 1] += ptr[i];
+        }
+        let mut fill = ptr.clone();
+        let mut adj = vec![0usize; ptr[n]];
+        for c in 0..n {
+            for &r in below(c) {
+                let r = r as usize;
+                adj[fill[r]] = c;
+                fill[r] += 1;
+                adj[fill[c]] = r;
+                fill[c] += 1;
+            }
+        }
+        let fwd: Vec<u32> = super::order::nested_dissection(&ptr, &adj)
+            .into_iter()
+            .map(|v| v as u32)
+            .collect();
+        let mut inv = vec![0u32; n];
+        for (p, &v) in fwd.iter().enumerate() {
+            inv[v as usize] = p as u32;
+        }
+        (fwd, inv)
+    }
+
     /// Gives back the factor's values and the scratch memory (the next solve allocates them again); the pattern and
     /// its symbolic analysis stay.
     pub fn release(&mut self) {
@@ -279,13 +378,9 @@ pub fn mean_value_weights(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     edges: &[(u32, u32)],
+    face_edges: &[[u32; 3]],
 ) -> Vec<f64> {
     let mut w = vec![0.0; edges.len()];
-    let find = |a: u32, b: u32| {
-        edges
-            .binary_search(&(a.min(b), a.max(b)))
-            .expect("edge of a face")
-    };
     let mean_len = {
         let s: f64 = edges
             .iter()
@@ -294,7 +389,7 @@ pub fn mean_value_weights(
         s / edges.len().max(1) as f64
     };
     let eps = 1e-12 * mean_len.max(f64::MIN_POSITIVE);
-    for f in faces {
+    for (f, sides) in faces.iter().zip(face_edges) {
         for k in 0..3 {
             let (i, j, l) = (f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
             let (pi, pj, pl) = (
@@ -309,8 +404,8 @@ pub fn mean_value_weights(
             let half = (cos.acos() / 2.0).clamp(1e-6, std::f64::consts::FRAC_PI_2 - 1e-6);
             let t = half.tan();
             // Half of m_ij + m_ji: each directed contribution enters the symmetric weight with 1/2.
-            w[find(i, j)] += 0.5 * t / lij;
-            w[find(i, l)] += 0.5 * t / lil;
+            w[sides[k] as usize] += 0.5 * t / lij;
+            w[sides[(k + 2) % 3] as usize] += 0.5 * t / lil;
         }
     }
     w
@@ -339,53 +434,58 @@ pub fn minimize_stretch(
     max_iterations: usize,
     reweight: Reweight,
 ) -> Result<(Stretch, bool), String> {
-    let mut best = stretch(positions, faces, uv);
+    // Each face's stretch under the current map, and the per-vertex stretch it gives (kept while steps are
+    // rejected: the map they start from is the same).
+    let (mut current, mut candidate) = (Vec::new(), Vec::new());
+    let mut best = stretch_of_faces(positions, faces, uv, Some(&mut current));
+    let mut vertex_stretch: Option<(Vec<f64>, f64)> = None;
     let mut converged = false;
-    let mut best_uv = uv.clone();
     let mut eta = 1.0;
     for _ in 0..max_iterations {
-        let nv = positions.len();
-        let (mut num, mut den) = (vec![0.0; nv], vec![0.0; nv]);
-        for f in faces {
-            let (a3, _, l2sq, linfsq) =
-                triangle_stretch(f.map(|v| positions[v as usize]), f.map(|v| uv[v as usize]));
-            let l2sq = match reweight {
-                Reweight::L2 => l2sq,
-                Reweight::Mixed => (l2sq * linfsq).sqrt(),
-                Reweight::Worst => linfsq,
-            };
-            let l2sq = if l2sq.is_finite() { l2sq } else { 1e6 };
-            for &v in f {
-                num[v as usize] += a3 * l2sq;
-                den[v as usize] += a3;
-            }
-        }
-        let sigma: Vec<f64> = (0..nv)
-            .map(|v| {
-                if den[v] > 0.0 {
-                    (num[v] / den[v]).sqrt()
-                } else {
-                    1.0
+        let (sigma, mean) = vertex_stretch.get_or_insert_with(|| {
+            let nv = positions.len();
+            let (mut num, mut den) = (vec![0.0; nv], vec![0.0; nv]);
+            for (f, &[a3, l2sq, linfsq]) in faces.iter().zip(&current) {
+                let l2sq = match reweight {
+                    Reweight::L2 => l2sq,
+                    Reweight::Mixed => (l2sq * linfsq).sqrt(),
+                    Reweight::Worst => linfsq,
+                };
+                let l2sq = if l2sq.is_finite() { l2sq } else { 1e6 };
+                for &v in f {
+                    num[v as usize] += a3 * l2sq;
+                    den[v as usize] += a3;
                 }
-            })
-            .collect();
-        let mean = sigma.iter().sum::<f64>() / nv as f64;
+            }
+            let sigma: Vec<f64> = (0..nv)
+                .map(|v| {
+                    if den[v] > 0.0 {
+                        (num[v] / den[v]).sqrt()
+                    } else {
+                        1.0
+                    }
+                })
+                .collect();
+            let mean = sigma.iter().sum::<f64>() / nv as f64;
+            (sigma, mean)
+        });
         let trial: Vec<f64> = solver
             .edges
             .iter()
             .zip(weights.iter())
             .map(|(&(a, b), &w)| {
-                w / ((sigma[a as usize] + sigma[b as usize]) / (2.0 * mean)).powf(eta)
+                w / ((sigma[a as usize] + sigma[b as usize]) / (2.0 * *mean)).powf(eta)
             })
             .collect();
         let mut next = uv.clone();
         solver.solve(&trial, &mut next)?;
-        let s = stretch(positions, faces, &next);
+        let s = stretch_of_faces(positions, faces, &next, Some(&mut candidate));
         if s.l2 < best.l2 {
             best = s;
-            best_uv = next.clone();
             *weights = trial;
             *uv = next;
+            std::mem::swap(&mut current, &mut candidate);
+            vertex_stretch = None;
         } else {
             eta *= 0.5;
             if eta < 0.1 {
@@ -394,6 +494,5 @@ pub fn minimize_stretch(
             }
         }
     }
-    *uv = best_uv;
     Ok((best, converged))
 }

@@ -6,7 +6,6 @@
 //! to 91.6 dB of lossless PSNR and from 9.5 to 0.3 s, a 12-triangle box from 74.7 to 77.9 dB (257², this machine).
 
 use crate::mesh::Mesh;
-use std::collections::HashMap;
 
 /// Meshes with fewer faces are subdivided until they have at least this many. More is not better: the box above
 /// gives 77.9 dB at 192 faces and 76.2 dB at 768, a triangle 91.6 dB at 64 and 88.8 dB at 256.
@@ -18,36 +17,13 @@ pub fn refine_coarse(mesh: &Mesh) -> Option<(Mesh, usize)> {
     if mesh.triangles.is_empty() || mesh.triangles.len() >= MIN_FACES {
         return None;
     }
-    let mut m = subdivide(mesh);
+    let mut m = mesh.subdivided();
     let mut times = 1;
     while m.triangles.len() < MIN_FACES {
-        m = subdivide(&m);
+        m = m.subdivided();
         times += 1;
     }
     Some((m, times))
-}
-
-/// One midpoint subdivision: every edge gets a vertex at its midpoint (one per edge, shared by both its faces, so a
-/// manifold stays manifold and keeps its boundary loops), every triangle becomes its three corners and the middle.
-fn subdivide(mesh: &Mesh) -> Mesh {
-    let mut positions = mesh.positions.clone();
-    let mut midpoint: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * mesh.triangles.len());
-    let mut mid = |a: u32, b: u32| -> u32 {
-        *midpoint.entry((a.min(b), a.max(b))).or_insert_with(|| {
-            let (p, q) = (positions[a as usize], positions[b as usize]);
-            positions.push([0, 1, 2].map(|k| 0.5 * (p[k] + q[k])));
-            (positions.len() - 1) as u32
-        })
-    };
-    let mut triangles = Vec::with_capacity(4 * mesh.triangles.len());
-    for &[a, b, c] in &mesh.triangles {
-        let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
-        triangles.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-    }
-    Mesh {
-        positions,
-        triangles,
-    }
 }
 
 #[cfg(test)]

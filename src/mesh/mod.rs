@@ -65,6 +65,31 @@ impl Topology {
 }
 
 impl Mesh {
+    /// The mesh after one midpoint subdivision (the same surface, four times the faces): every edge gets a vertex at
+    /// its midpoint (one per edge, shared by both its faces, so a manifold stays manifold and keeps its boundary
+    /// loops), every triangle becomes its three corners and the middle, orientation kept.
+    pub fn subdivided(&self) -> Mesh {
+        let mut positions = self.positions.clone();
+        let mut midpoint: std::collections::HashMap<(u32, u32), u32> =
+            std::collections::HashMap::with_capacity(3 * self.triangles.len());
+        let mut mid = |a: u32, b: u32| -> u32 {
+            *midpoint.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (p, q) = (positions[a as usize], positions[b as usize]);
+                positions.push([0, 1, 2].map(|k| 0.5 * (p[k] + q[k])));
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut triangles = Vec::with_capacity(4 * self.triangles.len());
+        for &[a, b, c] in &self.triangles {
+            let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+            triangles.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        Mesh {
+            positions,
+            triangles,
+        }
+    }
+
     /// The meshes one after another: vertices and triangles in order, each part's indices offset past the parts
     /// before it (the parts share no vertex).
     pub fn concat(parts: &[Mesh]) -> Mesh {
