@@ -168,9 +168,13 @@ pub fn convert_mesh_coloured(
     progress: Progress<'_>,
 ) -> Result<ConvertedMesh> {
     let start = Instant::now();
+    // Each stage's mesh is dropped once the next has its own copy (a 1M-face mesh is 26 MB a copy, and the peak of
+    // a conversion comes later, with these still held).
     let (mesh, cleaning) = clean(raw);
     let (mesh, repaired) = if opts.repair {
-        repair(&mesh)
+        let repaired = repair(&mesh);
+        drop(mesh);
+        repaired
     } else {
         (mesh, RepairReport::default())
     };
@@ -179,6 +183,7 @@ pub fn convert_mesh_coloured(
     } else {
         validate_parts(&mesh)?
     };
+    drop(mesh);
     if parts.len() == 1 {
         let original = parts.into_iter().next().expect("one part");
         let conversion = convert_in_frame(&original, colour, None, opts, progress)?;

@@ -416,8 +416,8 @@ fn augmented_cut(
     overlap: bool,
     progress: Progress<'_>,
 ) -> Result<CutChoice> {
-    let mut cutset = cut::initial_cut(topo, seed);
-    let mut disk = cut::open(topo, &cutset)
+    let cutset = cut::initial_cut(topo, seed);
+    let disk = cut::open(topo, &cutset)
         .map_err(|e| Error::from(ConvertError::Cut(format!("initial cut: {}", e.0))))?;
     progress("cut", 0.0);
     // Augment the cut toward the worst-stretched region of the Floater map on the circle (where protrusions show),
@@ -425,7 +425,7 @@ fn augmented_cut(
     // stretch worse before the next ones make it better (a leg opened alone), so the loop looks a few steps past the
     // best cut so far before it stops, and keeps that best cut.
     const PATIENCE: usize = 3;
-    let (mut uv_c, _) = circle_param(&disk, 0)?;
+    let (uv_c, _) = circle_param(&disk, 0)?;
     let trial =
         |disk: &Disk| square_map(disk, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS).ok();
     let score = |map: &Option<SquareMap>| map.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
@@ -435,59 +435,84 @@ fn augmented_cut(
     // The best trial's map is kept: when its minimization converged it is the final L2 map already.
     let mut best = CutChoice {
         score: score(&first),
-        disk: disk.clone(),
+        disk,
         steps: 0,
         map: first,
     };
-    let mut since_best = 0;
-    for step in 0..opts.max_augment {
-        let v = extremum(&disk, &uv_c);
-        let mut candidate = cutset.clone();
-        let replace = closed_genus0 && step == 0;
-        if replace {
+    // The cut a step proposes depends on the circle maps alone (each from the previous step's cut), never on a
+    // trial's score: the trials only pick the best cut and decide when to stop.
+    let propose = |step: usize, cutset: &[bool], disk: &Disk, uv_c: &[[f64; 2]]| {
+        let v = extremum(disk, uv_c);
+        let mut candidate = cutset.to_vec();
+        if closed_genus0 && step == 0 {
             // The first extremum replaces the arbitrary initial cut: two adjacent edges there.
             candidate.iter_mut().for_each(|c| *c = false);
             let nb = topo.neighbours(v);
             if nb.len() < 2 {
-                break;
+                return None;
             }
             candidate[nb[0].1 as usize] = true;
             candidate[nb[1].1 as usize] = true;
         } else {
-            let path = cut::path_to_cut(topo, &cutset, v);
+            let path = cut::path_to_cut(topo, cutset, v);
             if path.is_empty() {
-                break;
+                return None;
             }
             for e in path {
                 candidate[e as usize] = true;
             }
         }
-        let Ok(next) = cut::open(topo, &candidate) else {
+        let next = cut::open(topo, &candidate).ok()?;
+        Some((candidate, next))
+    };
+    let mut proposal = (opts.max_augment > 0)
+        .then(|| propose(0, &cutset, &best.disk, &uv_c))
+        .flatten();
+    // A trial made during the step before, beside that step's own.
+    let mut ahead: Option<Option<SquareMap>> = None;
+    let mut since_best = 0;
+    for step in 0..opts.max_augment {
+        let Some((candidate, next)) = proposal.take() else {
             break;
         };
-        // The circle map that finds the next extremum does not depend on the trial: alone on its seed's thread
-        // (one seed), it is made on a second one meanwhile.
-        let (trial_map, circle) = if overlap {
+        let replace = closed_genus0 && step == 0;
+        let more = step + 1 < opts.max_augment;
+        // Two lanes: this cut's trial, and its circle map with the next proposal from it. Alone on its seed's
+        // thread (one seed), the second lane runs on a second thread, and while the first lane is busy with a
+        // trial it also makes the next proposal's trial (wasted only at the last step).
+        let made = ahead.take();
+        let busy = made.is_none();
+        let second_lane = || {
+            let circle = circle_param(&next, 0);
+            let proposal = match (&circle, more) {
+                (Ok((uv, _)), true) => propose(step + 1, &candidate, &next, uv),
+                _ => None,
+            };
+            let ahead = (overlap && busy)
+                .then(|| proposal.as_ref().map(|(_, d)| trial(d)))
+                .flatten();
+            (circle, proposal, ahead)
+        };
+        let (trial_map, (circle, next_proposal, next_trial)) = if overlap {
             std::thread::scope(|s| {
-                let circle = s.spawn(|| circle_param(&next, 0));
-                let t = trial(&next);
-                (t, circle.join().expect("circle map worker"))
+                let lane = s.spawn(second_lane);
+                let t = made.unwrap_or_else(|| trial(&next));
+                (t, lane.join().expect("circle map worker"))
             })
         } else {
-            (trial(&next), circle_param(&next, 0))
+            (made.unwrap_or_else(|| trial(&next)), second_lane())
         };
         let current = score(&trial_map);
         // An infinite trial (a map that collapsed numerically, as long protrusions do behind a short cut) is just the
         // worst score: the next path usually opens the protrusion up.
-        let (uv_next, _) = circle?;
-        cutset = candidate;
-        disk = next;
-        uv_c = uv_next;
+        circle?;
+        proposal = next_proposal;
+        ahead = next_trial;
         progress("cut", (step + 1) as f64 / opts.max_augment as f64);
         if current < best.score || replace {
             best = CutChoice {
                 score: current,
-                disk: disk.clone(),
+                disk: next,
                 steps: step + 1,
                 map: trial_map,
             };

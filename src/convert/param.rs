@@ -64,25 +64,65 @@ pub fn triangle_stretch(q: [[f64; 3]; 3], p: [[f64; 2]; 3]) -> (f64, f64, f64, f
 }
 
 pub fn stretch(positions: &[[f64; 3]], faces: &[[u32; 3]], uv: &[[f64; 2]]) -> Stretch {
-    stretch_of_faces(positions, faces, uv, None)
+    stretch_and_sums(positions, faces, uv, None)
 }
 
-/// `stretch`, also keeping each face's (3-D area, L2², L∞²) in `per_face` when given (the reweighting's input).
-fn stretch_of_faces(
+/// Per-vertex sums of the faces around each vertex that reweighting uses: Σ area · stretch² (the stretch `reweight`
+/// names), and Σ area.
+struct VertexSums {
+    reweight: Reweight,
+    num: Vec<f64>,
+    den: Vec<f64>,
+}
+
+impl VertexSums {
+    fn new(reweight: Reweight, nv: usize) -> VertexSums {
+        VertexSums {
+            reweight,
+            num: vec![0.0; nv],
+            den: vec![0.0; nv],
+        }
+    }
+
+    /// Each vertex's stretch (1 where no face has area), and their mean.
+    fn sigma(&self) -> (Vec<f64>, f64) {
+        let sigma: Vec<f64> = self
+            .num
+            .iter()
+            .zip(&self.den)
+            .map(|(&n, &d)| if d > 0.0 { (n / d).sqrt() } else { 1.0 })
+            .collect();
+        let mean = sigma.iter().sum::<f64>() / sigma.len() as f64;
+        (sigma, mean)
+    }
+}
+
+/// `stretch`, also accumulating `sums` (cleared first) when given: one pass over the faces for both.
+fn stretch_and_sums(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     uv: &[[f64; 2]],
-    mut per_face: Option<&mut Vec<[f64; 3]>>,
+    mut sums: Option<&mut VertexSums>,
 ) -> Stretch {
-    if let Some(p) = per_face.as_deref_mut() {
-        p.clear();
+    if let Some(s) = sums.as_deref_mut() {
+        s.num.fill(0.0);
+        s.den.fill(0.0);
     }
     let (mut sum3, mut sum2, mut acc, mut worst, mut flipped) = (0.0, 0.0, 0.0, 0.0f64, 0);
     for f in faces {
         let (a3, a2, l2sq, linfsq) =
             triangle_stretch(f.map(|v| positions[v as usize]), f.map(|v| uv[v as usize]));
-        if let Some(p) = per_face.as_deref_mut() {
-            p.push([a3, l2sq, linfsq]);
+        if let Some(s) = sums.as_deref_mut() {
+            let sq = match s.reweight {
+                Reweight::L2 => l2sq,
+                Reweight::Mixed => (l2sq * linfsq).sqrt(),
+                Reweight::Worst => linfsq,
+            };
+            let sq = if sq.is_finite() { sq } else { 1e6 };
+            for &v in f {
+                s.num[v as usize] += a3 * sq;
+                s.den[v as usize] += a3;
+            }
         }
         if a2 <= 0.0 {
             flipped += 1;
@@ -127,9 +167,9 @@ pub struct Solver {
     col_ptr: Vec<u32>,
     row_idx: Vec<u32>,
     values: Vec<f64>,
-    /// The value slot of each edge between two interior vertices (usize::MAX otherwise), and of each diagonal.
-    edge_slot: Vec<usize>,
-    diag_slot: Vec<usize>,
+    /// The value slot of each edge between two interior vertices (u32::MAX otherwise); a diagonal's is its column
+    /// start.
+    edge_slot: Vec<u32>,
     factor: Option<Factor>,
 }
 
@@ -187,11 +227,9 @@ impl Solver {
         let nnz = start[n];
         let mut row_idx = vec![0u32; nnz];
         let mut next: Vec<usize> = start[..n].to_vec();
-        let mut diag_slot = vec![0usize; n];
-        for (i, slot) in diag_slot.iter_mut().enumerate() {
-            row_idx[next[i]] = i as u32;
-            *slot = next[i];
-            next[i] += 1;
+        for (i, slot) in next.iter_mut().enumerate() {
+            row_idx[*slot] = i as u32;
+            *slot += 1;
         }
         let mut entries: Vec<(usize, usize, usize)> = Vec::with_capacity(nnz - n);
         for (e, &(a, b)) in edges.iter().enumerate() {
@@ -201,10 +239,10 @@ impl Solver {
             }
         }
         entries.sort_unstable();
-        let mut edge_slot = vec![usize::MAX; edges.len()];
+        let mut edge_slot = vec![u32::MAX; edges.len()];
         for (col, row, e) in entries {
             row_idx[next[col]] = row as u32;
-            edge_slot[e] = next[col];
+            edge_slot[e] = u32::try_from(next[col]).unwrap_or(u32::MAX);
             next[col] += 1;
         }
         Solver {
@@ -221,7 +259,6 @@ impl Solver {
             row_idx,
             values: vec![0.0; nnz],
             edge_slot,
-            diag_slot,
             factor: None,
         }
     }
@@ -250,7 +287,7 @@ impl Solver {
                 diag[ib] += w;
             }
             match (ia != usize::MAX, ib != usize::MAX) {
-                (true, true) => self.values[slot] = -w,
+                (true, true) => self.values[slot as usize] = -w,
                 (true, false) => {
                     rhs[(ia, 0)] += w * uv[b as usize][0];
                     rhs[(ia, 1)] += w * uv[b as usize][1];
@@ -262,8 +299,8 @@ impl Solver {
                 _ => {}
             }
         }
-        for (&d, &slot) in diag.iter().zip(&self.diag_slot) {
-            self.values[slot] = d;
+        for (&d, &slot) in diag.iter().zip(&self.col_ptr) {
+            self.values[slot as usize] = d;
         }
         let pattern =
             SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
@@ -434,41 +471,17 @@ pub fn minimize_stretch(
     max_iterations: usize,
     reweight: Reweight,
 ) -> Result<(Stretch, bool), String> {
-    // Each face's stretch under the current map, and the per-vertex stretch it gives (kept while steps are
-    // rejected: the map they start from is the same).
-    let (mut current, mut candidate) = (Vec::new(), Vec::new());
-    let mut best = stretch_of_faces(positions, faces, uv, Some(&mut current));
+    // The per-vertex sums under the current map and under the candidate, and the stretch they give (kept while
+    // steps are rejected: the map they start from is the same).
+    let nv = positions.len();
+    let (mut current, mut candidate) =
+        (VertexSums::new(reweight, nv), VertexSums::new(reweight, nv));
+    let mut best = stretch_and_sums(positions, faces, uv, Some(&mut current));
     let mut vertex_stretch: Option<(Vec<f64>, f64)> = None;
     let mut converged = false;
     let mut eta = 1.0;
     for _ in 0..max_iterations {
-        let (sigma, mean) = vertex_stretch.get_or_insert_with(|| {
-            let nv = positions.len();
-            let (mut num, mut den) = (vec![0.0; nv], vec![0.0; nv]);
-            for (f, &[a3, l2sq, linfsq]) in faces.iter().zip(&current) {
-                let l2sq = match reweight {
-                    Reweight::L2 => l2sq,
-                    Reweight::Mixed => (l2sq * linfsq).sqrt(),
-                    Reweight::Worst => linfsq,
-                };
-                let l2sq = if l2sq.is_finite() { l2sq } else { 1e6 };
-                for &v in f {
-                    num[v as usize] += a3 * l2sq;
-                    den[v as usize] += a3;
-                }
-            }
-            let sigma: Vec<f64> = (0..nv)
-                .map(|v| {
-                    if den[v] > 0.0 {
-                        (num[v] / den[v]).sqrt()
-                    } else {
-                        1.0
-                    }
-                })
-                .collect();
-            let mean = sigma.iter().sum::<f64>() / nv as f64;
-            (sigma, mean)
-        });
+        let (sigma, mean) = vertex_stretch.get_or_insert_with(|| current.sigma());
         let trial: Vec<f64> = solver
             .edges
             .iter()
@@ -479,7 +492,7 @@ pub fn minimize_stretch(
             .collect();
         let mut next = uv.clone();
         solver.solve(&trial, &mut next)?;
-        let s = stretch_of_faces(positions, faces, &next, Some(&mut candidate));
+        let s = stretch_and_sums(positions, faces, &next, Some(&mut candidate));
         if s.l2 < best.l2 {
             best = s;
             *weights = trial;
