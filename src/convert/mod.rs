@@ -429,6 +429,9 @@ fn augmented_cut(
     let trial =
         |disk: &Disk| square_map(disk, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS).ok();
     let score = |map: &Option<SquareMap>| map.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
+    // Only a trial map whose minimization stopped by itself can be the final map; others are not kept.
+    let keep =
+        |map: Option<SquareMap>| map.filter(|m| m.state.as_ref().is_some_and(|s| s.converged));
     // A closed genus-0 mesh's arbitrary initial cut is replaced at the first step whatever it scores, so its trial
     // is made only if no step is taken.
     let first = if closed_genus0 { None } else { trial(&disk) };
@@ -437,7 +440,7 @@ fn augmented_cut(
         score: score(&first),
         disk,
         steps: 0,
-        map: first,
+        map: keep(first),
     };
     // The cut a step proposes depends on the circle maps alone (each from the previous step's cut), never on a
     // trial's score: the trials only pick the best cut and decide when to stop.
@@ -514,7 +517,7 @@ fn augmented_cut(
                 score: current,
                 disk: next,
                 steps: step + 1,
-                map: trial_map,
+                map: keep(trial_map),
             };
             since_best = 0;
         } else {
@@ -525,8 +528,9 @@ fn augmented_cut(
         }
     }
     if closed_genus0 && best.steps == 0 {
-        best.map = trial(&best.disk);
-        best.score = score(&best.map);
+        let map = trial(&best.disk);
+        best.score = score(&map);
+        best.map = keep(map);
     }
     Ok(best)
 }
@@ -618,54 +622,69 @@ fn convert_faces(
     // extremum, so one seed is enough there.)
     let seeds = if closed_genus0 { 1 } else { opts.seeds.max(1) };
     let nf = source.triangles.len();
-    // Seeds run on their own threads; each result is deterministic, and the best is picked in seed order.
-    let results: Vec<Result<CutChoice>> = if seeds == 1 {
-        vec![augmented_cut(
-            &topo,
-            &vn,
-            opts,
-            closed_genus0,
-            0,
-            true,
-            &mut *progress,
-        )]
+    // Seeds run on as many threads as there are cores (more would only hold more factorizations at once: a 1M-face
+    // mesh's is 450 MB); each result is deterministic, and the least stretched wins, the earlier seed on a tie, an
+    // error of the earliest failing seed before any.
+    let best: Result<CutChoice> = if seeds == 1 {
+        augmented_cut(&topo, &vn, opts, closed_genus0, 0, true, &mut *progress)
     } else {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = (0..seeds)
-                .map(|k| {
-                    let (topo, vn) = (&topo, &vn);
+        let workers = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, seeds);
+        let next_seed = std::sync::atomic::AtomicUsize::new(0);
+        type Found = Option<(usize, Result<CutChoice>)>;
+        // What the seeds in order would give: the first error, else the first of the least stretched.
+        let better = |a: Found, b: Found| -> Found {
+            let (a, b) = match (a, b) {
+                (Some(a), Some(b)) => (a, b),
+                (a, b) => return a.or(b),
+            };
+            let (first, later) = if a.0 < b.0 { (a, b) } else { (b, a) };
+            let later_wins = match (&first.1, &later.1) {
+                (Err(_), _) => false,
+                (Ok(_), Err(_)) => true,
+                (Ok(p), Ok(q)) => q.score < p.score,
+            };
+            Some(if later_wins { later } else { first })
+        };
+        let found = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..workers)
+                .map(|_| {
+                    let (topo, vn, next_seed) = (&topo, &vn, &next_seed);
                     s.spawn(move || {
-                        augmented_cut(
-                            topo,
-                            vn,
-                            opts,
-                            closed_genus0,
-                            k * nf / seeds,
-                            false,
-                            &mut |_, _| {},
-                        )
+                        let mut mine: Found = None;
+                        loop {
+                            let k = next_seed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            if k >= seeds {
+                                return mine;
+                            }
+                            let r = augmented_cut(
+                                topo,
+                                vn,
+                                opts,
+                                closed_genus0,
+                                k * nf / seeds,
+                                false,
+                                &mut |_, _| {},
+                            );
+                            mine = better(mine, Some((k, r)));
+                        }
                     })
                 })
                 .collect();
             handles
                 .into_iter()
                 .map(|h| h.join().expect("cut worker"))
-                .collect()
-        })
+                .fold(None, better)
+        });
+        found.expect("at least one seed").1
     };
-    let mut best: Option<CutChoice> = None;
-    for r in results {
-        let r = r?;
-        if best.as_ref().is_none_or(|b| r.score < b.score) {
-            best = Some(r);
-        }
-    }
     let CutChoice {
         disk,
         steps,
         map: trial_map,
         ..
-    } = best.expect("at least one seed");
+    } = best?;
     times.cut = t0.elapsed().as_secs_f64();
     progress("parametrize", 0.0);
     let t2 = Instant::now();
