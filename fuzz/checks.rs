@@ -6,7 +6,8 @@
 use gimcodec::container::parse as parse_file;
 use gimcodec::image::{Frame, GeometryImage, SampleGrid};
 use gimcodec::mesh::{
-    clean, read_mesh, read_obj_texcoords, repair, validate, validate_parts, MeshError, MeshFormat,
+    clean, read_mesh, read_obj_colours, read_obj_texcoords, read_off_colours, read_ply_colours,
+    repair, validate, validate_parts, MeshError, MeshFormat,
 };
 use gimcodec::Sideband;
 use gimcodec::{
@@ -237,6 +238,16 @@ pub fn mesh_import(data: &[u8]) {
                     .flatten()
                     .all(|&i| (i as usize) < tc.uvs.len()));
             }
+        }
+        // Vertex colours (PLY, OFF, OBJ) are one per vertex read, in the same order (what the colour lookup relies on).
+        let colours = match format {
+            MeshFormat::Ply => read_ply_colours(rest),
+            MeshFormat::Off => read_off_colours(rest),
+            MeshFormat::Obj => read_obj_colours(rest),
+            _ => Ok(None),
+        };
+        if let Ok(Some(c)) = colours {
+            assert_eq!(c.len(), mesh.positions.len());
         }
         let (m, _) = clean(&mesh);
         let _ = validate(&m, pick & 0x80 != 0);

@@ -886,6 +886,40 @@ fn textured_meshes_keep_their_colour() {
     // Those vertex colours come back in when the PLY is converted.
     let again = tmp("spot-vertex-colours.gim");
     assert!(small_conversion(s(&ply), s(&again)).contains("base colour: "));
+    // And an OFF with vertex colours (COFF, 0–255 after x y z).
+    let spot = gimcodec::mesh::load(&obj).unwrap();
+    let mut off = format!(
+        "COFF\n{} {} 0\n",
+        spot.positions.len(),
+        spot.triangles.len()
+    );
+    for p in &spot.positions {
+        let c = p.map(|x| ((x + 1.0) * 100.0).clamp(0.0, 255.0) as u8);
+        off += &format!(
+            "{} {} {} {} {} {} 255\n",
+            p[0], p[1], p[2], c[0], c[1], c[2]
+        );
+    }
+    for t in &spot.triangles {
+        off += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+    }
+    let coff = tmp("spot-coloured.off");
+    std::fs::write(&coff, off).unwrap();
+    let from_off = tmp("spot-from-off.gim");
+    assert!(small_conversion(s(&coff), s(&from_off)).contains("base colour: "));
+    // And an OBJ with vertex colours (`v x y z r g b`) and no texture.
+    let mut vc = String::new();
+    for p in &spot.positions {
+        let c = p.map(|x| ((x + 1.0) / 2.0).clamp(0.0, 1.0));
+        vc += &format!("v {} {} {} {} {} {}\n", p[0], p[1], p[2], c[0], c[1], c[2]);
+    }
+    for t in &spot.triangles {
+        vc += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    let vc_obj = tmp("spot-vertex-coloured.obj");
+    std::fs::write(&vc_obj, vc).unwrap();
+    let from_obj = tmp("spot-from-vertex-colours.gim");
+    assert!(small_conversion(s(&vc_obj), s(&from_obj)).contains("base colour: "));
     // An OBJ whose material names its texture: no flag needed. One naming a file outside its folder: no colour.
     let dir = tmp("textured-obj");
     std::fs::create_dir_all(&dir).unwrap();

@@ -142,6 +142,16 @@ fn push_polygon(
 }
 
 fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
+    read_obj_coloured(bytes).map(|(mesh, _)| mesh)
+}
+
+/// The vertex colours of an OBJ file (`v x y z r g b`, 0–1), one per vertex of the mesh [`read_mesh`] reads from
+/// it, when every vertex has one.
+pub fn read_obj_colours(bytes: &[u8]) -> Result<Option<Vec<[u8; 3]>>, MeshError> {
+    read_obj_coloured(bytes).map(|(_, colours)| colours)
+}
+
+fn read_obj_coloured(bytes: &[u8]) -> Result<ColouredMesh, MeshError> {
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
@@ -158,9 +168,20 @@ fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
             },
         )?;
     let mut mesh = Mesh::default();
+    let mut colours = Some(Vec::new());
     for m in models {
         let base = mesh.positions.len() as u32;
         let nverts = m.mesh.positions.len() / 3;
+        if m.mesh.vertex_color.len() == 3 * nverts && nverts > 0 {
+            if let Some(cs) = colours.as_mut() {
+                cs.extend(m.mesh.vertex_color.chunks_exact(3).map(|c| {
+                    [c[0], c[1], c[2]]
+                        .map(|x| (f64::from(x) * 255.0).round().clamp(0.0, 255.0) as u8)
+                }));
+            }
+        } else {
+            colours = None;
+        }
         mesh.positions.extend(
             m.mesh
                 .positions
@@ -175,7 +196,8 @@ fn read_obj(bytes: &[u8]) -> Result<Mesh, MeshError> {
             mesh.triangles[last] = mesh.triangles[last].map(|v| v + base);
         }
     }
-    Ok(mesh)
+    let colours = colours.filter(|c| !c.is_empty());
+    Ok((mesh, colours))
 }
 
 /// The base colour of a glTF/GLB file (see [`GltfColour`](super::GltfColour)): texture coordinates per vertex of the mesh [`load`]
@@ -325,6 +347,61 @@ impl<'a> Tokens<'a> {
 }
 
 fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
+    read_off_coloured(bytes).map(|(mesh, _)| mesh)
+}
+
+/// The vertex colours of an OFF file whose header says it has them (`COFF`, `CNOFF`, …: r g b [a] after x y z and
+/// any normal; integers 0–255, or floats 0–1), one per vertex, in file order.
+pub fn read_off_colours(bytes: &[u8]) -> Result<Option<Vec<[u8; 3]>>, MeshError> {
+    read_off_coloured(bytes).map(|(_, colours)| colours)
+}
+
+/// The r g b columns of one OFF vertex (after x y z and the normal).
+fn off_colour_columns<'a>(columns: &[&'a str], line: usize) -> Result<[&'a str; 3], MeshError> {
+    match columns {
+        [r, g, b, ..] => Ok([r, g, b]),
+        _ => Err(parse_err(
+            "OFF",
+            format!("line {line}"),
+            format!(
+                "the header says vertices have colours, but this one has {} colour values",
+                columns.len()
+            ),
+        )),
+    }
+}
+
+/// OFF vertex colours from their columns: integers 0–255, unless any of the file's is written as a real number,
+/// in which case all are 0–1 (so that a float file's "0 1 0" is green, not black).
+fn off_colours(columns: &[([&str; 3], usize)]) -> Result<Vec<[u8; 3]>, MeshError> {
+    let floats = columns
+        .iter()
+        .any(|(c, _)| c.iter().any(|t| t.contains(['.', 'e', 'E'])));
+    columns
+        .iter()
+        .map(|&(rgb, line)| {
+            let err = |what: String| parse_err("OFF", format!("line {line}"), what);
+            let mut out = [0u8; 3];
+            for (o, c) in out.iter_mut().zip(rgb) {
+                let v: f64 = c
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite())
+                    .ok_or_else(|| err(format!("a vertex colour {c:?} is not a number")))?;
+                *o = if floats {
+                    (v * 255.0).round().clamp(0.0, 255.0) as u8
+                } else if (0.0..=255.0).contains(&v) {
+                    v as u8
+                } else {
+                    return Err(err(format!("a vertex colour {c} is outside 0–255")));
+                };
+            }
+            Ok(out)
+        })
+        .collect()
+}
+
+fn read_off_coloured(bytes: &[u8]) -> Result<ColouredMesh, MeshError> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| parse_err("OFF", format!("byte {}", e.valid_up_to()), "not text"))?;
     let mut t = Tokens::new(text);
@@ -338,6 +415,9 @@ fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
             format!("expected OFF, found {magic:?}"),
         ));
     }
+    // The header's prefix names what each vertex line holds after x y z: N a normal, C a colour (Geomview's order).
+    let prefix = &magic[..magic.len() - 3];
+    let (has_normal, has_colour) = (prefix.contains('N'), prefix.contains('C'));
     let nv: usize = t.parse("OFF", "the vertex count")?;
     let nf: usize = t.parse("OFF", "the face count")?;
     let _ne: usize = t.parse("OFF", "the edge count")?;
@@ -352,6 +432,7 @@ fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
         positions: Vec::with_capacity(nv),
         triangles: Vec::with_capacity(nf),
     };
+    let mut colour_columns = has_colour.then(|| Vec::with_capacity(nv));
     for _ in 0..nv {
         let p = [
             t.parse("OFF", "x")?,
@@ -359,7 +440,15 @@ fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
             t.parse("OFF", "z")?,
         ];
         mesh.positions.push(p);
-        // Colour or normal columns after x y z are not read: OFF puts one vertex per line.
+        // OFF puts one vertex per line: what follows x y z is its normal, colour or texture coordinates.
+        if let Some(cs) = colour_columns.as_mut() {
+            let rest: Vec<&str> = t.current.by_ref().collect();
+            let skip = if has_normal { 3 } else { 0 };
+            cs.push((
+                off_colour_columns(rest.get(skip..).unwrap_or(&[]), t.line)?,
+                t.line,
+            ));
+        }
         t.current = "".split_whitespace();
     }
     let mut poly = Vec::new();
@@ -382,7 +471,8 @@ fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
             format!("line {line} (face {f})")
         })?;
     }
-    Ok(mesh)
+    let colours = colour_columns.map(|c| off_colours(&c)).transpose()?;
+    Ok((mesh, colours))
 }
 
 fn read_stl(bytes: &[u8]) -> Result<Mesh, MeshError> {
@@ -789,6 +879,54 @@ mod tests {
         );
         let plain = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
         assert_eq!(read_ply_colours(plain).unwrap(), None);
+    }
+
+    #[test]
+    fn obj_vertex_colours_only_when_every_vertex_has_one() {
+        let obj = b"v 0 0 0 1 0 0.5\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n";
+        assert_eq!(
+            read_obj_colours(obj).unwrap(),
+            Some(vec![[255, 0, 128], [0, 255, 0], [0, 0, 255]])
+        );
+        let plain = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        assert_eq!(read_obj_colours(plain).unwrap(), None);
+    }
+
+    #[test]
+    fn off_vertex_colours_after_the_normal_as_bytes_or_unit_floats() {
+        let coff =
+            b"COFF\n3 1 0\n0 0 0 255 0 10 255\n1 0 0 0 255 20 255\n0 1 0 0 0 255 255\n3 0 1 2\n";
+        assert_eq!(
+            read_off_colours(coff).unwrap(),
+            Some(vec![[255, 0, 10], [0, 255, 20], [0, 0, 255]])
+        );
+        // With a normal the colour comes after it; floats are 0–1, clamped.
+        let cnoff = b"CNOFF\n3 1 0\n0 0 0 0 0 1 1 0 0.5 1\n1 0 0 0 0 1 0 1 2 1\n0 1 0 0 0 1 0 0 -1 1\n3 0 1 2\n";
+        assert_eq!(
+            read_off_colours(cnoff).unwrap(),
+            Some(vec![[255, 0, 128], [0, 255, 255], [0, 0, 0]])
+        );
+        let plain = b"OFF\n3 1 0\n0 0 0 9 9 9\n1 0 0\n0 1 0\n3 0 1 2\n";
+        assert_eq!(read_off_colours(plain).unwrap(), None);
+        for (bad, says) in [
+            (
+                &b"COFF\n3 1 0\n0 0 0 255 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n"[..],
+                "line 3: the header says vertices have colours, but this one has 2 colour values",
+            ),
+            (
+                b"COFF\n3 1 0\n0 0 0 256 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n",
+                "line 3: a vertex colour 256 is outside 0–255",
+            ),
+            (
+                b"COFF\n3 1 0\n0 0 0 red 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n3 0 1 2\n",
+                "line 3: a vertex colour \"red\" is not a number",
+            ),
+        ] {
+            let e = read_off_colours(bad).unwrap_err().to_string();
+            assert!(e.contains(says), "{e}");
+            // The mesh alone is refused the same way: the header promised colours.
+            assert!(read_mesh(bad, MeshFormat::Off).is_err());
+        }
     }
 
     #[test]

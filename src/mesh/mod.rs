@@ -20,8 +20,8 @@ pub use clean::{clean, CleanReport};
 pub use gltf::GltfColour;
 #[cfg(feature = "convert")]
 pub use import::{
-    gltf_colour, gltf_vertex_colours, load, obj_texcoords, read_mesh, read_obj_texcoords,
-    read_ply_colours, MeshFormat, ObjTexcoords,
+    gltf_colour, gltf_vertex_colours, load, obj_texcoords, read_mesh, read_obj_colours,
+    read_obj_texcoords, read_off_colours, read_ply_colours, MeshFormat, ObjTexcoords,
 };
 #[cfg(feature = "convert")]
 pub use repair::{repair, RepairReport, WELD_TOLERANCE};

@@ -155,10 +155,16 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
         return Ok(None);
     }
     let format = gimcodec::mesh::MeshFormat::from_path(path);
-    if format == Some(gimcodec::mesh::MeshFormat::Ply) && o.texture.is_none() {
+    type ReadColours = fn(&[u8]) -> Result<Option<Vec<[u8; 3]>>, gimcodec::mesh::MeshError>;
+    let vertex_colours: Option<ReadColours> = match format {
+        Some(gimcodec::mesh::MeshFormat::Ply) => Some(gimcodec::mesh::read_ply_colours),
+        Some(gimcodec::mesh::MeshFormat::Off) => Some(gimcodec::mesh::read_off_colours),
+        _ => None,
+    };
+    if let Some(read_colours) = vertex_colours.filter(|_| o.texture.is_none()) {
         let bytes = read_input(path)?;
-        let colours = gimcodec::mesh::read_ply_colours(&bytes)
-            .with_context(|| format!("reading {}", path.display()))?;
+        let colours =
+            read_colours(&bytes).with_context(|| format!("reading {}", path.display()))?;
         // The colours belong to the vertices as read; `load` read the same vertices in the same order.
         return Ok(colours
             .filter(|c| c.len() == raw.positions.len())
@@ -205,6 +211,17 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
     } else {
         None
     };
+    // With no texture to look up, an OBJ's vertex colours, if every vertex has one.
+    let obj_vertex_colours = || -> Result<Option<ColourSource>> {
+        let colours = gimcodec::mesh::read_obj_colours(&read_input(path)?)
+            .with_context(|| format!("reading {}", path.display()))?;
+        Ok(colours
+            .filter(|c| c.len() == raw.positions.len())
+            .map(|c| ColourSource {
+                mesh: raw.clone(),
+                colours: Colours::Vertex(c),
+            }))
+    };
     let Some(tc) = texcoords else {
         if let Some(t) = &o.texture {
             anyhow::bail!(
@@ -213,7 +230,11 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
                 path.display()
             );
         }
-        return Ok(None);
+        return if is_obj {
+            obj_vertex_colours()
+        } else {
+            Ok(None)
+        };
     };
     let texture_path = match (&o.texture, &tc.texture) {
         (Some(t), _) => t.clone(),
@@ -232,7 +253,7 @@ fn colour_source(path: &Path, raw: &Mesh, o: &MeshArgs) -> Result<Option<ColourS
             }
             path.parent().unwrap_or(Path::new(".")).join(relative)
         }
-        (None, None) => return Ok(None),
+        (None, None) => return obj_vertex_colours(),
     };
     let texture = match load_texture(&texture_path) {
         Ok(t) => t,
