@@ -350,8 +350,8 @@ fn read_off(bytes: &[u8]) -> Result<Mesh, MeshError> {
     read_off_coloured(bytes).map(|(mesh, _)| mesh)
 }
 
-/// The vertex colours of an OFF file whose header says it has them (`COFF`, `CNOFF`, …: r g b [a] after x y z and
-/// any normal; integers 0–255, or floats 0–1), one per vertex, in file order.
+/// The vertex colours of an OFF file whose header says it has them (`COFF`, `CNOFF`, …: r g b and an optional
+/// alpha after x y z and any normal; integers 0–255, or floats 0–1), one per vertex, in file order.
 pub fn read_off_colours(bytes: &[u8]) -> Result<Option<Vec<[u8; 3]>>, MeshError> {
     read_off_coloured(bytes).map(|(_, colours)| colours)
 }
