@@ -11,6 +11,8 @@ use super::bands::Band;
 use super::{Coefs, Dequantizer};
 use crate::stream::StreamParams;
 use crate::wavelet;
+use std::sync::{Arc, Mutex, OnceLock};
+use std::thread::JoinHandle;
 
 /// A frame at one position of a level's approximation: normal, first tangent, second tangent (rows).
 pub type Frame = [[f64; 3]; 3];
@@ -18,7 +20,7 @@ pub type Frame = [[f64; 3]; 3];
 /// The frames of every level that has been framed; `by_level[l]` for level l (1 = finest).
 #[derive(Debug, Clone, Default)]
 pub struct Frames {
-    pub by_level: Vec<Option<LevelFrames>>,
+    pub by_level: Vec<Option<FrameSlot>>,
 }
 
 /// The frames of one level: one per position of its m×m approximation (f32: only reconstruction reads them).
@@ -26,6 +28,51 @@ pub struct Frames {
 pub struct LevelFrames {
     pub m: usize,
     rows: Vec<[f32; 9]>,
+}
+
+/// A level's frames, or the thread computing them. The decoder's scan never reads frames (only reconstruction and
+/// finer levels' frames do), so it goes on decoding while a second core computes them from the coefficients as they
+/// stood when the level's frame flag came out 1. The arithmetic is the same wherever it runs, so the frames are too.
+/// Clones (an incremental decoder's snapshot) share the one result.
+#[derive(Clone)]
+pub struct FrameSlot(Arc<FrameCell>);
+
+struct FrameCell {
+    ready: OnceLock<LevelFrames>,
+    job: Mutex<Option<JoinHandle<LevelFrames>>>,
+}
+
+impl std::fmt::Debug for FrameSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0.ready.get() {
+            Some(lf) => f.debug_tuple("FrameSlot").field(lf).finish(),
+            None => f.write_str("FrameSlot(pending)"),
+        }
+    }
+}
+
+impl FrameSlot {
+    pub fn ready(lf: LevelFrames) -> Self {
+        FrameSlot(Arc::new(FrameCell {
+            ready: OnceLock::from(lf),
+            job: Mutex::new(None),
+        }))
+    }
+
+    /// The frames, waiting for their thread if it is still at work.
+    pub fn get(&self) -> &LevelFrames {
+        self.0.ready.get_or_init(|| {
+            let job = self
+                .0
+                .job
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+                .take()
+                .expect("a pending frame slot holds its thread until the result is kept");
+            job.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        })
+    }
 }
 
 impl Frames {
@@ -37,6 +84,11 @@ impl Frames {
 
     pub fn is_framed(&self, level: usize) -> bool {
         self.by_level.get(level).is_some_and(Option::is_some)
+    }
+
+    /// The frames of `level`, if it has been framed.
+    pub fn level(&self, level: usize) -> Option<&LevelFrames> {
+        self.by_level.get(level)?.as_ref().map(FrameSlot::get)
     }
 }
 
@@ -94,7 +146,7 @@ pub fn unrotate_planes(
     params: &StreamParams,
 ) {
     for band in bands {
-        let Some(Some(lf)) = frames.by_level.get(band.level).filter(|_| band.level > 0) else {
+        let Some(lf) = frames.level(band.level).filter(|_| band.level > 0) else {
             continue;
         };
         if band.x0 + band.w > stride || band.y0 + band.h > stride {
@@ -127,7 +179,7 @@ pub(super) fn significant_framed<'a>(
 ) -> Vec<(usize, &'a [f32; 9])> {
     let mut out = Vec::new();
     for band in bands {
-        let Some(Some(lf)) = frames.by_level.get(band.level).filter(|_| band.level > 0) else {
+        let Some(lf) = frames.level(band.level).filter(|_| band.level > 0) else {
             continue;
         };
         for y in 0..band.h {
@@ -166,45 +218,86 @@ pub(super) fn unrotate_channel(
     }
 }
 
-/// The approximation of level `level` (m×m, m = w_level) from the decoded coefficients of every coarser band.
-fn approximation(
+/// The dequantized coefficients of every band coarser than `level`: its m×m approximation (m = w_level) in the
+/// transform domain, still rotated where coarser levels are framed.
+fn dequantized_approximation(
     params: &StreamParams,
-    bands: &[Band],
     coefs: &[Coefs; 3],
-    frames: &Frames,
     level: usize,
 ) -> ([Vec<f64>; 3], usize) {
     let n = params.n;
     let m = wavelet::low_size(n, level);
     let deq = Dequantizer::new(params);
-    let mut planes: [Vec<f64>; 3] = std::array::from_fn(|c| {
+    let planes = std::array::from_fn(|c| {
         let mut plane = Vec::with_capacity(m * m);
         for y in 0..m {
             plane.extend((0..m).map(|x| deq.at(&coefs[c], y * n + x)));
         }
         plane
     });
-    // Band coordinates of the coarser levels are the same in an m-wide plane, the layout being nested.
-    unrotate_planes(&mut planes, m, bands, frames, params);
-    let mut scratch = wavelet::Scratch::for_size(m);
-    for plane in planes.iter_mut() {
-        wavelet::inverse_97_with(plane, m, params.levels - level, &mut scratch);
-    }
     (planes, m)
 }
 
-/// The frames of `level` from what `coefs` hold now: at each approximation position the normal of the
-/// approximation surface (central differences, one-sided at the edges), the first tangent along the rows' direction
-/// made orthogonal to it, and their cross product. Where the surface is degenerate the frame is the identity with
-/// the normal along z, so every position has an orthonormal frame.
+/// Approximations from this side (65², levels 1 and 2 of a 257² image) up get their frames on a thread of their
+/// own: below it a thread costs more than it saves.
+const THREADED_FRAMES_SIDE: usize = 65;
+
+/// The frames of `level` from what `coefs` hold now (see [`frames_of_approximation`]), computed on another
+/// thread when `threaded` and the level is large enough; the encoder, which rotates with them at once, asks for
+/// them at once.
 pub(crate) fn level_frames(
     params: &StreamParams,
     bands: &[Band],
     coefs: &[Coefs; 3],
     frames: &Frames,
     level: usize,
+    threaded: bool,
+) -> FrameSlot {
+    let (planes, m) = dequantized_approximation(params, coefs, level);
+    if threaded && m >= THREADED_FRAMES_SIDE && !cfg!(target_family = "wasm") {
+        let (p, b, f) = (*params, bands.to_vec(), frames.clone());
+        let spawned = std::thread::Builder::new()
+            .name("gimcodec-frames".into())
+            .spawn(move || frames_of_approximation(&p, &b, &f, planes, m, level));
+        // No thread to be had: the same frames, here.
+        match spawned {
+            Ok(job) => {
+                return FrameSlot(Arc::new(FrameCell {
+                    ready: OnceLock::new(),
+                    job: Mutex::new(Some(job)),
+                }))
+            }
+            Err(_) => {
+                // The closure, planes and all, went with the failed spawn.
+                let (planes, m) = dequantized_approximation(params, coefs, level);
+                return FrameSlot::ready(frames_of_approximation(
+                    params, bands, frames, planes, m, level,
+                ));
+            }
+        }
+    }
+    FrameSlot::ready(frames_of_approximation(params, bands, frames, planes, m, level))
+}
+
+/// The frames of `level` from its dequantized approximation `a` (m×m): the coarser framed levels are unrotated
+/// and the coarser levels inverse transformed, then at each approximation position the normal of the approximation
+/// surface (central differences, one-sided at the edges), the first tangent along the rows' direction made
+/// orthogonal to it, and their cross product. Where the surface is degenerate the frame is the identity with the
+/// normal along z, so every position has an orthonormal frame.
+fn frames_of_approximation(
+    params: &StreamParams,
+    bands: &[Band],
+    frames: &Frames,
+    mut a: [Vec<f64>; 3],
+    m: usize,
+    level: usize,
 ) -> LevelFrames {
-    let (a, m) = approximation(params, bands, coefs, frames, level);
+    // Band coordinates of the coarser levels are the same in an m-wide plane, the layout being nested.
+    unrotate_planes(&mut a, m, bands, frames, params);
+    let mut scratch = wavelet::Scratch::for_size(m);
+    for plane in a.iter_mut() {
+        wavelet::inverse_97_with(plane, m, params.levels - level, &mut scratch);
+    }
     let p = |x: usize, y: usize| -> [f64; 3] {
         let i = y * m + x;
         [a[0][i], a[1][i], a[2][i]]

@@ -361,11 +361,19 @@ fn scan<D: Decisions>(
                     state.band += 1;
                     continue;
                 }
-                let lf = frames::level_frames(params, bands, coefs, &state.frames, level);
+                // The encoder rotates with the frames at once; the decoder's scan goes on while they are made.
+                let slot = frames::level_frames(
+                    params,
+                    bands,
+                    coefs,
+                    &state.frames,
+                    level,
+                    truth.is_none(),
+                );
                 if let Some(t) = truth.as_deref_mut() {
-                    t.frame_level(params, bands, &state.block_start, level, &lf);
+                    t.frame_level(params, bands, &state.block_start, level, slot.get());
                 }
-                state.frames.by_level[level] = Some(lf);
+                state.frames.by_level[level] = Some(slot);
             }
             while state.activation < 3 {
                 let c = state.activation;
@@ -1108,22 +1116,26 @@ fn reconstruct(
                 }
             };
             if len >= PARALLEL_SAMPLES && second_core() {
-                // The last channel on a second core while this one does the first two: each channel's arithmetic is
-                // the same wherever it runs, so the samples are too. One more plane is held meanwhile.
+                // Channels 1 and 2 on threads of their own while this one does channel 0: on two cores three equal
+                // jobs end after 1.5 jobs' time, where two and one ended after two. Each channel's arithmetic is
+                // the same wherever it runs, so the samples are too.
                 std::thread::scope(|s| {
-                    let last = s.spawn(|| {
-                        let mut plane = Vec::with_capacity(len);
-                        channel(2, &mut plane, &mut wavelet::Scratch::for_size(n));
-                        plane
-                    });
-                    for c in 0..2 {
-                        channel(c, &mut plane, &mut scratch);
-                        put(c, &plane);
+                    let spawn = |c: usize| {
+                        s.spawn(move || {
+                            let mut plane = Vec::with_capacity(len);
+                            channel(c, &mut plane, &mut wavelet::Scratch::for_size(n));
+                            plane
+                        })
+                    };
+                    let others = [spawn(1), spawn(2)];
+                    channel(0, &mut plane, &mut scratch);
+                    put(0, &plane);
+                    for (c, job) in others.into_iter().enumerate() {
+                        let other = job
+                            .join()
+                            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                        put(c + 1, &other);
                     }
-                    let last = last
-                        .join()
-                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-                    put(2, &last);
                 });
             } else {
                 for c in 0..3 {
