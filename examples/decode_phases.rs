@@ -16,6 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out_path = std::env::temp_dir().join("decode_phases.ply");
     let names = ["decode", "fuse", "level 0", "weld", "PLY file"];
     let mut best = [f64::MAX; 5];
+    let mut totals = Vec::new();
     for _ in 0..reps.max(1) {
         let start = Instant::now();
         let mut marks = Vec::with_capacity(5);
@@ -33,6 +34,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let file = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&out_path)?);
         gimcodec::export::write_ply_coloured(&mesh, None, file)?;
         marks.push(start.elapsed());
+        totals.push(marks[2].as_secs_f64());
         let mut last = 0.0;
         for (b, m) in best.iter_mut().zip(&marks) {
             let t = m.as_secs_f64();
@@ -44,6 +46,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{name:10} {:.3} ms", t * 1e3);
     }
     println!("sum        {:.3} ms", best.iter().sum::<f64>() * 1e3);
+    totals.sort_by(f64::total_cmp);
+    println!(
+        "decode to level 0: median {:.3} ms, mean {:.3} ms",
+        totals[totals.len() / 2] * 1e3,
+        totals.iter().sum::<f64>() / totals.len() as f64 * 1e3
+    );
     std::fs::remove_file(&out_path).ok();
     Ok(())
 }

@@ -217,6 +217,10 @@ fn failures() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     let mut v1 = SIGNATURE_V1.to_vec();
     v1.extend_from_slice(&good[SIGNATURE.len()..]);
     out.push(("x_version_1.gim", v1, "Version"));
+    // Version 2: the same layout, decoded with one pass per plane; this decoder refuses it rather than misread it.
+    let mut v2 = good.clone();
+    v2[3] = 2;
+    out.push(("x_version_2.gim", v2, "Version"));
     let mut crcbad = good.clone();
     crcbad[SIGNATURE.len() + 3] ^= 0x01; // inside the HEAD data
     out.push(("x_head_crc.gim", crcbad, "Crc"));
@@ -471,7 +475,7 @@ fn analytic_corpus_files_decode_to_the_generator_output() {
 #[ignore = "writes corpus/ and spec/example.md; run deliberately"]
 fn regenerate() {
     let mut manifest = String::from(
-        "# gimcodec conformance set, format version 2. Regenerate: cargo test --release --test conformance -- --ignored\n\
+        "# gimcodec conformance set, format version 3. Regenerate: cargo test --release --test conformance -- --ignored\n\
          # name  crc32-of-decoded-geometry/normal-map-samples (spec/gim.md §6.5; none: no normal map) | expected error  description\n",
     );
     for case in cases() {
@@ -544,7 +548,7 @@ fn hex_example(f: &[u8]) -> String {
          sphere coded losslessly (LeGall 5/3). Offsets are hexadecimal; multi-byte numbers are little-endian, bit\n\
          fields most significant bit first.\n\n```\n",
     );
-    o += &hex_line(&f[..4], 0, "signature G I M, format version 2");
+    o += &hex_line(&f[..4], 0, "signature G I M, format version 3");
     for c in split_chunks(f).unwrap() {
         let ty = type_name(c.ty);
         if c.ty == END {

@@ -113,10 +113,12 @@ fn every_cut_of_a_file_decodes() {
         );
         last_decisions = d.stats.decisions;
         assert_eq!(d.truncated, cut < file.len());
-        // Every prefix is an image of the surface (nothing decodes to garbage) and none beats the whole file.
+        // Every prefix is an image of the surface (nothing decodes to garbage) and none beats the whole file by more
+        // than a hair: one decision can raise the image error a little (a newly significant coefficient is
+        // reconstructed at 1.625·2^p, tangents are weighted), so the image PSNR is not monotone decision by decision.
         let psnr = image_psnr(&image.grid, &d.image.grid);
         assert!(
-            psnr <= full_psnr + 1e-9,
+            psnr <= full_psnr + 0.05,
             "cut {cut}: {psnr} dB over the whole file's {full_psnr}"
         );
         worst_psnr = worst_psnr.min(psnr);

@@ -276,7 +276,9 @@ pub(crate) fn level_frames(
             }
         }
     }
-    FrameSlot::ready(frames_of_approximation(params, bands, frames, planes, m, level))
+    FrameSlot::ready(frames_of_approximation(
+        params, bands, frames, planes, m, level,
+    ))
 }
 
 /// The frames of `level` from its dequantized approximation `a` (m×m): the coarser framed levels are unrotated

@@ -84,16 +84,27 @@ struct Coefs {
     nb: Vec<u8>,
     /// Sums of the neighbours' signs (+1 positive, −1 negative), plus 2: bits 0–2 horizontal, 3–5 vertical.
     nb_sign: Vec<u8>,
+    /// Per block (indexed like `ScanState::block_active`), bit 8·y + x of block position (x, y): the coefficient
+    /// has a significant neighbour (`nb` ≠ 0), so that the significance propagation pass visits only those.
+    near: Vec<u64>,
+    /// Per block, the same bits of the significant coefficients, for the refinement pass.
+    sig: Vec<u64>,
+    /// Per block, the same bits of the coefficients the significance propagation pass of this plane coded (and
+    /// left insignificant), which the cleanup pass skips; cleared as the cleanup pass leaves the block.
+    seen: Vec<u64>,
 }
 
 impl Coefs {
-    fn new(len: usize) -> Self {
+    fn new(len: usize, blocks: usize) -> Self {
         Coefs {
             flags: vec![0; len],
             mag: vec![0; len],
             lsb: vec![0; len],
             nb: vec![0; len],
             nb_sign: vec![2 | 2 << 3; len],
+            near: vec![0; blocks],
+            sig: vec![0; blocks],
+            seen: vec![0; blocks],
         }
     }
 
@@ -104,6 +115,7 @@ impl Coefs {
 
     /// The coefficient at (x, y) of `band` (file index `idx`) has just become significant: its neighbours inside
     /// the band learn it.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn mark_significant(
         &mut self,
@@ -111,9 +123,37 @@ impl Coefs {
         x: usize,
         y: usize,
         band: &Band,
+        block_start: usize,
         n: usize,
         neg: bool,
     ) {
+        let bw = band.w.div_ceil(BLOCK);
+        let (slot, bit) = block_bit(block_start, bw, x, y);
+        self.sig[slot] |= bit;
+        let (bx_in, by_in) = (x % BLOCK, y % BLOCK);
+        if (1..BLOCK - 1).contains(&bx_in) && (1..BLOCK - 1).contains(&by_in) {
+            // Inside its block: the 3×3 stencil in one shift. Bits past the band's edge name no coefficient, and
+            // the pass that reads `near` masks them with the block's area.
+            const STENCIL: u64 = 0b111 | 0b101 << BLOCK | 0b111 << (2 * BLOCK);
+            self.near[slot] |= STENCIL << ((by_in - 1) * BLOCK + bx_in - 1);
+        } else {
+            for (dx, dy) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (nx, ny) = (x as isize + dx, y as isize + dy);
+                if nx >= 0 && ny >= 0 && (nx as usize) < band.w && (ny as usize) < band.h {
+                    let (slot, bit) = block_bit(block_start, bw, nx as usize, ny as usize);
+                    self.near[slot] |= bit;
+                }
+            }
+        }
         let (left, right, up, down) = (x > 0, x + 1 < band.w, y > 0, y + 1 < band.h);
         // Each biased sign sum stays in 0..=4, so adding ±1 never carries into the other field.
         let bump = |v: &mut u8, shift: u8| {
@@ -145,6 +185,22 @@ impl Coefs {
             }
         }
     }
+}
+
+/// The block slot and the bit of band position (x, y) in the per-block masks (`Coefs::near`, `Coefs::sig`).
+#[inline]
+fn block_bit(block_start: usize, bw: usize, x: usize, y: usize) -> (usize, u64) {
+    (
+        block_start + (y / BLOCK) * bw + x / BLOCK,
+        1 << ((y % BLOCK) * BLOCK + x % BLOCK),
+    )
+}
+
+/// The bits (8·y + x) of a w×h block.
+#[inline]
+fn block_area(w: usize, h: usize) -> u64 {
+    let row = (1u64 << w) - 1;
+    (0..h).fold(0, |m, y| m | row << (y * BLOCK))
 }
 
 /// What only the encoder knows: the true magnitudes and signs.
@@ -221,6 +277,8 @@ pub const BLOCK: usize = 8;
 struct ScanState {
     /// Planes not yet finished; the current plane is `planes_left − 1`. Zero: the scan is complete.
     planes_left: usize,
+    /// Pass of the current plane (§6.7): 0 significance propagation, 1 refinement, 2 cleanup.
+    pass: u8,
     band: usize,
     /// Next channel whose band activation flag is to be coded (3: activation of this band is done).
     activation: usize,
@@ -257,6 +315,7 @@ impl ScanState {
         block_start.push(total);
         ScanState {
             planes_left: usize::from(planes),
+            pass: 0,
             band: 0,
             activation: 0,
             block: 0,
@@ -340,6 +399,21 @@ fn scan<D: Decisions>(
     while state.planes_left > 0 {
         let plane = state.planes_left - 1;
         let bit_of = |v: u32| (v >> plane) & 1 == 1;
+        let passes = layout.contexts;
+        while passes && state.pass < 2 {
+            early_pass(
+                params,
+                bands,
+                layout,
+                models,
+                coefs,
+                truth.as_deref(),
+                io,
+                state,
+                plane,
+            )?;
+            state.pass += 1;
+        }
         while state.band < bands.len() {
             let bi = state.band;
             let band = &bands[bi];
@@ -431,7 +505,30 @@ fn scan<D: Decisions>(
                         }
                         // Block coordinates kept as counters: a division per position was a tenth of the scan.
                         let (mut bx_in, mut by_in) = (pos % w, pos / w);
+                        // With passes, the positions some active channel still has to code here (bits 8·y + x):
+                        // not significant (those were refined) and not coded by the propagation pass.
+                        let todo = if passes {
+                            let mut t = 0u64;
+                            for (c, st) in coefs.iter().enumerate() {
+                                if bact >> c & 1 == 1 {
+                                    t |= !(st.sig[bslot] | st.seen[bslot]);
+                                }
+                            }
+                            t
+                        } else {
+                            u64::MAX
+                        };
                         while pos < w * h {
+                            if passes {
+                                let from = by_in * BLOCK + bx_in;
+                                let rest = todo & u64::MAX << from & block_area(w, h);
+                                if rest == 0 {
+                                    break;
+                                }
+                                let b = rest.trailing_zeros() as usize;
+                                (bx_in, by_in) = (b % BLOCK, b / BLOCK);
+                                pos = by_in * w + bx_in;
+                            }
                             let (x, y) = (x0 + bx_in, y0 + by_in);
                             let idx = (band.y0 + y) * n + band.x0 + x;
                             let pidx = parent_band.map(|pb| {
@@ -447,6 +544,13 @@ fn scan<D: Decisions>(
                                     nb.set_counts(coefs[c].nb[idx]);
                                 }
                                 let f = coefs[c].flags[idx];
+                                if passes
+                                    && (f & SIG != 0
+                                        || coefs[c].seen[bslot] >> (by_in * BLOCK + bx_in) & 1 == 1)
+                                {
+                                    // Refined, or coded in the significance propagation pass.
+                                    continue;
+                                }
                                 if f & SIG == 0 {
                                     let searching = state.searching >> c & 1 == 1;
                                     let s = if sign_pending {
@@ -484,7 +588,15 @@ fn scan<D: Decisions>(
                                         st.mag[idx] = 1 << plane;
                                         st.lsb[idx] = plane as u8;
                                         if layout.contexts {
-                                            st.mark_significant(idx, x, y, band, n, neg);
+                                            st.mark_significant(
+                                                idx,
+                                                x,
+                                                y,
+                                                band,
+                                                state.block_start[bi],
+                                                n,
+                                                neg,
+                                            );
                                         }
                                     }
                                 } else {
@@ -511,6 +623,11 @@ fn scan<D: Decisions>(
                             }
                         }
                     }
+                    if passes {
+                        for st in coefs.iter_mut() {
+                            st.seen[bslot] = 0;
+                        }
+                    }
                     (state.pos, state.c, state.sign_pending) = (0, 0, false);
                     state.searching = 0;
                     state.block_flag = 0;
@@ -522,9 +639,158 @@ fn scan<D: Decisions>(
             state.band += 1;
         }
         state.band = 0;
+        state.pass = 0;
         state.planes_left -= 1;
         io.plane_done(plane);
     }
+    Some(())
+}
+
+/// Pass `state.pass` (0: significance propagation, 1: refinement) of `plane` over the blocks already active: the
+/// insignificant coefficients with a significant neighbour, or the coefficients significant before this plane.
+#[allow(clippy::too_many_arguments)]
+fn early_pass<D: Decisions>(
+    params: &StreamParams,
+    bands: &[Band],
+    layout: &ContextLayout,
+    models: &mut [BitModel],
+    coefs: &mut [Coefs; 3],
+    truth: Option<&Truth>,
+    io: &mut D,
+    state: &mut ScanState,
+    plane: usize,
+) -> Option<()> {
+    let n = params.n;
+    let bit_of = |v: u32| (v >> plane) & 1 == 1;
+    let propagation = state.pass == 0;
+    while state.band < bands.len() {
+        let bi = state.band;
+        let band = &bands[bi];
+        if band.is_empty() || !state.active[bi].iter().any(|&a| a) {
+            state.band += 1;
+            continue;
+        }
+        let parent_band = if band.has_parent {
+            band.coarser.map(|b| bands[b])
+        } else {
+            None
+        };
+        let base_nb = Neighbourhood::for_band(band.level, band.orient);
+        let bw = band.w.div_ceil(BLOCK);
+        let nblocks = bw * band.h.div_ceil(BLOCK);
+        while state.block < nblocks {
+            let (bx, by) = (state.block % bw, state.block / bw);
+            let slot = state.block_start[bi] + state.block;
+            let bact = state.block_active[slot];
+            if bact != 0 {
+                let (x0, y0) = (bx * BLOCK, by * BLOCK);
+                let area = block_area(BLOCK.min(band.w - x0), BLOCK.min(band.h - y0));
+                // `pos` counts bits of the block masks (8·y + x): only the positions some channel's mask holds are
+                // visited, in raster order, the masks read again after each (a coefficient that becomes
+                // significant makes its later neighbours candidates of this pass).
+                let (mut pos, mut c0, mut sign_pending) = (state.pos, state.c, state.sign_pending);
+                macro_rules! pause {
+                    ($c:expr, $sign:expr) => {{
+                        (state.pos, state.c, state.sign_pending) = (pos, $c, $sign);
+                        return None;
+                    }};
+                }
+                loop {
+                    let mut m = 0u64;
+                    for (c, st) in coefs.iter().enumerate() {
+                        if bact >> c & 1 == 1 {
+                            m |= if propagation {
+                                st.near[slot] & !st.sig[slot]
+                            } else {
+                                st.sig[slot]
+                            };
+                        }
+                    }
+                    // A resumed position stays whatever the masks now say: its own decision is still to come.
+                    m &= u64::MAX.checked_shl(pos as u32).unwrap_or(0) & area;
+                    if sign_pending {
+                        m |= 1 << pos;
+                    }
+                    if m == 0 {
+                        break;
+                    }
+                    pos = m.trailing_zeros() as usize;
+                    let (x, y) = (x0 + pos % BLOCK, y0 + pos / BLOCK);
+                    let idx = (band.y0 + y) * n + band.x0 + x;
+                    for c in c0..3 {
+                        if bact >> c & 1 == 0 {
+                            continue;
+                        }
+                        let mut nb = base_nb;
+                        nb.set_counts(coefs[c].nb[idx]);
+                        let f = coefs[c].flags[idx];
+                        if propagation {
+                            if !sign_pending && (f & SIG != 0 || !nb.any()) {
+                                continue;
+                            }
+                            let s = if sign_pending {
+                                sign_pending = false;
+                                true
+                            } else {
+                                let pidx = parent_band.map(|pb| {
+                                    (pb.y0 + (y / 2).min(pb.h - 1)) * n
+                                        + pb.x0
+                                        + (x / 2).min(pb.w - 1)
+                                });
+                                parent_and_cross(&mut nb, coefs, c, idx, pidx, plane);
+                                let ctx = layout.significance(&nb, false, bi, c, plane);
+                                match io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
+                                {
+                                    Some(s) => s,
+                                    None => pause!(c, false),
+                                }
+                            };
+                            if s {
+                                signs(&mut nb, coefs, c, idx);
+                                let ctx = layout.sign(&nb, bi, c, plane);
+                                let Some(neg) =
+                                    io.code(&mut models[ctx], || truth.unwrap().neg[c][idx])
+                                else {
+                                    pause!(c, true)
+                                };
+                                let st = &mut coefs[c];
+                                st.flags[idx] = SIG | if neg { NEG } else { 0 };
+                                st.mag[idx] = 1 << plane;
+                                st.lsb[idx] = plane as u8;
+                                st.mark_significant(idx, x, y, band, state.block_start[bi], n, neg);
+                            } else {
+                                // Coded at this plane: the cleanup pass skips it.
+                                coefs[c].seen[slot] |= 1 << pos;
+                            }
+                        } else {
+                            if f & SIG == 0 || usize::from(coefs[c].lsb[idx]) <= plane {
+                                continue;
+                            }
+                            let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
+                            let Some(r) =
+                                io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
+                            else {
+                                pause!(c, false)
+                            };
+                            let st = &mut coefs[c];
+                            if r {
+                                st.mag[idx] |= 1 << plane;
+                            }
+                            st.flags[idx] |= REFINED;
+                            st.lsb[idx] = plane as u8;
+                        }
+                    }
+                    c0 = 0;
+                    pos += 1;
+                }
+            }
+            (state.pos, state.c, state.sign_pending) = (0, 0, false);
+            state.block += 1;
+        }
+        state.block = 0;
+        state.band += 1;
+    }
+    state.band = 0;
     Some(())
 }
 
@@ -818,8 +1084,9 @@ pub(crate) fn encode_grid_traced(
     };
     let layout = ContextLayout::new(opts.contexts, levels, planes as usize);
     let mut models = vec![BitModel::default(); layout.total];
-    let mut coefs = [Coefs::new(len), Coefs::new(len), Coefs::new(len)];
     let mut state = ScanState::new(planes, &bands, levels);
+    let blocks = state.block_active.len();
+    let mut coefs: [Coefs; 3] = std::array::from_fn(|_| Coefs::new(len, blocks));
     let mut block_max: [Vec<u32>; 3] = Default::default();
     for (c, bm) in block_max.iter_mut().enumerate() {
         *bm = vec![0; state.block_active.len()];
@@ -905,13 +1172,15 @@ impl StreamDecoder {
         let len = params.n * params.n;
         let bands = band_layout(params.n, params.levels);
         let layout = ContextLayout::new(params.contexts, params.levels, params.planes as usize);
+        let state = ScanState::new(params.planes, &bands, params.levels);
+        let blocks = state.block_active.len();
         Ok(StreamDecoder {
             params: *params,
             models: vec![BitModel::default(); layout.total],
-            state: ScanState::new(params.planes, &bands, params.levels),
+            state,
             bands,
             layout,
-            coefs: [Coefs::new(len), Coefs::new(len), Coefs::new(len)],
+            coefs: std::array::from_fn(|_| Coefs::new(len, blocks)),
             decisions: 0,
             segments: 0,
             ended: false,

@@ -7,7 +7,7 @@ use crate::stream::{Filter, StreamParams, MAX_PLANES};
 use bitstream_io::{BigEndian, BitRead, BitReader, BitWrite, BitWriter};
 
 /// The format version this crate writes and reads (the byte after `GIM` in the signature).
-pub const FORMAT_VERSION: u8 = 2;
+pub const FORMAT_VERSION: u8 = 3;
 /// The largest n the format allows.
 pub const MAX_N: usize = 65537;
 /// The most charts a `HEAD` may declare (§3).
