@@ -113,6 +113,24 @@ impl Coefs {
         self.flags[i] & SIG != 0
     }
 
+    /// Coefficient `i` became significant at `plane`, with its sign: q̂ = 2^plane.
+    #[inline]
+    fn set_significant(&mut self, i: usize, plane: usize, neg: bool) {
+        self.flags[i] = SIG | if neg { NEG } else { 0 };
+        self.mag[i] = 1 << plane;
+        self.lsb[i] = plane as u8;
+    }
+
+    /// Bit `plane` of significant coefficient `i` is `r`.
+    #[inline]
+    fn refine(&mut self, i: usize, plane: usize, r: bool) {
+        if r {
+            self.mag[i] |= 1 << plane;
+        }
+        self.flags[i] |= REFINED;
+        self.lsb[i] = plane as u8;
+    }
+
     /// The coefficient at (x, y) of `band` (file index `idx`) has just become significant: its neighbours inside
     /// the band learn it.
     #[allow(clippy::too_many_arguments)]
@@ -584,9 +602,7 @@ fn scan<D: Decisions>(
                                             pause!(c, true)
                                         };
                                         let st = &mut coefs[c];
-                                        st.flags[idx] = SIG | if neg { NEG } else { 0 };
-                                        st.mag[idx] = 1 << plane;
-                                        st.lsb[idx] = plane as u8;
+                                        st.set_significant(idx, plane, neg);
                                         if layout.contexts {
                                             st.mark_significant(
                                                 idx,
@@ -607,12 +623,7 @@ fn scan<D: Decisions>(
                                     }) else {
                                         pause!(c, false)
                                     };
-                                    let st = &mut coefs[c];
-                                    if r {
-                                        st.mag[idx] |= 1 << plane;
-                                    }
-                                    st.flags[idx] |= REFINED;
-                                    st.lsb[idx] = plane as u8;
+                                    coefs[c].refine(idx, plane, r);
                                 }
                             }
                             c0 = 0;
@@ -754,9 +765,7 @@ fn early_pass<D: Decisions>(
                                     pause!(c, true)
                                 };
                                 let st = &mut coefs[c];
-                                st.flags[idx] = SIG | if neg { NEG } else { 0 };
-                                st.mag[idx] = 1 << plane;
-                                st.lsb[idx] = plane as u8;
+                                st.set_significant(idx, plane, neg);
                                 st.mark_significant(idx, x, y, band, state.block_start[bi], n, neg);
                             } else {
                                 // Coded at this plane: the cleanup pass skips it.
@@ -772,12 +781,7 @@ fn early_pass<D: Decisions>(
                             else {
                                 pause!(c, false)
                             };
-                            let st = &mut coefs[c];
-                            if r {
-                                st.mag[idx] |= 1 << plane;
-                            }
-                            st.flags[idx] |= REFINED;
-                            st.lsb[idx] = plane as u8;
+                            coefs[c].refine(idx, plane, r);
                         }
                     }
                     c0 = 0;
