@@ -532,14 +532,14 @@ fn scan<D: Decisions>(
                                     t |= !(st.sig[bslot] | st.seen[bslot]);
                                 }
                             }
-                            t
+                            t & block_area(w, h)
                         } else {
                             u64::MAX
                         };
                         while pos < w * h {
                             if passes {
                                 let from = by_in * BLOCK + bx_in;
-                                let rest = todo & u64::MAX << from & block_area(w, h);
+                                let rest = todo & u64::MAX << from;
                                 if rest == 0 {
                                     break;
                                 }
