@@ -239,7 +239,7 @@ fn dequantized_approximation(
 }
 
 /// Approximations from this side (65², levels 1 and 2 of a 257² image) up get their frames on a thread of their
-/// own: below it a thread costs more than it saves.
+/// own when there is a second core (never in WebAssembly): below it a thread costs more than it saves.
 const THREADED_FRAMES_SIDE: usize = 65;
 
 /// The frames of `level` from what `coefs` hold now (see [`frames_of_approximation`]), computed on another
@@ -254,7 +254,7 @@ pub(crate) fn level_frames(
     threaded: bool,
 ) -> FrameSlot {
     let (planes, m) = dequantized_approximation(params, coefs, level);
-    if threaded && m >= THREADED_FRAMES_SIDE && !cfg!(target_family = "wasm") {
+    if threaded && m >= THREADED_FRAMES_SIDE && super::second_core() {
         let (p, b, f) = (*params, bands.to_vec(), frames.clone());
         let spawned = std::thread::Builder::new()
             .name("gimcodec-frames".into())
