@@ -6,7 +6,6 @@ use super::bands::Orientation;
 #[derive(Debug, Clone, Copy)]
 pub struct ContextLayout {
     pub contexts: bool,
-    pub levels: usize,
     pub planes: usize,
     pub a_base: usize,
     pub s_base: usize,
@@ -24,7 +23,7 @@ impl ContextLayout {
         let s_base = a_base + nbands * 3 * 2;
         let (s_len, sign_len, r_len, b_len) = if contexts {
             (
-                2 * (levels + 1) * 3 * 3 * 3 * 9,
+                2 * 3 * 3 * 9,
                 3 * 3 * 3 * 3,
                 (levels + 1) * 3 * 3,
                 (levels + 1) * 3 * 3 * 2 * 3,
@@ -40,7 +39,6 @@ impl ContextLayout {
         let total = f_base + levels + 1;
         ContextLayout {
             contexts,
-            levels,
             planes,
             a_base,
             s_base,
@@ -93,13 +91,10 @@ impl ContextLayout {
         if !self.contexts {
             return self.plain(self.s_base, band, c, plane);
         }
-        let kappa = n.class();
-        self.s_base
-            + ((((usize::from(searching) * (self.levels + 1) + n.level) * 3 + c) * 3 + n.parent)
-                * 3
-                + n.cross)
-                * 9
-            + kappa
+        // Neither level nor channel: on the corpus the 162 contexts shared by every band and channel beat 3402
+        // split by both by 0.18 dB of mesh PSNR (0.05–1 bit per sample), most at low rates, where split contexts are
+        // still learning when the budget ends.
+        self.s_base + ((usize::from(searching) * 3 + n.parent) * 3 + n.cross) * 9 + n.class()
     }
 
     #[inline]
