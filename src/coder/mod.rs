@@ -922,6 +922,16 @@ struct SegmentSource<'a> {
 impl Decisions for SegmentSource<'_> {
     #[inline]
     fn code(&mut self, model: &mut BitModel, _truth: impl FnOnce() -> bool) -> Option<bool> {
+        self.next(model)
+    }
+}
+
+impl SegmentSource<'_> {
+    // Inlined at each of the scan's dozen decision sites natively; in the WebAssembly module one copy keeps the
+    // decoder under its size budget (the module is downloaded, and a call is cheap there).
+    #[cfg_attr(not(target_arch = "wasm32"), inline)]
+    #[cfg_attr(target_arch = "wasm32", inline(never))]
+    fn next(&mut self, model: &mut BitModel) -> Option<bool> {
         if self.remaining == 0 {
             return None;
         }
