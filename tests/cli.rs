@@ -701,7 +701,7 @@ fn rd_anchors_with_and_without_the_tools() {
             .filter(|l| l.contains(&format!(",{coder},anchor,")))
             .count()
     };
-    // OpenJPEG at both budgets (and at those of 0.1, 0.25, 0.5 and 1 bit per sample that its smallest codestream
+    // OpenJPEG at both budgets (and at those of 0.05 to 2 bits per sample that its smallest codestream
     // fits); Draco at qp 6 to 14.
     for target in ["600", "1200"] {
         assert!(

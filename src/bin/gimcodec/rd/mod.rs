@@ -65,15 +65,15 @@ pub struct RdArgs {
     /// Worker threads for the rate points (results do not depend on it).
     #[arg(long, default_value_t = 1, value_parser = parse_positive)]
     jobs: usize,
-    /// Also measure OpenJPEG on the same geometry images at the same bytes (and at 0.1, 0.25, 0.5 and 1 bit per
-    /// sample) and Draco on the original meshes at quantization bits 6–14, with whole-process times; a missing tool
+    /// Also measure OpenJPEG on the same geometry images at the same bytes (and at 0.05, 0.1, 0.25, 0.5, 1 and 2 bits
+    /// per sample) and Draco on the original meshes at quantization bits 6–14, with whole-process times; a missing tool
     /// is named in one line and left out.
     #[arg(long)]
     anchors: bool,
 }
 
 /// The rates at which OpenJPEG and gimcodec are compared in the report, in bits per grid sample.
-pub const ANCHOR_BPS: [f64; 4] = [0.1, 0.25, 0.5, 1.0];
+pub const ANCHOR_BPS: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0];
 
 /// Whole-process decode times of one mesh: gimcodec and OpenJPEG at 1 bit per sample, gimcodec at Draco qp8's PSNR
 /// and Draco qp8 (medians of five runs).
