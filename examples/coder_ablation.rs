@@ -10,7 +10,7 @@ use gimcodec::evaluate::{evaluate, Sampling};
 use gimcodec::CoderOptions;
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 
-const RATES_BPS: [f64; 5] = [0.05, 0.1, 0.25, 0.5, 1.0];
+const RATES_BPS: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0];
 
 fn configs() -> Vec<(&'static str, CoderOptions)> {
     let d = CoderOptions::default();
@@ -23,8 +23,8 @@ fn configs() -> Vec<(&'static str, CoderOptions)> {
         ("default", d),
         ("x y z", with(&|c| c.frame_levels = 0)),
         ("frames 3", with(&|c| c.frame_levels = 3)),
-        ("tangent .375", with(&|c| c.tangent_weight = 5)),
-        ("tangent .75", with(&|c| c.tangent_weight = 11)),
+        ("tangent .375", with(&|c| c.tangent_weight = Some(5))),
+        ("tangent .75", with(&|c| c.tangent_weight = Some(11))),
         ("recon 0.375", with(&|c| c.recon_offset = 96)),
         ("recon 0.5", with(&|c| c.recon_offset = 128)),
         ("levels 5", with(&|c| c.levels = Some(5))),

@@ -325,7 +325,8 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         recon_offset: copts.recon_offset,
         contexts: copts.contexts,
         frame_levels: 0,
-        tangent_weight: copts.tangent_weight.min(15),
+        // The weight's field has a fixed width: any value gives the header's size.
+        tangent_weight: copts.tangent_weight.unwrap_or(7).min(15),
     };
     let chart_params = |n: usize| StreamParams {
         frame_levels: if copts.filter == Filter::Cdf97 {
@@ -472,6 +473,17 @@ fn encode_charts(
         let (p, segs) = coder::encode_grid(&charts[0].image.grid, copts, budget)?;
         return Ok((vec![p], segs.into_iter().map(|s| (0, s)).collect()));
     }
+    // One weight for every chart, from the whole budget: the charts are first coded whole, and the budget is split
+    // by what those streams cost.
+    let samples = charts.iter().map(|c| c.image.n() * c.image.n()).sum();
+    let copts = &CoderOptions {
+        tangent_weight: Some(
+            copts
+                .tangent_weight
+                .unwrap_or_else(|| coder::default_tangent_weight(budget, samples)),
+        ),
+        ..*copts
+    };
     let code = |k: usize, b: Option<usize>| {
         coder::encode_grid_traced(&charts[k].image.grid, copts, b, Some(k))
     };

@@ -85,7 +85,8 @@ fn session_generate_encode_decode_info() {
     ]));
     assert!(has_generator(&with_meta));
     assert!(has_generator(&src), "generate keeps the metadata");
-    // Local frames by default; --no-frames codes x, y, z; --tangent-weight sets the weight.
+    // Local frames by default, tangents at 0.375 from 0.75 bit per sample up (900 B of 65² is 1.7) and 0.5 below;
+    // --no-frames codes x, y, z; --tangent-weight sets the weight.
     let info_json = |p: &Path| {
         let o = gim(&["info", s(p), "--json"]);
         ok(&o);
@@ -93,9 +94,12 @@ fn session_generate_encode_decode_info() {
     };
     let j = info_json(&small);
     assert!(
-        j.contains("\"frame_levels\": 4") && j.contains("\"tangent_weight\": 0.5"),
+        j.contains("\"frame_levels\": 4") && j.contains("\"tangent_weight\": 0.375"),
         "{j}"
     );
+    let low = tmp("low.gim");
+    ok(&gim(&["encode", s(&src), "-o", s(&low), "--bytes", "400"]));
+    assert!(info_json(&low).contains("\"tangent_weight\": 0.5"));
     let xyz = tmp("xyz.gim");
     ok(&gim(&[
         "encode",

@@ -31,8 +31,9 @@ pub struct CoderOptions {
     pub contexts: bool,
     /// Finest levels coded in local frames (§6.8; clamped to the level count, ignored by 5/3).
     pub frame_levels: usize,
-    /// Tangential weight (k + 1)/16 of framed levels.
-    pub tangent_weight: u8,
+    /// Tangential weight (k + 1)/16 of framed levels; `None`: chosen by the budget, 0.5 (k = 7) below 3/4 bit per
+    /// grid sample of geometry and without a budget, 0.375 (k = 5) from there up.
+    pub tangent_weight: Option<u8>,
     /// Target payload bytes of one segment; segments are cut at decision boundaries once this is reached.
     pub segment_bytes: usize,
 }
@@ -44,7 +45,7 @@ with_setters!(CoderOptions {
     with_recon_offset => recon_offset: u8,
     with_contexts => contexts: bool,
     with_frame_levels => frame_levels: usize,
-    with_tangent_weight => tangent_weight: u8,
+    with_tangent_weight => tangent_weight: Option<u8>,
     with_segment_bytes => segment_bytes: usize,
 });
 
@@ -60,12 +61,23 @@ impl Default for CoderOptions {
             // (`examples/coder_ablation`).
             recon_offset: 160,
             contexts: true,
-            // Every level in local frames, tangents at half weight: +0.9 dB of mesh PSNR on the corpus at 0.05 to
-            // 1 bit per sample (`examples/coder_ablation`).
+            // Every level in local frames: +0.9 dB of mesh PSNR on the corpus at 0.05 to 1 bit per sample
+            // (`examples/coder_ablation`).
             frame_levels: MAX_FRAME_LEVELS,
-            tangent_weight: 7,
+            tangent_weight: None,
             segment_bytes: 8192,
         }
+    }
+}
+
+/// The tangential weight k ((k + 1)/16) for `budget` bytes of geometry over `samples` grid samples: 0.5 below 3/4
+/// bit per sample (and without a budget), 0.375 from there up, where the normal components' precision is worth more
+/// than the tangents'. On the corpus (`examples/coder_ablation`, 257²) 0.375 gains 0.12 dB on average at 1 bit per
+/// sample and 0.09 at 2 (−0.06 … +0.43), and loses 0.05 at 0.5 and 0.2 at 0.1; the threshold lies between.
+pub(crate) fn default_tangent_weight(budget: Option<usize>, samples: usize) -> u8 {
+    match budget {
+        Some(b) if b.saturating_mul(32) >= samples.saturating_mul(3) => 5,
+        _ => 7,
     }
 }
 
@@ -1091,7 +1103,9 @@ pub(crate) fn encode_grid_traced(
         contexts: opts.contexts,
         frame_levels: frame_levels as u8,
         tangent_weight: if frame_levels > 0 {
-            opts.tangent_weight.min(15)
+            opts.tangent_weight
+                .unwrap_or_else(|| default_tangent_weight(budget, n * n))
+                .min(15)
         } else {
             0
         },

@@ -292,9 +292,10 @@ pub struct EncodeArgs {
     #[arg(long)]
     pub no_frames: bool,
     /// Weight of the tangential components in local frames, a multiple of 1/16 in (0, 1]: lower spends fewer bits
-    /// on moving samples along the surface.
-    #[arg(long, default_value_t = 0.5)]
-    pub tangent_weight: f64,
+    /// on moving samples along the surface. Default: 0.5, or 0.375 when the geometry's budget is 0.75 bit per sample
+    /// or more
+    #[arg(long)]
+    pub tangent_weight: Option<f64>,
     /// Share of a byte budget given to the normal map, if the input has one.
     #[arg(long, default_value_t = 0.25)]
     pub normal_share: f64,
@@ -315,13 +316,16 @@ impl EncodeArgs {
         if !(0.0..1.0).contains(&self.recon_offset) {
             bail!("--recon-offset {} must be in [0, 1)", self.recon_offset);
         }
-        let k = self.tangent_weight * 16.0 - 1.0;
-        if !(0.0..=15.0).contains(&k) || k.fract() != 0.0 {
-            bail!(
-                "--tangent-weight {} must be a multiple of 1/16 from 0.0625 to 1",
-                self.tangent_weight
-            );
-        }
+        let k = match self.tangent_weight {
+            Some(w) => {
+                let k = w * 16.0 - 1.0;
+                if !(0.0..=15.0).contains(&k) || k.fract() != 0.0 {
+                    bail!("--tangent-weight {w} must be a multiple of 1/16 from 0.0625 to 1");
+                }
+                Some(k as u8)
+            }
+            None => None,
+        };
         let mut c = CoderOptions::default();
         c.levels = self.levels;
         c.contexts = !self.no_contexts;
@@ -329,7 +333,7 @@ impl EncodeArgs {
         if self.no_frames {
             c.frame_levels = 0;
         }
-        c.tangent_weight = k as u8;
+        c.tangent_weight = k;
         Ok(c)
     }
 
