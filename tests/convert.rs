@@ -327,3 +327,35 @@ fn coarse_meshes_are_subdivided_before_they_are_cut() {
         0
     );
 }
+
+/// The final relaxation (`ConvertOptions::relax_steps`) on the corpus disks small enough for it: folded quads of the
+/// lossless 257² image at most 0.1 % (fertility had 1.1 %, rocker-arm 0.2 % without it), no flipped parameter
+/// triangle, and a higher lossless PSNR than the unrelaxed map's.
+#[test]
+fn relaxation_removes_folds_and_raises_psnr() {
+    for name in ["fertility.obj", "rocker-arm.obj"] {
+        let v = corpus_mesh(name);
+        let run = |steps| {
+            let opts = ConvertOptions::default()
+                .with_size(257)
+                .with_normal_map(64)
+                .with_relax_steps(steps);
+            let c = convert(&v, &opts, &mut |_, _| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(c.stretch.flipped, 0, "{name}: flipped parameter triangles");
+            let positions = c.image.positions();
+            let folds = gimcodec::metric::folded_quads(257, &positions);
+            let m = remesh(257, &positions, Some(&c.sideband.fuse_map()));
+            let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 200_000, 1).psnr();
+            (folds, psnr)
+        };
+        let (folds, psnr) = run(ConvertOptions::default().relax_steps);
+        let (folds0, psnr0) = run(0);
+        eprintln!("{name}: {folds0} → {folds} folded quads, {psnr0:.2} → {psnr:.2} dB");
+        assert!(
+            folds * 1000 <= 256 * 256,
+            "{name}: {folds} folded quads of 65,536"
+        );
+        assert!(folds < folds0, "{name}: {folds0} → {folds} folded quads");
+        assert!(psnr > psnr0 + 0.5, "{name}: {psnr0:.2} → {psnr:.2} dB");
+    }
+}

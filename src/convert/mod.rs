@@ -63,6 +63,9 @@ pub struct ConvertOptions {
     pub stretch_iterations: usize,
     /// Seeds tried for the initial cut of surfaces that are not closed genus-0 ones.
     pub seeds: usize,
+    /// Most steps of the final relaxation toward low stretch and low anisotropy (`param::relax`), 0 for none;
+    /// Floater maps are never relaxed.
+    pub relax_steps: usize,
     /// `convert_file` and `convert_mesh` keep the largest connected component instead of refusing several.
     pub largest_component: bool,
     /// `convert_file` and `convert_mesh` repair the mesh first (`mesh::repair`: near vertices welded, pinch vertices
@@ -80,6 +83,7 @@ impl Default for ConvertOptions {
             max_augment: 16,
             stretch_iterations: 40,
             seeds: 4,
+            relax_steps: 300,
             largest_component: false,
             repair: true,
         }
@@ -94,6 +98,7 @@ with_setters!(ConvertOptions {
     with_max_augment => max_augment: usize,
     with_stretch_iterations => stretch_iterations: usize,
     with_seeds => seeds: usize,
+    with_relax_steps => relax_steps: usize,
     with_largest_component => largest_component: bool,
     with_repair => repair: bool,
 });
@@ -228,6 +233,54 @@ fn parametrize(
     *uv = main;
     state.converged = converged;
     Ok((s, Some(state)))
+}
+
+/// Weight of the anisotropy term of `param::relax` (in units of the mean L2 stretch²). Fertility near convergence
+/// (2,000 steps): 0.001 leaves 14 of its 723 folded quads at 77.7 dB lossless (76.5 before), 0.003 six at 77.4 dB,
+/// 0.006 three at 76.9 dB; the L2 stretch alone (0) lowers it too but leaves more folds.
+const RELAX_ANISOTROPY: f64 = 0.001;
+
+/// Disks of more faces are not relaxed: 300 steps do not reach the point where the map gets better, and the wasted
+/// steps cost seconds (bunny, 70K faces: 2,000 steps in 19 s would take 1,262 folded quads to 98 and 77.4 to 79.1 dB;
+/// horse, 97K faces, 2,000 steps without momentum: 1,047 to 249 and 76.4 to 78.3 dB in 21 s).
+const RELAX_MAX_FACES: usize = 50_000;
+
+/// Relaxes the final map (`param::relax`) from where the reweighting left it, and keeps the relaxed map when it has
+/// no flipped triangle and no more folded quads.
+fn relax_map(
+    map: &mut SquareMap,
+    positions: &mut Vec<[f64; 3]>,
+    steps: usize,
+    n: usize,
+) -> Result<()> {
+    let Some(state) = map.state.as_mut() else {
+        return Ok(());
+    };
+    let mut uv = map.uv.clone();
+    let result = param::relax(
+        &mut state.solver,
+        &state.weights,
+        &map.disk.positions,
+        &map.disk.faces,
+        &mut uv,
+        steps,
+        RELAX_ANISOTROPY,
+    );
+    state.solver.release();
+    result.map_err(|e| Error::from(ConvertError::Solver(e)))?;
+    let s = param::stretch(&map.disk.positions, &map.disk.faces, &uv);
+    // Halfway to convergence the anisotropy term has been paid for in L2 stretch (bunny and horse after 300 steps:
+    // +4 % and +12 %, 0.3–0.5 dB lower at middle rates), so such a map is not taken.
+    if s.flipped > 0 || s.l2 > map.stretch.l2 {
+        return Ok(());
+    }
+    let relaxed = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
+    if crate::metric::folded_quads(n, &relaxed) <= crate::metric::folded_quads(n, positions) {
+        map.uv = uv;
+        map.stretch = s;
+        *positions = relaxed;
+    }
+    Ok(())
 }
 
 /// The vertex (original index) of the triangle with the largest L2 stretch under `uv`.
@@ -723,6 +776,9 @@ fn convert_faces(
             map.stretch = s;
             positions = other;
         }
+    }
+    if opts.relax_steps > 0 && map.disk.faces.len() <= RELAX_MAX_FACES {
+        relax_map(&mut map, &mut positions, opts.relax_steps, n)?;
     }
     if map.stretch.flipped > 0 {
         return Err(ConvertError::Flipped {

@@ -6,7 +6,7 @@
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
@@ -269,25 +269,11 @@ impl Solver {
         if n == 0 {
             return Ok(());
         }
-        if self.col_ptr[n] as usize != self.values.len() {
-            return Err(format!(
-                "{} unknowns with {} matrix entries: more than 32-bit indices hold",
-                n,
-                self.values.len()
-            ));
-        }
-        let mut diag = vec![0.0; n];
+        self.factorize(weights)?;
         let mut rhs = Mat::<f64>::zeros(n, 2);
-        for ((&(a, b), &w), &slot) in self.edges.iter().zip(weights).zip(&self.edge_slot) {
+        for (&(a, b), &w) in self.edges.iter().zip(weights) {
             let (ia, ib) = (self.index[a as usize], self.index[b as usize]);
-            if ia != usize::MAX {
-                diag[ia] += w;
-            }
-            if ib != usize::MAX {
-                diag[ib] += w;
-            }
             match (ia != usize::MAX, ib != usize::MAX) {
-                (true, true) => self.values[slot as usize] = -w,
                 (true, false) => {
                     rhs[(ia, 0)] += w * uv[b as usize][0];
                     rhs[(ia, 1)] += w * uv[b as usize][1];
@@ -297,6 +283,45 @@ impl Solver {
                     rhs[(ib, 1)] += w * uv[a as usize][1];
                 }
                 _ => {}
+            }
+        }
+        self.solve_factored(&mut rhs);
+        for (i, &v) in self.interior.iter().enumerate() {
+            uv[v as usize] = [rhs[(i, 0)], rhs[(i, 1)]];
+        }
+        Ok(())
+    }
+
+    /// Interior index of each vertex (`usize::MAX` on the boundary), the row of its unknowns.
+    pub fn interior_index(&self) -> &[usize] {
+        &self.index
+    }
+
+    /// Assembles the Laplacian of `weights` over the interior vertices and factors it (numerically; the symbolic
+    /// analysis is made once per pattern).
+    pub fn factorize(&mut self, weights: &[f64]) -> Result<(), String> {
+        let n = self.interior.len();
+        if n == 0 {
+            return Ok(());
+        }
+        if self.col_ptr[n] as usize != self.values.len() {
+            return Err(format!(
+                "{} unknowns with {} matrix entries: more than 32-bit indices hold",
+                n,
+                self.values.len()
+            ));
+        }
+        let mut diag = vec![0.0; n];
+        for ((&(a, b), &w), &slot) in self.edges.iter().zip(weights).zip(&self.edge_slot) {
+            let (ia, ib) = (self.index[a as usize], self.index[b as usize]);
+            if ia != usize::MAX {
+                diag[ia] += w;
+            }
+            if ib != usize::MAX {
+                diag[ib] += w;
+            }
+            if ia != usize::MAX && ib != usize::MAX {
+                self.values[slot as usize] = -w;
             }
         }
         for (&d, &slot) in diag.iter().zip(&self.col_ptr) {
@@ -345,8 +370,7 @@ impl Solver {
         if !matches!(f.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)) {
             l_values.fill(0.0);
         }
-        let llt = f
-            .symbolic
+        f.symbolic
             .factorize_numeric_llt(
                 l_values,
                 mat,
@@ -357,11 +381,24 @@ impl Solver {
                 Default::default(),
             )
             .map_err(|e| format!("{e:?}"))?;
-        llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), Par::Seq, MemStack::new(scratch));
-        for (i, &v) in self.interior.iter().enumerate() {
-            uv[v as usize] = [rhs[(i, 0)], rhs[(i, 1)]];
-        }
         Ok(())
+    }
+
+    /// Solves the last factored system for the two columns of `rhs` (one row per interior vertex), in place.
+    pub fn solve_factored(&mut self, rhs: &mut Mat<f64>) {
+        let Some(Factor {
+            symbolic,
+            numeric: Some((l_values, scratch)),
+        }) = self.factor.as_mut()
+        else {
+            return;
+        };
+        LltRef::new(symbolic, l_values).solve_in_place_with_conj(
+            Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            MemStack::new(scratch),
+        );
     }
 
     /// The nested-dissection order of the interior graph, forward and inverse.
@@ -508,4 +545,413 @@ pub fn minimize_stretch(
         }
     }
     Ok((best, converged))
+}
+
+/// One triangle's share of `relax`'s energy, its 3-D shape kept as the Gram matrix of two edges.
+#[derive(Clone, Copy)]
+struct RelaxFace {
+    /// e1·e1, e1·e2, e2·e2 of the edges from corner 0 to corners 1 and 2.
+    m: [f64; 3],
+    det_m: f64,
+    a3: f64,
+}
+
+/// The energy of one parametric triangle (corners `p`) and, when `grad` is given, its gradient with respect to the
+/// three corners: a3 · (tr G / 2 + λ·c²), c = (tr G)² / (4 det G) = ((σ₁/σ₂ + σ₂/σ₁)/2)², G the metric of the map
+/// from parameter to surface (σ its singular values).
+fn relax_face(
+    f: &RelaxFace,
+    p: [[f64; 2]; 3],
+    lambda: f64,
+    grad: Option<&mut [[f64; 2]; 3]>,
+) -> f64 {
+    let (p00, p01) = (p[1][0] - p[0][0], p[2][0] - p[0][0]);
+    let (p10, p11) = (p[1][1] - p[0][1], p[2][1] - p[0][1]);
+    let det_p = p00 * p11 - p01 * p10;
+    if det_p <= 0.0 || f.det_m <= 0.0 {
+        return if det_p <= 0.0 { f64::INFINITY } else { 0.0 };
+    }
+    // X = P⁻¹, K = M X, G = Xᵀ K.
+    let inv = 1.0 / det_p;
+    let x = [[p11 * inv, -p01 * inv], [-p10 * inv, p00 * inv]];
+    let [m00, m01, m11] = f.m;
+    let k = [
+        [m00 * x[0][0] + m01 * x[1][0], m00 * x[0][1] + m01 * x[1][1]],
+        [m01 * x[0][0] + m11 * x[1][0], m01 * x[0][1] + m11 * x[1][1]],
+    ];
+    let g00 = x[0][0] * k[0][0] + x[1][0] * k[1][0];
+    let g01 = x[0][0] * k[0][1] + x[1][0] * k[1][1];
+    let g11 = x[0][1] * k[0][1] + x[1][1] * k[1][1];
+    let t = g00 + g11;
+    let d = f.det_m * inv * inv;
+    let conf = t * t / (4.0 * d);
+    let e = f.a3 * (0.5 * t + lambda * conf * conf);
+    if let Some(grad) = grad {
+        // dE/dP = a3 · (c1 · G Xᵀ + c2 · Xᵀ), with Xᵀ = P⁻ᵀ.
+        let w = 2.0 * lambda * conf;
+        let c1 = -(1.0 + w * t / d);
+        let c2 = w * t * t / (2.0 * d);
+        let xt = [[x[0][0], x[1][0]], [x[0][1], x[1][1]]];
+        let mut dp = [[0.0; 2]; 2];
+        for r in 0..2 {
+            for c in 0..2 {
+                let gx = [g00, g01][r] * xt[0][c] + [g01, g11][r] * xt[1][c];
+                dp[r][c] = f.a3 * (c1 * gx + c2 * xt[r][c]);
+            }
+        }
+        // Column 0 of P is p1 − p0, column 1 is p2 − p0.
+        grad[1] = [dp[0][0], dp[1][0]];
+        grad[2] = [dp[0][1], dp[1][1]];
+        grad[0] = [-(dp[0][0] + dp[0][1]), -(dp[1][0] + dp[1][1])];
+    }
+    e
+}
+
+/// Global relaxation of a flip-free map toward low stretch and low anisotropy (an accelerated quadratic proxy,
+/// Kovalsky et al. 2016): each step solves the Laplacian of `weights` (factored once) against the energy's gradient
+/// and searches along that direction no farther than the first triangle to flip. The energy is Sander's L2 stretch
+/// plus `anisotropy` (in units of the mean L2 stretch²) times ((σ₁/σ₂ + σ₂/σ₁)/2)⁴, which grows steeply where a
+/// triangle is squeezed in one direction: the radial slivers along the cut, where neighbouring slivers' different
+/// shears make grid cells double back (folded quads) although no triangle is flipped. Returns the steps taken.
+pub fn relax(
+    solver: &mut Solver,
+    weights: &[f64],
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    uv: &mut [[f64; 2]],
+    iterations: usize,
+    anisotropy: f64,
+) -> Result<usize, String> {
+    let index = solver.interior_index().to_vec();
+    let n = index.iter().filter(|&&i| i != usize::MAX).count();
+    if n == 0 || iterations == 0 {
+        return Ok(0);
+    }
+    let shapes = relax_shapes(positions, faces);
+    let lambda = anisotropy * mean_stretch(&shapes, faces, uv);
+    let energy = |uv: &[[f64; 2]]| -> f64 {
+        halves(faces.len(), |range| {
+            shapes[range.clone()]
+                .iter()
+                .zip(&faces[range])
+                .map(|(s, f)| relax_face(s, f.map(|v| uv[v as usize]), lambda, None))
+                .sum::<f64>()
+        })
+        .into_iter()
+        .sum()
+    };
+    // The gradient of each half of the faces into its own buffer, then summed.
+    let mut half_grad = vec![[0.0f64; 2]; uv.len()];
+    solver.factorize(weights)?;
+    let mut grad = vec![[0.0f64; 2]; uv.len()];
+    let mut e0 = energy(uv);
+    if !e0.is_finite() {
+        return Ok(0);
+    }
+    let mut step = 1.0f64;
+    let mut steps = 0;
+    let mut trial = uv.to_vec();
+    let mut previous = uv.to_vec();
+    let mut dir = vec![[0.0f64; 2]; uv.len()];
+    // Energy some steps ago: the relaxation ends when it falls by less than a part in 10⁵ over `WINDOW` steps.
+    const WINDOW: usize = 10;
+    let mut history = vec![e0];
+    for _ in 0..iterations {
+        // Momentum (Nesterov), no farther than the first flip along the last move, dropped when it does not lower
+        // the energy.
+        let mut y_energy = e0;
+        let mut y = uv.to_vec();
+        for (d, (x, p)) in dir.iter_mut().zip(uv.iter().zip(&previous)) {
+            *d = [x[0] - p[0], x[1] - p[1]];
+        }
+        let theta = MOMENTUM;
+        if steps > 0 {
+            for (t, (x, d)) in trial.iter_mut().zip(uv.iter().zip(&dir)) {
+                *t = [x[0] + theta * d[0], x[1] + theta * d[1]];
+            }
+            let e = energy(&trial);
+            if e < e0 {
+                y.copy_from_slice(&trial);
+                y_energy = e;
+            }
+        }
+        {
+            let accumulate = |buf: &mut [[f64; 2]], range: std::ops::Range<usize>| {
+                buf.iter_mut().for_each(|g| *g = [0.0; 2]);
+                for (s, f) in shapes[range.clone()].iter().zip(&faces[range]) {
+                    let mut g = [[0.0; 2]; 3];
+                    relax_face(s, f.map(|v| y[v as usize]), lambda, Some(&mut g));
+                    for k in 0..3 {
+                        let gv = &mut buf[f[k] as usize];
+                        gv[0] += g[k][0];
+                        gv[1] += g[k][1];
+                    }
+                }
+            };
+            let mid = faces.len() / 2;
+            if faces.len() >= PARALLEL_FACES {
+                std::thread::scope(|sc| {
+                    let h = sc.spawn(|| accumulate(&mut half_grad, mid..faces.len()));
+                    accumulate(&mut grad, 0..mid);
+                    h.join().expect("gradient worker");
+                });
+                for (g, h) in grad.iter_mut().zip(&half_grad) {
+                    g[0] += h[0];
+                    g[1] += h[1];
+                }
+            } else {
+                accumulate(&mut grad, 0..faces.len());
+            }
+        }
+        let mut rhs = Mat::<f64>::zeros(n, 2);
+        for (v, &i) in index.iter().enumerate() {
+            if i != usize::MAX {
+                rhs[(i, 0)] = -grad[v][0];
+                rhs[(i, 1)] = -grad[v][1];
+            }
+        }
+        solver.solve_factored(&mut rhs);
+        let mut slope = 0.0;
+        for (v, &i) in index.iter().enumerate() {
+            dir[v] = if i != usize::MAX {
+                [rhs[(i, 0)], rhs[(i, 1)]]
+            } else {
+                [0.0; 2]
+            };
+            slope += dir[v][0] * grad[v][0] + dir[v][1] * grad[v][1];
+        }
+        // Not a descent direction (or NaN): nothing more to gain.
+        if slope.is_nan() || slope >= 0.0 {
+            break;
+        }
+        let t_max = max_step(faces, &y, &dir);
+        let mut t = (2.0 * step).min(0.9 * t_max);
+        let mut accepted = false;
+        for _ in 0..30 {
+            for (v, (p, d)) in y.iter().zip(&dir).enumerate() {
+                trial[v] = [p[0] + t * d[0], p[1] + t * d[1]];
+            }
+            let e = energy(&trial);
+            if e <= y_energy + 1e-4 * t * slope {
+                accepted = true;
+                previous.copy_from_slice(uv);
+                uv.copy_from_slice(&trial);
+                e0 = e;
+                step = t;
+                steps += 1;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+        history.push(e0);
+        if history.len() > WINDOW {
+            let old = history[history.len() - 1 - WINDOW];
+            if (old - e0) < 1e-5 * old {
+                break;
+            }
+        }
+    }
+    Ok(steps)
+}
+
+/// Faces from which `relax` evaluates its energy and gradient on two threads.
+const PARALLEL_FACES: usize = 20_000;
+
+/// `f` over the two halves of 0..len, on two threads when len is at least `PARALLEL_FACES`.
+fn halves<R: Send>(len: usize, f: impl Fn(std::ops::Range<usize>) -> R + Sync) -> Vec<R> {
+    let mid = len / 2;
+    if len < PARALLEL_FACES {
+        return vec![f(0..len)];
+    }
+    std::thread::scope(|s| {
+        let h = s.spawn(|| f(mid..len));
+        let a = f(0..mid);
+        vec![a, h.join().expect("energy worker")]
+    })
+}
+
+/// How far past the last step the next one starts (Nesterov's momentum, as a constant).
+const MOMENTUM: f64 = 0.9;
+
+/// The largest step along `dir` from `uv` before some triangle's area reaches zero (infinity if none does): each
+/// triangle's doubled area along the direction is a quadratic in the step.
+fn max_step(faces: &[[u32; 3]], uv: &[[f64; 2]], dir: &[[f64; 2]]) -> f64 {
+    let mut t_max = f64::INFINITY;
+    for f in faces {
+        let p = f.map(|v| uv[v as usize]);
+        let d = f.map(|v| dir[v as usize]);
+        let (ax, ay) = (p[1][0] - p[0][0], p[1][1] - p[0][1]);
+        let (bx, by) = (p[2][0] - p[0][0], p[2][1] - p[0][1]);
+        let (dax, day) = (d[1][0] - d[0][0], d[1][1] - d[0][1]);
+        let (dbx, dby) = (d[2][0] - d[0][0], d[2][1] - d[0][1]);
+        let c0 = ax * by - ay * bx;
+        let c1 = ax * dby + dax * by - ay * dbx - day * bx;
+        let c2 = dax * dby - day * dbx;
+        t_max = t_max.min(first_positive_root(c2, c1, c0));
+    }
+    t_max
+}
+
+/// The smallest positive t with c2·t² + c1·t + c0 = 0 (c0 > 0: the area now), or infinity.
+fn first_positive_root(c2: f64, c1: f64, c0: f64) -> f64 {
+    if c2.abs() < 1e-300 {
+        return if c1 < 0.0 { -c0 / c1 } else { f64::INFINITY };
+    }
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return f64::INFINITY;
+    }
+    let sq = disc.sqrt();
+    // Numerically stable pair of roots.
+    let q = -0.5 * (c1 + c1.signum() * sq);
+    let (r1, r2) = (q / c2, if q != 0.0 { c0 / q } else { f64::INFINITY });
+    [r1, r2]
+        .into_iter()
+        .filter(|&r| r > 0.0)
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn relax_shapes(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<RelaxFace> {
+    faces
+        .iter()
+        .map(|f| {
+            let q = f.map(|v| positions[v as usize]);
+            let (e1, e2) = (sub(q[1], q[0]), sub(q[2], q[0]));
+            let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            let m = [dot(e1, e1), dot(e1, e2), dot(e2, e2)];
+            let det_m = m[0] * m[2] - m[1] * m[1];
+            RelaxFace {
+                m,
+                det_m,
+                a3: 0.5 * det_m.max(0.0).sqrt(),
+            }
+        })
+        .collect()
+}
+
+/// The area-weighted mean of tr G / 2 (the L2 stretch², unnormalized): the unit of the anisotropy weight.
+fn mean_stretch(shapes: &[RelaxFace], faces: &[[u32; 3]], uv: &[[f64; 2]]) -> f64 {
+    let (mut e, mut a) = (0.0, 0.0);
+    for (s, f) in shapes.iter().zip(faces) {
+        e += relax_face(s, f.map(|v| uv[v as usize]), 0.0, None);
+        a += s.a3;
+    }
+    2.0 * e / a.max(f64::MIN_POSITIVE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Positions, faces, parameters and boundary flags of a test disk.
+    type Patch = (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<[f64; 2]>, Vec<bool>);
+
+    /// A (k+1)² grid over the unit square, split into triangles, lifted onto a bumpy height field.
+    fn bumpy_patch(k: usize) -> Patch {
+        let mut positions = Vec::new();
+        let mut uv = Vec::new();
+        let mut fixed = Vec::new();
+        for j in 0..=k {
+            for i in 0..=k {
+                let (x, y) = (i as f64 / k as f64, j as f64 / k as f64);
+                positions.push([
+                    x,
+                    y,
+                    0.3 * (6.0 * x).sin() * (4.0 * y).cos() + 2.0 * x * x * y,
+                ]);
+                uv.push([x, y]);
+                fixed.push(i == 0 || j == 0 || i == k || j == k);
+            }
+        }
+        let at = |i: usize, j: usize| (j * (k + 1) + i) as u32;
+        let mut faces = Vec::new();
+        for j in 0..k {
+            for i in 0..k {
+                faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        (positions, faces, uv, fixed)
+    }
+
+    #[test]
+    fn relax_face_gradient_matches_differences() {
+        let q = [[0.0, 0.0, 0.0], [1.0, 0.2, 0.3], [0.1, 0.9, -0.4]];
+        let p = [[0.1, 0.2], [0.9, 0.25], [0.3, 0.35]];
+        let shape = relax_shapes(&q, &[[0, 1, 2]])[0];
+        for lambda in [0.0, 0.5] {
+            let mut g = [[0.0; 2]; 3];
+            relax_face(&shape, p, lambda, Some(&mut g));
+            for v in 0..3 {
+                for c in 0..2 {
+                    let h = 1e-7;
+                    let (mut a, mut b) = (p, p);
+                    a[v][c] += h;
+                    b[v][c] -= h;
+                    let fd = (relax_face(&shape, a, lambda, None)
+                        - relax_face(&shape, b, lambda, None))
+                        / (2.0 * h);
+                    assert!(
+                        (fd - g[v][c]).abs() <= 1e-5 * fd.abs().max(1.0),
+                        "λ {lambda}, corner {v}, axis {c}: analytic {} vs {fd}",
+                        g[v][c]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn relax_lowers_stretch_and_never_flips() {
+        let (positions, faces, mut uv, fixed) = bumpy_patch(12);
+        // A squeezed start: interior vertices pushed toward one corner, still an embedding.
+        for (p, &f) in uv.iter_mut().zip(&fixed) {
+            if !f {
+                *p = [p[0] * p[0], p[1] * p[1] * p[1]];
+            }
+        }
+        let before = stretch(&positions, &faces, &uv);
+        assert_eq!(before.flipped, 0);
+        let mut solver = Solver::new(positions.len(), &faces, &fixed);
+        let weights = mean_value_weights(&positions, &faces, &solver.edges, &solver.face_edges);
+        let start = uv.clone();
+        let steps = relax(
+            &mut solver,
+            &weights,
+            &positions,
+            &faces,
+            &mut uv,
+            200,
+            0.001,
+        )
+        .unwrap();
+        let after = stretch(&positions, &faces, &uv);
+        assert!(steps > 0);
+        assert_eq!(after.flipped, 0, "relaxation flipped a triangle");
+        assert!(
+            after.l2 < before.l2,
+            "L2 stretch {} → {}",
+            before.l2,
+            after.l2
+        );
+        for ((a, b), &f) in start.iter().zip(&uv).zip(&fixed) {
+            if f {
+                assert_eq!(a, b, "a boundary vertex moved");
+            }
+        }
+    }
+
+    #[test]
+    fn first_positive_root_is_the_first_zero_of_the_area() {
+        // (t − 2)(t − 5) = t² − 7t + 10.
+        assert!((first_positive_root(1.0, -7.0, 10.0) - 2.0).abs() < 1e-12);
+        // 3 − t: linear.
+        assert!((first_positive_root(0.0, -1.0, 3.0) - 3.0).abs() < 1e-12);
+        // Never zero ahead.
+        assert_eq!(first_positive_root(1.0, 1.0, 1.0), f64::INFINITY);
+        assert_eq!(first_positive_root(0.0, 1.0, 1.0), f64::INFINITY);
+    }
 }

@@ -240,6 +240,10 @@ pub struct MeshArgs {
     /// Normal-map resolution (also the base colour image's).
     #[arg(long, default_value_t = 512)]
     pub normal_map_size: usize,
+    /// Most steps of the final relaxation of the stretch map toward low stretch and low anisotropy (fewer folded
+    /// cells, higher PSNR); 0 skips it (faster conversion), more steps go on toward convergence.
+    #[arg(long, default_value_t = gimcodec::convert::ConvertOptions::default().relax_steps)]
+    pub relax_steps: usize,
     /// Base colour texture (PNG or JPEG) that the mesh's texture coordinates (OBJ `vt`) point into; without it an
     /// OBJ's own material texture (`mtllib` with `map_Kd`) is used. The colour is resampled on the geometry image's
     /// parametrization and stored beside the normal map.
@@ -257,6 +261,7 @@ impl MeshArgs {
             .with_size(n)
             .with_param(self.param.method())
             .with_normal_map(self.normal_map_size)
+            .with_relax_steps(self.relax_steps)
             .with_largest_component(self.largest_component)
             .with_repair(!self.strict)
     }

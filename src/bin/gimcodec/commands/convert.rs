@@ -157,6 +157,7 @@ pub fn check(
             largest_component,
             strict,
             normal_map_size: 64,
+            relax_steps: gimcodec::convert::ConvertOptions::default().relax_steps,
             texture: None,
             no_colour: true,
         };
