@@ -328,12 +328,17 @@ fn coarse_meshes_are_subdivided_before_they_are_cut() {
     );
 }
 
-/// The final relaxation (`ConvertOptions::relax_steps`) on the corpus disks small enough for it: folded quads of the
-/// lossless 257² image at most 0.1 % (fertility had 1.1 %, rocker-arm 0.2 % without it), no flipped parameter
-/// triangle, and a higher lossless PSNR than the unrelaxed map's.
+/// The final relaxation (`ConvertOptions::relax_steps`): on the disks small enough for its anisotropy term, folded
+/// quads of the lossless 257² image at most 0.1 % (fertility had 1.1 %, rocker-arm 0.2 % without it); on the bunny
+/// (L2 term only) no more folds; everywhere no flipped parameter triangle and a higher lossless PSNR than the
+/// unrelaxed map's.
 #[test]
 fn relaxation_removes_folds_and_raises_psnr() {
-    for name in ["fertility.obj", "rocker-arm.obj"] {
+    for (name, anisotropic) in [
+        ("fertility.obj", true),
+        ("rocker-arm.obj", true),
+        ("stanford-bunny.obj", false),
+    ] {
         let v = corpus_mesh(name);
         let run = |steps| {
             let opts = ConvertOptions::default()
@@ -351,10 +356,12 @@ fn relaxation_removes_folds_and_raises_psnr() {
         let (folds, psnr) = run(ConvertOptions::default().relax_steps);
         let (folds0, psnr0) = run(0);
         eprintln!("{name}: {folds0} → {folds} folded quads, {psnr0:.2} → {psnr:.2} dB");
-        assert!(
-            folds * 1000 <= 256 * 256,
-            "{name}: {folds} folded quads of 65,536"
-        );
+        if anisotropic {
+            assert!(
+                folds * 1000 <= 256 * 256,
+                "{name}: {folds} folded quads of 65,536"
+            );
+        }
         assert!(folds < folds0, "{name}: {folds0} → {folds} folded quads");
         assert!(psnr > psnr0 + 0.5, "{name}: {psnr0:.2} → {psnr:.2} dB");
     }

@@ -240,13 +240,21 @@ fn parametrize(
 /// 0.006 three at 76.9 dB; the L2 stretch alone (0) lowers it too but leaves more folds.
 const RELAX_ANISOTROPY: f64 = 0.001;
 
-/// Disks of more faces are not relaxed: 300 steps do not reach the point where the map gets better, and the wasted
-/// steps cost seconds (bunny, 70K faces: 2,000 steps in 19 s would take 1,262 folded quads to 98 and 77.4 to 79.1 dB;
-/// horse, 97K faces, 2,000 steps without momentum: 1,047 to 249 and 76.4 to 78.3 dB in 21 s).
+/// Disks of more faces get the L2 term alone, for at most `RELAX_FACE_STEPS` / faces steps: the anisotropy term
+/// needs about 2,000 steps there before the map gets better (bunny, 70K faces: 19 s for 1,262 → 98 folded quads and
+/// 77.4 → 79.1 dB; after 300 its L2 stretch is 4 % worse than the reweighted map's and middle rates lose 0.3–0.5 dB),
+/// while the L2 term alone gains in a hundred (bunny, 140 steps, 1.5 s: L2 1.388 → 1.283, 1,262 → 883 folds,
+/// 77.4 → 78.0 dB).
 const RELAX_MAX_FACES: usize = 50_000;
 
+/// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
+const RELAX_FACE_STEPS: usize = 10_000_000;
+
+/// Folded quads that a relaxed map may add and still be kept (the count moves by a few from any change of the map).
+const RELAX_FOLD_SLACK: usize = 2;
+
 /// Relaxes the final map (`param::relax`) from where the reweighting left it, and keeps the relaxed map when it has
-/// no flipped triangle and no more folded quads.
+/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take `RELAX_FOLD_SLACK`).
 fn relax_map(
     map: &mut SquareMap,
     positions: &mut Vec<[f64; 3]>,
@@ -256,6 +264,15 @@ fn relax_map(
     let Some(state) = map.state.as_mut() else {
         return Ok(());
     };
+    let faces = map.disk.faces.len();
+    let (steps, anisotropy) = if faces <= RELAX_MAX_FACES {
+        (steps, RELAX_ANISOTROPY)
+    } else {
+        (steps.min(RELAX_FACE_STEPS / faces), 0.0)
+    };
+    if steps == 0 {
+        return Ok(());
+    }
     let mut uv = map.uv.clone();
     let result = param::relax(
         &mut state.solver,
@@ -264,7 +281,7 @@ fn relax_map(
         &map.disk.faces,
         &mut uv,
         steps,
-        RELAX_ANISOTROPY,
+        anisotropy,
     );
     state.solver.release();
     result.map_err(|e| Error::from(ConvertError::Solver(e)))?;
@@ -275,7 +292,9 @@ fn relax_map(
         return Ok(());
     }
     let relaxed = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
-    if crate::metric::folded_quads(n, &relaxed) <= crate::metric::folded_quads(n, positions) {
+    if crate::metric::folded_quads(n, &relaxed)
+        <= crate::metric::folded_quads(n, positions) + RELAX_FOLD_SLACK
+    {
         map.uv = uv;
         map.stretch = s;
         *positions = relaxed;
@@ -777,7 +796,7 @@ fn convert_faces(
             positions = other;
         }
     }
-    if opts.relax_steps > 0 && map.disk.faces.len() <= RELAX_MAX_FACES {
+    if opts.relax_steps > 0 {
         relax_map(&mut map, &mut positions, opts.relax_steps, n)?;
     }
     if map.stretch.flipped > 0 {
