@@ -329,7 +329,7 @@ fn coarse_meshes_are_subdivided_before_they_are_cut() {
 }
 
 /// The final relaxation (`ConvertOptions::relax_steps`): on the disks small enough for its anisotropy term, folded
-/// quads of the lossless 257² image at most 0.1 % (fertility had 1.1 %, rocker-arm 0.2 % without it); on the bunny
+/// quads of the lossless 257² image at most 0.05 %, the bar (fertility had 1.1 %, rocker-arm 0.2 % without it); on the bunny
 /// (L2 term only) no more folds; everywhere no flipped parameter triangle and a higher lossless PSNR than the
 /// unrelaxed map's.
 #[test]
@@ -358,7 +358,7 @@ fn relaxation_removes_folds_and_raises_psnr() {
         eprintln!("{name}: {folds0} → {folds} folded quads, {psnr0:.2} → {psnr:.2} dB");
         if anisotropic {
             assert!(
-                folds * 1000 <= 256 * 256,
+                folds * 2000 <= 256 * 256,
                 "{name}: {folds} folded quads of 65,536"
             );
         }

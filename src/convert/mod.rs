@@ -236,15 +236,14 @@ fn parametrize(
 }
 
 /// Weight of the anisotropy term of `param::relax` (in units of the mean L2 stretch²). Fertility near convergence
-/// (2,000 steps): 0.001 leaves 14 of its 723 folded quads at 77.7 dB lossless (76.5 before), 0.003 six at 77.4 dB,
-/// 0.006 three at 76.9 dB; the L2 stretch alone (0) lowers it too but leaves more folds.
+/// (2,000 steps with a fixed proxy): 0.001 leaves 14 of its 723 folded quads at 77.7 dB lossless (76.5 before), 0.003
+/// six at 77.4 dB, 0.006 three at 76.9 dB; the L2 stretch alone (0) raises the PSNR too but leaves more folds.
 const RELAX_ANISOTROPY: f64 = 0.001;
 
 /// Disks of more faces get the L2 term alone, for at most `RELAX_FACE_STEPS` / faces steps: the anisotropy term
-/// needs about 2,000 steps there before the map gets better (bunny, 70K faces: 19 s for 1,262 → 98 folded quads and
-/// 77.4 → 79.1 dB; after 300 its L2 stretch is 4 % worse than the reweighted map's and middle rates lose 0.3–0.5 dB),
-/// while the L2 term alone gains in a hundred (bunny, 140 steps, 1.5 s: L2 1.388 → 1.283, 1,262 → 883 folds,
-/// 77.4 → 78.0 dB).
+/// costs L2 stretch there before it pays (horse, 97K faces, 260 steps with the refreshed proxy: 615 folded quads
+/// instead of 1,035 but 77.8 dB instead of 79.6; igea's 92 steps are not kept), while the L2 term alone gains in a
+/// hundred (bunny, 140 steps, 1.5 s: L2 1.388 → 1.283, 1,262 → 882 folds, 77.4 → 78.0 dB).
 const RELAX_MAX_FACES: usize = 50_000;
 
 /// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
@@ -265,10 +264,14 @@ fn relax_map(
         return Ok(());
     };
     let faces = map.disk.faces.len();
-    let (steps, anisotropy) = if faces <= RELAX_MAX_FACES {
-        (steps, RELAX_ANISOTROPY)
+    let (steps, anisotropy, proxy) = if faces <= RELAX_MAX_FACES {
+        (steps, RELAX_ANISOTROPY, param::Proxy::Refreshed)
     } else {
-        (steps.min(RELAX_FACE_STEPS / faces), 0.0)
+        (
+            steps.min(RELAX_FACE_STEPS / faces),
+            0.0,
+            param::Proxy::Fixed(&state.weights),
+        )
     };
     if steps == 0 {
         return Ok(());
@@ -276,7 +279,7 @@ fn relax_map(
     let mut uv = map.uv.clone();
     let result = param::relax(
         &mut state.solver,
-        &state.weights,
+        proxy,
         &map.disk.positions,
         &map.disk.faces,
         &mut uv,

@@ -608,14 +608,15 @@ fn relax_face(
 }
 
 /// Global relaxation of a flip-free map toward low stretch and low anisotropy (an accelerated quadratic proxy,
-/// Kovalsky et al. 2016): each step solves the Laplacian of `weights` (factored once) against the energy's gradient
-/// and searches along that direction no farther than the first triangle to flip. The energy is Sander's L2 stretch
+/// Kovalsky et al. 2016): each step solves a Laplacian standing in for the energy's Hessian (`proxy_weights`,
+/// refactored every `PROXY_REFRESH` steps) against the energy's gradient and searches along that direction no
+/// farther than the first triangle to flip. The energy is Sander's L2 stretch
 /// plus `anisotropy` (in units of the mean L2 stretch²) times ((σ₁/σ₂ + σ₂/σ₁)/2)⁴, which grows steeply where a
 /// triangle is squeezed in one direction: the radial slivers along the cut, where neighbouring slivers' different
 /// shears make grid cells double back (folded quads) although no triangle is flipped. Returns the steps taken.
 pub fn relax(
     solver: &mut Solver,
-    weights: &[f64],
+    proxy: Proxy<'_>,
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     uv: &mut [[f64; 2]],
@@ -642,7 +643,6 @@ pub fn relax(
     };
     // The gradient of each half of the faces into its own buffer, then summed.
     let mut half_grad = vec![[0.0f64; 2]; uv.len()];
-    solver.factorize(weights)?;
     let mut grad = vec![[0.0f64; 2]; uv.len()];
     let mut e0 = energy(uv);
     if !e0.is_finite() {
@@ -656,7 +656,24 @@ pub fn relax(
     // Energy some steps ago: the relaxation ends when it falls by less than a part in 10⁵ over `WINDOW` steps.
     const WINDOW: usize = 10;
     let mut history = vec![e0];
-    for _ in 0..iterations {
+    for it in 0..iterations {
+        match proxy {
+            Proxy::Fixed(w) if it == 0 => solver.factorize(w)?,
+            Proxy::Refreshed if it % PROXY_REFRESH == 0 => {
+                let w = proxy_weights(
+                    &shapes,
+                    faces,
+                    &solver.face_edges,
+                    uv,
+                    lambda,
+                    solver.edges.len(),
+                );
+                solver.factorize(&w)?;
+                // The proxy's scale is the energy's: a whole step is where the search starts again.
+                step = 0.5;
+            }
+            _ => {}
+        }
         // Momentum (Nesterov), no farther than the first flip along the last move, dropped when it does not lower
         // the energy.
         let mut y_energy = e0;
@@ -756,6 +773,49 @@ pub fn relax(
     }
     Ok(steps)
 }
+
+/// Edge weights of a Laplacian that stands in for the energy's Hessian at `uv`: each triangle's uv cotangent
+/// weights (clamped positive) times its energy per parameter area.
+fn proxy_weights(
+    shapes: &[RelaxFace],
+    faces: &[[u32; 3]],
+    face_edges: &[[u32; 3]],
+    uv: &[[f64; 2]],
+    lambda: f64,
+    edges: usize,
+) -> Vec<f64> {
+    let mut w = vec![0.0; edges];
+    for ((s, f), sides) in shapes.iter().zip(faces).zip(face_edges) {
+        let p = f.map(|v| uv[v as usize]);
+        let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+        let d = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
+        let a2 = 0.5 * cross(d(p[1], p[0]), d(p[2], p[0]));
+        if a2 <= 0.0 {
+            continue;
+        }
+        let kappa = 2.0 * relax_face(s, p, lambda, None) / a2;
+        for k in 0..3 {
+            let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+            let (u, v) = (d(a, c), d(b, c));
+            let cot = (u[0] * v[0] + u[1] * v[1]) / (2.0 * a2);
+            w[sides[k] as usize] += 0.5 * kappa * cot.max(0.05);
+        }
+    }
+    w
+}
+
+/// The Laplacian `relax` solves against the gradient.
+#[derive(Debug, Clone, Copy)]
+pub enum Proxy<'a> {
+    /// One of these edge weights, factored once (the mean-value weights: cheap, and enough for the L2 term alone).
+    Fixed(&'a [f64]),
+    /// `proxy_weights` of the current map, refactored every `PROXY_REFRESH` steps: the anisotropy term's stiff
+    /// slivers converge in hundreds of steps instead of thousands (fertility after 300: 5 folded quads instead of 46).
+    Refreshed,
+}
+
+/// Steps of `relax` between two factorizations of its proxy Hessian.
+const PROXY_REFRESH: usize = 10;
 
 /// Faces from which `relax` evaluates its energy and gradient on two threads.
 const PARALLEL_FACES: usize = 20_000;
@@ -906,40 +966,45 @@ mod tests {
 
     #[test]
     fn relax_lowers_stretch_and_never_flips() {
-        let (positions, faces, mut uv, fixed) = bumpy_patch(12);
-        // A squeezed start: interior vertices pushed toward one corner, still an embedding.
-        for (p, &f) in uv.iter_mut().zip(&fixed) {
-            if !f {
-                *p = [p[0] * p[0], p[1] * p[1] * p[1]];
+        let (positions, faces, squeezed, fixed) = {
+            let (p, f, mut uv, fixed) = bumpy_patch(12);
+            // A squeezed start: interior vertices pushed toward one corner, still an embedding.
+            for (q, &b) in uv.iter_mut().zip(&fixed) {
+                if !b {
+                    *q = [q[0] * q[0], q[1] * q[1] * q[1]];
+                }
             }
-        }
-        let before = stretch(&positions, &faces, &uv);
+            (p, f, uv, fixed)
+        };
+        let before = stretch(&positions, &faces, &squeezed);
         assert_eq!(before.flipped, 0);
         let mut solver = Solver::new(positions.len(), &faces, &fixed);
         let weights = mean_value_weights(&positions, &faces, &solver.edges, &solver.face_edges);
-        let start = uv.clone();
-        let steps = relax(
-            &mut solver,
-            &weights,
-            &positions,
-            &faces,
-            &mut uv,
-            200,
-            0.001,
-        )
-        .unwrap();
-        let after = stretch(&positions, &faces, &uv);
-        assert!(steps > 0);
-        assert_eq!(after.flipped, 0, "relaxation flipped a triangle");
-        assert!(
-            after.l2 < before.l2,
-            "L2 stretch {} → {}",
-            before.l2,
-            after.l2
-        );
-        for ((a, b), &f) in start.iter().zip(&uv).zip(&fixed) {
-            if f {
-                assert_eq!(a, b, "a boundary vertex moved");
+        for (proxy, anisotropy) in [(Proxy::Refreshed, 0.001), (Proxy::Fixed(&weights), 0.0)] {
+            let mut uv = squeezed.clone();
+            let steps = relax(
+                &mut solver,
+                proxy,
+                &positions,
+                &faces,
+                &mut uv,
+                200,
+                anisotropy,
+            )
+            .unwrap();
+            let after = stretch(&positions, &faces, &uv);
+            assert!(steps > 0, "{proxy:?}");
+            assert_eq!(after.flipped, 0, "{proxy:?}: relaxation flipped a triangle");
+            assert!(
+                after.l2 < before.l2,
+                "{proxy:?}: L2 stretch {} → {}",
+                before.l2,
+                after.l2
+            );
+            for ((a, b), &f) in squeezed.iter().zip(&uv).zip(&fixed) {
+                if f {
+                    assert_eq!(a, b, "{proxy:?}: a boundary vertex moved");
+                }
             }
         }
     }
