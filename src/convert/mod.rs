@@ -253,7 +253,8 @@ const RELAX_FACE_STEPS: usize = 10_000_000;
 const RELAX_FOLD_SLACK: usize = 2;
 
 /// Relaxes the final map (`param::relax`) from where the reweighting left it, and keeps the relaxed map when it has
-/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take `RELAX_FOLD_SLACK`).
+/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take `RELAX_FOLD_SLACK`, or any number
+/// under one cell in 2,000).
 fn relax_map(
     map: &mut SquareMap,
     positions: &mut Vec<[f64; 3]>,
@@ -295,9 +296,11 @@ fn relax_map(
         return Ok(());
     }
     let relaxed = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
-    if crate::metric::folded_quads(n, &relaxed)
-        <= crate::metric::folded_quads(n, positions) + RELAX_FOLD_SLACK
-    {
+    // Folds under one cell in 2,000 (the bar) are not worth more than the PSNR the relaxation brings (spot:
+    // 4 → 7 folds for +2 dB).
+    let allowed = (crate::metric::folded_quads(n, positions) + RELAX_FOLD_SLACK)
+        .max((n - 1) * (n - 1) / 2000);
+    if crate::metric::folded_quads(n, &relaxed) <= allowed {
         map.uv = uv;
         map.stretch = s;
         *positions = relaxed;
