@@ -288,7 +288,10 @@ fn relax_map(
         anisotropy,
     );
     state.solver.release();
-    result.map_err(|e| Error::from(ConvertError::Solver(e)))?;
+    // The relaxation only improves a map that is already valid: if its system cannot be solved, that map stays.
+    if result.is_err() {
+        return Ok(());
+    }
     let s = param::stretch(&map.disk.positions, &map.disk.faces, &uv);
     // Halfway to convergence the anisotropy term has been paid for in L2 stretch (bunny and horse after 300 steps:
     // +4 % and +12 %, 0.3–0.5 dB lower at middle rates), so such a map is not taken.

@@ -801,6 +801,10 @@ fn proxy_weights(
             w[sides[k] as usize] += 0.5 * kappa * cot.max(0.05);
         }
     }
+    // A flat 3-D triangle has no energy and so no stiffness: every edge keeps a floor so the system stays definite.
+    let mean = w.iter().sum::<f64>() / w.len().max(1) as f64;
+    let floor = 1e-12 * mean.max(f64::MIN_POSITIVE);
+    w.iter_mut().for_each(|x| *x = x.max(floor));
     w
 }
 
@@ -1007,6 +1011,26 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn relax_survives_flat_triangles() {
+        let (mut positions, faces, mut uv, fixed) = bumpy_patch(8);
+        // Vertex (4, 4) onto (5, 4): the two triangles on that edge have no area in 3-D.
+        positions[4 * 9 + 4] = positions[4 * 9 + 5];
+        let mut solver = Solver::new(positions.len(), &faces, &fixed);
+        relax(
+            &mut solver,
+            Proxy::Refreshed,
+            &positions,
+            &faces,
+            &mut uv,
+            100,
+            0.001,
+        )
+        .unwrap();
+        assert_eq!(stretch(&positions, &faces, &uv).flipped, 0);
+        assert!(uv.iter().all(|p| p[0].is_finite() && p[1].is_finite()));
     }
 
     #[test]
