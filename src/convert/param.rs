@@ -651,6 +651,9 @@ pub fn relax(
     let mut step = 1.0f64;
     let mut steps = 0;
     let mut trial = uv.to_vec();
+    // Where the step starts from: the current map, or past it by the momentum.
+    let mut y = uv.to_vec();
+    let mut rhs = Mat::<f64>::zeros(n, 2);
     let mut previous = uv.to_vec();
     let mut dir = vec![[0.0f64; 2]; uv.len()];
     // Energy some steps ago: the relaxation ends when it falls by less than a part in 10⁵ over `WINDOW` steps.
@@ -677,7 +680,7 @@ pub fn relax(
         // Momentum (Nesterov), no farther than the first flip along the last move, dropped when it does not lower
         // the energy.
         let mut y_energy = e0;
-        let mut y = uv.to_vec();
+        y.copy_from_slice(uv);
         for (d, (x, p)) in dir.iter_mut().zip(uv.iter().zip(&previous)) {
             *d = [x[0] - p[0], x[1] - p[1]];
         }
@@ -720,7 +723,6 @@ pub fn relax(
                 accumulate(&mut grad, 0..faces.len());
             }
         }
-        let mut rhs = Mat::<f64>::zeros(n, 2);
         for (v, &i) in index.iter().enumerate() {
             if i != usize::MAX {
                 rhs[(i, 0)] = -grad[v][0];
