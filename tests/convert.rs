@@ -366,3 +366,55 @@ fn relaxation_removes_folds_and_raises_psnr() {
         assert!(psnr > psnr0 + 0.5, "{name}: {psnr0:.2} → {psnr:.2} dB");
     }
 }
+
+/// `ParamMethod::Spherical`: a closed genus-0 surface onto the unfolded octahedron — eight cut-paths of half a side
+/// each, mates paired around the loop (`a ā b b̄ c c̄ d d̄` up to rotation), every mip level watertight with genus 0,
+/// and no flipped parameter triangle; surfaces with boundaries or handles are refused with the reason. `Auto` takes
+/// the octahedron where its trial maps stretch less (an ellipsoid) and the disk cut elsewhere (spot).
+#[test]
+fn spherical_geometry_images_of_closed_genus0_surfaces() {
+    let spot = corpus_mesh("spot.obj");
+    let c = convert_at_257(&spot, "spot", ParamMethod::Spherical);
+    assert!(c.octahedral);
+    let paths = c.sideband.paths();
+    assert_eq!(paths.len(), 8, "{}", c.sideband.label_string());
+    assert!(paths.iter().all(|p| p.len == 128), "{paths:?}");
+    for (i, p) in paths.iter().enumerate() {
+        let mate = match p.kind {
+            PathKind::Open { label } | PathKind::Close { label } => label,
+            PathKind::Boundary => panic!("a boundary path on a closed surface"),
+        };
+        let neighbour = |j: usize| match paths[j].kind {
+            PathKind::Open { label } | PathKind::Close { label } => label == mate,
+            PathKind::Boundary => false,
+        };
+        assert!(
+            neighbour((i + 1) % 8) || neighbour((i + 7) % 8),
+            "{}",
+            c.sideband.label_string()
+        );
+    }
+    assert_levels_keep_topology("spot", &c.image, &c.sideband, &spot);
+    let m = remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
+    let psnr = gimcodec::metric::surface_distance(&spot.mesh, &m, 200_000, 1).psnr();
+    eprintln!(
+        "spot, spherical: lossless PSNR {psnr:.2} dB, L2 stretch {:.3}",
+        c.stretch.l2
+    );
+    assert!(psnr > 78.0, "spot, spherical: {psnr:.2} dB");
+
+    for name in ["stanford-bunny.obj", "fertility.obj"] {
+        let v = corpus_mesh(name);
+        let opts = ConvertOptions::default()
+            .with_param(ParamMethod::Spherical)
+            .with_normal_map(64);
+        let e = convert(&v, &opts, &mut |_, _| {})
+            .expect_err(name)
+            .to_string();
+        assert!(e.contains("closed genus-0"), "{name}: {e}");
+    }
+
+    let ellipsoid = validate(&analytic_mesh(Shape::Sphere, 65), false).unwrap();
+    assert!(convert_at_257(&ellipsoid, "ellipsoid", ParamMethod::Auto).octahedral);
+    assert!(!convert_at_257(&spot, "spot", ParamMethod::Auto).octahedral);
+}

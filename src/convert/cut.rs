@@ -177,6 +177,9 @@ pub struct Disk {
     pub boundary: Vec<u32>,
     /// Cut-paths along the loop, in loop order, starting at loop position 0 (a cut-node).
     pub paths: Vec<LoopPath>,
+    /// Cut along the four lower edges of an octahedron (`octahedral`): the square map gives each of the eight
+    /// cut-paths half a side, the south pole on the corners (a spherical geometry image).
+    pub octahedral: bool,
 }
 
 /// Why a cut does not open the mesh into a disk.
@@ -216,6 +219,7 @@ pub fn open(t: &Topo, cut: &[bool]) -> Result<Disk, NotADisk> {
         faces: vec![[0; 3]; nf],
         boundary: Vec::new(),
         paths: Vec::new(),
+        octahedral: false,
     };
     for c in 0..3 * nf as u32 {
         let r = find(&mut parent, c) as usize;
@@ -574,7 +578,35 @@ fn chain_vertices(t: &Topo, chain: &[u32]) -> Vec<u32> {
     verts
 }
 
-fn shortest_path(t: &Topo, from: u32, to: u32, allowed: &dyn Fn(u32) -> bool) -> Option<Vec<u32>> {
+/// Distance along edges from `from` to every vertex (infinite where none leads).
+pub fn edge_distances(t: &Topo, from: u32) -> Vec<f64> {
+    let mut best = vec![f64::INFINITY; t.nv()];
+    best[from as usize] = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Item(0.0, from));
+    while let Some(Item(d, v)) = heap.pop() {
+        if d > best[v as usize] {
+            continue;
+        }
+        for &(w, e) in t.neighbours(v) {
+            let nd = d + t.edge_len(e);
+            if nd < best[w as usize] {
+                best[w as usize] = nd;
+                heap.push(Item(nd, w));
+            }
+        }
+    }
+    best
+}
+
+/// Shortest path along edges from `from` to `to` through vertices `allowed` admits (`to` must be admitted too),
+/// never along an original boundary edge except into `to`; its edges, from `to` back to `from`.
+pub fn shortest_path(
+    t: &Topo,
+    from: u32,
+    to: u32,
+    allowed: &dyn Fn(u32) -> bool,
+) -> Option<Vec<u32>> {
     let mut best: std::collections::HashMap<u32, (f64, u32)> = std::collections::HashMap::new();
     best.insert(from, (0.0, NONE));
     let mut heap = BinaryHeap::new();

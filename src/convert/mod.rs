@@ -6,6 +6,7 @@
 mod colour;
 mod cut;
 mod file;
+mod octahedral;
 mod order;
 mod param;
 mod refine;
@@ -45,6 +46,14 @@ pub enum ParamMethod {
     StretchLinf,
     /// The plain Floater mean-value map, the paper's baseline.
     Floater,
+    /// A spherical geometry image (Praun & Hoppe 2003) of a closed genus-0 surface: cut along an octahedron's four
+    /// lower edges and mapped onto its unfolding (south pole on the corners, equator on the sides' midpoints), the
+    /// interior as `Stretch`. Other surfaces are refused.
+    Spherical,
+    /// `Stretch`, or `Spherical` for a closed genus-0 surface whose best octahedron's trial map stretches less than
+    /// the best disk cut's (on the corpus: igea, 1.098 against 1.213, +0.8 to +1.6 dB at every rate; spot and the
+    /// horse keep the disk cut, 1.38 against 1.53 and 1.99 against 3.09).
+    Auto,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,7 +86,7 @@ impl Default for ConvertOptions {
     fn default() -> Self {
         ConvertOptions {
             size: 257,
-            param: ParamMethod::Stretch,
+            param: ParamMethod::Auto,
             coarse: 65,
             normal_map: 512,
             max_augment: 16,
@@ -122,6 +131,8 @@ pub struct Conversion {
     pub colour_map: Option<SampleGrid>,
     pub stretch: Stretch,
     pub cut_paths: usize,
+    /// The surface was mapped onto the unfolded octahedron (a spherical geometry image, `ParamMethod::Spherical`).
+    pub octahedral: bool,
     pub augment_steps: usize,
     /// Midpoint subdivisions applied before cutting to a mesh of fewer than 64 faces (0: none; see `refine`).
     pub subdivisions: usize,
@@ -616,6 +627,61 @@ fn augmented_cut(
     Ok(best)
 }
 
+/// The octahedral cut (`ParamMethod::Spherical`) whose trial map stretches least among the candidate octahedra
+/// (the earlier on a tie), their trials on as many threads as there are cores.
+fn octahedral_cut(topo: &Topo, vn: &[[f64; 3]], opts: &ConvertOptions) -> Result<CutChoice> {
+    let candidates = octahedral::candidates(topo);
+    let trial = |k: usize| -> Option<CutChoice> {
+        let disk = octahedral::cut_open(topo, &candidates[k])?;
+        let map = square_map(&disk, vn, opts, ParamMethod::Stretch, TRIAL_ITERATIONS).ok();
+        let score = map.as_ref().map_or(f64::INFINITY, |m| m.stretch.l2);
+        Some(CutChoice {
+            score,
+            disk,
+            steps: 0,
+            map: map.filter(|m| m.state.as_ref().is_some_and(|s| s.converged)),
+        })
+    };
+    type Found = Option<(usize, CutChoice)>;
+    let better = |a: Found, b: Found| -> Found {
+        match (a, b) {
+            (Some(a), Some(b)) => Some(if (b.1.score, b.0) < (a.1.score, a.0) {
+                b
+            } else {
+                a
+            }),
+            (a, b) => a.or(b),
+        }
+    };
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, candidates.len().max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let found = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine: Found = None;
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if k >= candidates.len() {
+                            return mine;
+                        }
+                        mine = better(mine, trial(k).map(|c| (k, c)));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("octahedron worker"))
+            .fold(None, better)
+    });
+    found.map(|(_, c)| c).ok_or_else(|| {
+        ConvertError::Cut("no octahedron's lower edges could be laid on the surface".into()).into()
+    })
+}
+
 /// Converts a validated mesh into a geometry image, its sideband and a normal map.
 pub fn convert(
     mesh: &Validated,
@@ -703,10 +769,20 @@ fn convert_faces(
     // extremum, so one seed is enough there.)
     let seeds = if closed_genus0 { 1 } else { opts.seeds.max(1) };
     let nf = source.triangles.len();
+    if opts.param == ParamMethod::Spherical && !closed_genus0 {
+        return Err(ConvertError::Cut(format!(
+            "a spherical geometry image needs a closed genus-0 surface, and this one has genus {} and {} boundary \
+             loops (convert it with the disk cut: --param stretch)",
+            mesh.genus, mesh.boundary_loops
+        ))
+        .into());
+    }
     // Seeds run on as many threads as there are cores (more would only hold more factorizations at once: a 1M-face
     // mesh's is 450 MB); each result is deterministic, and the least stretched wins, the earlier seed on a tie, an
     // error of the earliest failing seed before any.
-    let best: Result<CutChoice> = if seeds == 1 {
+    let best: Result<CutChoice> = if opts.param == ParamMethod::Spherical {
+        octahedral_cut(&topo, &vn, opts)
+    } else if seeds == 1 {
         augmented_cut(&topo, &vn, opts, closed_genus0, 0, true, &mut *progress)
     } else {
         let workers = std::thread::available_parallelism()
@@ -760,6 +836,15 @@ fn convert_faces(
         });
         found.expect("at least one seed").1
     };
+    let best = match best {
+        Ok(disk_cut) if opts.param == ParamMethod::Auto && closed_genus0 => {
+            match octahedral_cut(&topo, &vn, opts) {
+                Ok(o) if o.score < disk_cut.score => Ok(o),
+                _ => Ok(disk_cut),
+            }
+        }
+        other => other,
+    };
     let CutChoice {
         disk,
         steps,
@@ -773,7 +858,9 @@ fn convert_faces(
     // the mean-stretch map leaves long thin cells over a bend; elsewhere it can add folds and cost PSNR (fertility
     // with the L∞ weights: 723 → 2,526 folds), so it is kept only where it removes a meaningful number of folds.
     let bounded = match opts.param {
-        ParamMethod::Stretch => Some(param::Reweight::Mixed),
+        ParamMethod::Stretch | ParamMethod::Spherical | ParamMethod::Auto => {
+            Some(param::Reweight::Mixed)
+        }
         ParamMethod::StretchLinf => Some(param::Reweight::Worst),
         ParamMethod::Floater => None,
     };
@@ -830,6 +917,7 @@ fn convert_faces(
     Ok(Conversion {
         image,
         cut_paths: map.boundary.sideband.paths().len(),
+        octahedral: map.disk.octahedral,
         sideband: map.boundary.sideband,
         normal_map,
         colour_map,

@@ -130,7 +130,18 @@ pub fn map_to_square(disk: &Disk, n: usize, coarse: usize) -> Result<SquareBound
     let units = 4 * m / unit;
     let paths = &disk.paths;
     let np = paths.len();
-    let lens = allocate(disk, units)?;
+    let lens = if disk.octahedral {
+        // Half a side each: the south pole on the corners, the equator vertices on the midpoints (`octahedral`).
+        if disk.paths.len() != 8 || units % 8 != 0 {
+            return Err(format!(
+                "an octahedral cut needs 8 cut-paths and a border of 8k units, not {} and {units}",
+                disk.paths.len()
+            ));
+        }
+        vec![units / 8; 8]
+    } else {
+        allocate(disk, units)?
+    };
     // The first path of each pair owns the parameter; its mate reads it reversed.
     let owner: Vec<usize> = (0..np)
         .map(|i| paths[i].mate.map_or(i, |j| i.min(j)))
@@ -172,6 +183,10 @@ pub fn map_to_square(disk: &Disk, n: usize, coarse: usize) -> Result<SquareBound
                 .expect("paths cover the border");
             let s = ((s0 + start_units[k]) * unit) % (4 * m);
             let o = (c + 4 * m - s) % (4 * m);
+            if disk.octahedral && o != 0 {
+                ok = false;
+                break;
+            }
             if o == 0 {
                 let v = disk.orig[disk.boundary[paths[k].start % loop_len] as usize];
                 if occurrences[&v] == 1 {

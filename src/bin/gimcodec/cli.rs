@@ -128,6 +128,10 @@ pub enum ParamArg {
     StretchLinf,
     /// The plain Floater mean-value map, the paper's baseline.
     Floater,
+    /// A spherical geometry image: a closed genus-0 surface onto the unfolded octahedron (Praun & Hoppe 2003).
+    Spherical,
+    /// Stretch, or spherical for a closed genus-0 surface whose octahedral trial maps stretch less.
+    Auto,
 }
 
 impl ParamArg {
@@ -136,6 +140,8 @@ impl ParamArg {
             ParamArg::Stretch => ParamMethod::Stretch,
             ParamArg::StretchLinf => ParamMethod::StretchLinf,
             ParamArg::Floater => ParamMethod::Floater,
+            ParamArg::Spherical => ParamMethod::Spherical,
+            ParamArg::Auto => ParamMethod::Auto,
         }
     }
 
@@ -144,6 +150,8 @@ impl ParamArg {
             ParamArg::Stretch => "stretch",
             ParamArg::StretchLinf => "stretch-linf",
             ParamArg::Floater => "floater",
+            ParamArg::Spherical => "spherical",
+            ParamArg::Auto => "auto",
         }
     }
 }
@@ -228,7 +236,7 @@ pub struct MeshArgs {
     #[arg(long, default_value = "257", value_parser = parse_size_or_auto)]
     pub size: GridSize,
     /// Interior parametrization.
-    #[arg(long, value_enum, default_value_t = ParamArg::Stretch)]
+    #[arg(long, value_enum, default_value_t = ParamArg::Auto)]
     pub param: ParamArg,
     /// Keep the largest connected component instead of failing on several.
     #[arg(long)]

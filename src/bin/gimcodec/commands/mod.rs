@@ -349,7 +349,7 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
         return Ok(c);
     }
     eprintln!(
-        "{}: {} faces{}, genus {}, {} boundary loops, {} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
+        "{}: {} faces{}, genus {}, {} boundary loops, {}{} cut-paths ({}), {}, remesh PSNR {:.2} dB, {:.2} s{}",
         path.display(),
         v.faces,
         match c.conversion.subdivisions {
@@ -362,6 +362,11 @@ pub fn convert_mesh(path: &Path, o: &MeshArgs, n: usize) -> Result<ConvertedMesh
         },
         v.genus,
         v.boundary_loops,
+        if c.conversion.octahedral {
+            "spherical (octahedral cut), "
+        } else {
+            ""
+        },
         c.conversion.cut_paths,
         c.conversion.sideband.label_string(),
         conversion_quality(&c),
@@ -396,10 +401,11 @@ fn print_parts(path: &Path, c: &ConvertedMesh, had_colour: bool) {
     for (k, (v, conv, folds)) in parts.iter().enumerate().take(SHOWN) {
         let n = conv.image.n();
         eprintln!(
-            "  chart {k}: {n}×{n}, {} faces, genus {}, {} boundary loops, {} cut-paths ({}), {} folded quads",
+            "  chart {k}: {n}×{n}, {} faces, genus {}, {} boundary loops, {}{} cut-paths ({}), {} folded quads",
             v.faces,
             v.genus,
             v.boundary_loops,
+            if conv.octahedral { "spherical, " } else { "" },
             conv.cut_paths,
             conv.sideband.label_string(),
             folds
