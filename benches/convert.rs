@@ -1,7 +1,8 @@
 //! Conversion of the real corpus, end to end, once per mesh and method: prints seconds per stage, peak memory,
-//! cut-paths, stretch efficiency, L∞ stretch, flipped parameter triangles, folded quads and the lossless 257² PSNR (10^6 samples each way), stretch vs Floater.
+//! cut-paths, stretch efficiency, L∞ stretch, flipped parameter triangles, folded quads and the lossless 257² PSNR (10^6 samples each way):
+//! the default (auto), the disk cut and the octahedron (closed genus-0 meshes) alone, and Floater.
 //! `cargo bench --bench convert [-- MESH...]` on corpus/meshes; `igea-1m` is igea midpoint-subdivided once (1.07M
-//! faces, the scale bound of issue 13: ≤ 30 s and ≤ 2 GB), converted with the stretch map only.
+//! faces, the scale bound of issue 13: ≤ 30 s and ≤ 2 GB), converted by the default only.
 
 use gimcodec::convert::{convert, ConvertOptions, ParamMethod};
 use gimcodec::mesh::{clean, load, validate};
@@ -48,11 +49,15 @@ fn main() {
         .filter(|n| wanted.is_empty() || wanted.iter().any(|w| n.contains(w.as_str())))
     {
         let subdivide = *name == "igea-1m";
+        // The default (`auto`: the disk cut, or the octahedron on a closed genus-0 surface where it stretches less),
+        // each domain alone, and the paper's Floater baseline.
         let methods: &[(&str, ParamMethod)] = if subdivide {
-            &[("stretch", ParamMethod::Stretch)]
+            &[("auto", ParamMethod::Auto)]
         } else {
             &[
+                ("auto", ParamMethod::Auto),
                 ("stretch", ParamMethod::Stretch),
+                ("spherical", ParamMethod::Spherical),
                 ("floater", ParamMethod::Floater),
             ]
         };
@@ -64,6 +69,9 @@ fn main() {
                 mesh = mesh.subdivided();
             }
             let v = validate(&mesh, false).expect("corpus mesh is valid");
+            if param == ParamMethod::Spherical && (v.genus != 0 || v.boundary_loops != 0) {
+                continue;
+            }
             let load_s = t0.elapsed().as_secs_f64();
             let c = convert(
                 &v,
@@ -80,9 +88,10 @@ fn main() {
             let psnr = gimcodec::metric::surface_distance(&v.mesh, &m, 1_000_000, 1).psnr();
             let folds = gimcodec::metric::folded_quads(257, &c.image.positions());
             println!(
-                "| {name} | {} | {} | {label} | {} | {:.3} | {:.1} | {} | {} ({:.2} %) | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
+                "| {name} | {} | {} | {label}{} | {} | {:.3} | {:.1} | {} | {} ({:.2} %) | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
                 v.faces,
                 v.genus,
+                if c.octahedral { " (octahedral)" } else { "" },
                 c.cut_paths,
                 c.stretch.efficiency,
                 c.stretch.linf,

@@ -6,4 +6,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 C=corpus/meshes
 cargo run --release -- rd "$C/spot.obj" "$C/fertility.obj" "$C/rocker-arm.obj" "$C/stanford-bunny.obj" "$C/horse.ply" "$C/igea.obj" \
-  --out reports/corpus --sizes 257,513 --params stretch,floater --coder context,plain --bpv 0.25,0.5,1,2,4,8,16,32,64 --jobs 2 --samples 100000 --anchors > /dev/null
+  --out reports/corpus --sizes 257,513 --params auto,floater --coder context,plain --bpv 0.25,0.5,1,2,4,8,16,32,64 --jobs 2 --samples 100000 --anchors > /dev/null

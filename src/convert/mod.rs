@@ -50,9 +50,9 @@ pub enum ParamMethod {
     /// lower edges and mapped onto its unfolding (south pole on the corners, equator on the sides' midpoints), the
     /// interior as `Stretch`. Other surfaces are refused.
     Spherical,
-    /// `Stretch`, or `Spherical` for a closed genus-0 surface whose best octahedron's trial map stretches less than
-    /// the best disk cut's (on the corpus: igea, 1.098 against 1.213, +0.8 to +1.6 dB at every rate; spot and the
-    /// horse keep the disk cut, 1.38 against 1.53 and 1.99 against 3.09).
+    /// `Stretch`, or `Spherical` for a closed genus-0 surface (of at most 300K faces) whose best octahedron's trial map
+    /// stretches less than the best disk cut's (on the corpus: igea, 1.098 against 1.213, +0.8 to +1.6 dB at every
+    /// rate; spot and the horse keep the disk cut, 1.38 against 1.53 and 1.99 against 3.09).
     Auto,
 }
 
@@ -627,6 +627,14 @@ fn augmented_cut(
     Ok(best)
 }
 
+/// `ParamMethod::Auto` tries the octahedron on closed genus-0 meshes of at most this many faces: its six trials cost
+/// about as much again as the disk cut (igea, 269K faces: 7.4 → 13.0 s), and beyond it they would break the
+/// converter's bound for a million faces (igea subdivided, 1.07M: 58 s and 2.6 GB instead of under 30 s and 2 GB).
+const AUTO_MAX_FACES: usize = 300_000;
+
+/// Above this many faces the octahedral trials run one at a time: two at once hold two factorizations.
+const OCTAHEDRAL_PARALLEL_FACES: usize = 500_000;
+
 /// The octahedral cut (`ParamMethod::Spherical`) whose trial map stretches least among the candidate octahedra
 /// (the earlier on a tie), their trials on as many threads as there are cores.
 fn octahedral_cut(topo: &Topo, vn: &[[f64; 3]], opts: &ConvertOptions) -> Result<CutChoice> {
@@ -653,9 +661,13 @@ fn octahedral_cut(topo: &Topo, vn: &[[f64; 3]], opts: &ConvertOptions) -> Result
             (a, b) => a.or(b),
         }
     };
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, candidates.len().max(1));
+    let workers = if topo.faces.len() > OCTAHEDRAL_PARALLEL_FACES {
+        1
+    } else {
+        std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, candidates.len().max(1))
+    };
     let next = std::sync::atomic::AtomicUsize::new(0);
     let found = std::thread::scope(|s| {
         let handles: Vec<_> = (0..workers)
@@ -837,7 +849,9 @@ fn convert_faces(
         found.expect("at least one seed").1
     };
     let best = match best {
-        Ok(disk_cut) if opts.param == ParamMethod::Auto && closed_genus0 => {
+        Ok(disk_cut)
+            if opts.param == ParamMethod::Auto && closed_genus0 && nf <= AUTO_MAX_FACES =>
+        {
             match octahedral_cut(&topo, &vn, opts) {
                 Ok(o) if o.score < disk_cut.score => Ok(o),
                 _ => Ok(disk_cut),

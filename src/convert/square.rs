@@ -132,7 +132,7 @@ pub fn map_to_square(disk: &Disk, n: usize, coarse: usize) -> Result<SquareBound
     let np = paths.len();
     let lens = if disk.octahedral {
         // Half a side each: the south pole on the corners, the equator vertices on the midpoints (`octahedral`).
-        if disk.paths.len() != 8 || units % 8 != 0 {
+        if disk.paths.len() != 8 || !units.is_multiple_of(8) {
             return Err(format!(
                 "an octahedral cut needs 8 cut-paths and a border of 8k units, not {} and {units}",
                 disk.paths.len()

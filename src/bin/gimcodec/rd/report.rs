@@ -52,15 +52,16 @@ pub(super) fn csv(rows: &[Row]) -> String {
 
 pub(super) fn conversions_csv(stats: &[ConversionStats]) -> String {
     let mut o = String::from(
-        "mesh,size,param,cut_paths,stretch_l2,stretch_linf,flipped_triangles,folded_quads,folded_percent\n",
+        "mesh,size,param,domain,cut_paths,stretch_l2,stretch_linf,flipped_triangles,folded_quads,folded_percent\n",
     );
     for c in stats {
         let _ = writeln!(
             o,
-            "{},{},{},{},{},{},{},{},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{:.4}",
             csv_field(&c.mesh),
             c.size,
             c.param,
+            c.domain,
             c.cut_paths,
             fmt_num(c.stretch_l2),
             fmt_num(c.stretch_linf),
@@ -358,14 +359,15 @@ pub(super) fn report_md(
     o.push_str(
         "Ablations (other sizes, parametrizations and coders): ![ablations](rd-ablation.png)\n\n",
     );
-    o.push_str("Conversions (`conversions.csv`): stretch of the parametrization (normalized; L∞ is the worst triangle), triangles flipped in the parameter domain, and folded quads of the lossless image, unfused (cells where both diagonal splits face opposite ways).\n\n| mesh | size | param | cut-paths | L2 stretch | L∞ stretch | flipped | folded quads |\n|---|---:|---|---:|---:|---:|---:|---:|\n");
+    o.push_str("Conversions (`conversions.csv`): stretch of the parametrization (normalized; L∞ is the worst triangle), triangles flipped in the parameter domain, and folded quads of the lossless image, unfused (cells where both diagonal splits face opposite ways).\n\n| mesh | size | param | domain | cut-paths | L2 stretch | L∞ stretch | flipped | folded quads |\n|---|---:|---|---|---:|---:|---:|---:|---:|\n");
     for c in stats {
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {:.3} | {:.1} | {} | {} ({:.2} %) |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.1} | {} | {} ({:.2} %) |",
             c.mesh,
             c.size,
             c.param,
+            c.domain,
             c.cut_paths,
             c.stretch_l2,
             c.stretch_linf,

@@ -47,6 +47,8 @@ pub(super) struct ConversionStats {
     pub mesh: String,
     pub size: usize,
     pub param: String,
+    /// `disk` or `octahedral` (what `auto` chose).
+    pub domain: &'static str,
     pub cut_paths: usize,
     pub stretch_l2: f64,
     pub stretch_linf: f64,
