@@ -398,7 +398,7 @@ fn spherical_geometry_images_of_closed_genus0_surfaces() {
     let m = remesh(257, &c.image.positions(), Some(&c.sideband.fuse_map()));
     let psnr = gimcodec::metric::surface_distance(&spot.mesh, &m, 200_000, 1).psnr();
     eprintln!(
-        "spot, spherical: lossless PSNR {psnr:.2} dB, L2 stretch {:.3}",
+        "spot, spherical: lossless PSNR {psnr:.2} dB, L2 stretch {:.6}",
         c.stretch.l2
     );
     assert!(psnr > 78.0, "spot, spherical: {psnr:.2} dB");
@@ -413,6 +413,16 @@ fn spherical_geometry_images_of_closed_genus0_surfaces() {
             .to_string();
         assert!(e.contains("closed genus-0"), "{name}: {e}");
     }
+
+    // A coarse closed mesh (the cube: its eight corners are the tips) takes the octahedron too.
+    let cube = validate(&cube(), false).unwrap();
+    let c = convert_at_257(&cube, "cube", ParamMethod::Spherical);
+    eprintln!(
+        "cube, spherical: {} subdivisions, L2 stretch {:.6}",
+        c.subdivisions, c.stretch.l2
+    );
+    assert!(c.octahedral);
+    assert_levels_keep_topology("cube", &c.image, &c.sideband, &cube);
 
     let ellipsoid = validate(&analytic_mesh(Shape::Sphere, 65), false).unwrap();
     assert!(convert_at_257(&ellipsoid, "ellipsoid", ParamMethod::Auto).octahedral);
