@@ -782,12 +782,11 @@ fn convert_faces(
     let seeds = if closed_genus0 { 1 } else { opts.seeds.max(1) };
     let nf = source.triangles.len();
     if opts.param == ParamMethod::Spherical && !closed_genus0 {
-        return Err(ConvertError::Cut(format!(
+        return param_err(format!(
             "a spherical geometry image needs a closed genus-0 surface, and this one has genus {} and {} boundary \
-             loops (convert it with the disk cut: --param stretch)",
+             loops (convert it with the disk cut: --param auto or stretch)",
             mesh.genus, mesh.boundary_loops
-        ))
-        .into());
+        ));
     }
     // Seeds run on as many threads as there are cores (more would only hold more factorizations at once: a 1M-face
     // mesh's is 450 MB); each result is deterministic, and the least stretched wins, the earlier seed on a tie, an

@@ -6,8 +6,10 @@
 //! equator vertex two straight ones, so the map is free of the cut's usual corner distortion there.
 //!
 //! The surface is mapped onto that domain directly — a spherical parametrization composed with the octahedral map,
-//! without the sphere in between — with the octahedron's vertices placed on the mesh by geodesic distance and its
-//! lower edges along shortest edge paths; the interior is the disk cut's stretch minimization.
+//! without the sphere in between — with the octahedron's six vertices on the surface's six farthest-point tips and
+//! its lower edges along shortest edge paths; the interior is the disk cut's stretch minimization. (Praun & Hoppe
+//! minimize stretch on the sphere with the seams free; here the seams are cut-paths placed by arc length, as for a
+//! disk, which costs where protrusions are not on the cut: the horse.)
 
 use super::cut::{self, Disk};
 use super::topo::{dist, Topo};
@@ -104,7 +106,9 @@ pub fn cut_open(t: &Topo, o: &Octahedron) -> Option<Disk> {
         for &edge in &path {
             cutset[edge as usize] = true;
             for v in t.edges[edge as usize] {
-                used[v as usize] = v != o.south;
+                if v != o.south {
+                    used[v as usize] = true;
+                }
             }
         }
     }
