@@ -153,7 +153,7 @@ pub fn check(
     if let Some(size) = convert_size {
         let opts = MeshArgs {
             size: GridSize::Fixed(size),
-            param: crate::cli::ParamArg::Stretch,
+            param: crate::cli::ParamArg::Auto,
             largest_component,
             strict,
             normal_map_size: 64,
@@ -165,7 +165,12 @@ pub fn check(
             gimcodec::convert::convert_mesh("", &raw, &opts.convert_options(size), &mut |_, _| {})
                 .with_context(|| format!("converting {}", path.display()))?;
         outln!(
-            "  conversion at {size}×{size}: {} cut-paths, {}; {:.2} s{}",
+            "  conversion at {size}×{size}: {}{} cut-paths, {}; {:.2} s{}",
+            if c.conversion.octahedral {
+                "spherical (octahedral cut), "
+            } else {
+                ""
+            },
             c.conversion.cut_paths,
             conversion_quality(&c),
             c.seconds,

@@ -48,7 +48,7 @@ pub struct RdArgs {
     #[arg(long, default_value = "257", value_delimiter = ',', value_parser = parse_grid_size)]
     sizes: Vec<usize>,
     /// Parametrizations.
-    #[arg(long, value_enum, default_value = "stretch", value_delimiter = ',')]
+    #[arg(long, value_enum, default_value = "auto", value_delimiter = ',')]
     params: Vec<ParamArg>,
     /// Coders.
     #[arg(long, value_enum, default_value = "context", value_delimiter = ',')]
