@@ -51,7 +51,7 @@ pub enum ParamMethod {
     /// interior as `Stretch`. Other surfaces are refused.
     Spherical,
     /// `Stretch`, or `Spherical` for a closed genus-0 surface (of at most 300K faces) whose best octahedron's trial map
-    /// stretches less than the best disk cut's (on the corpus: igea, 1.098 against 1.213, +0.8 to +1.6 dB at every
+    /// stretches less than the best disk cut's (on the corpus: igea, 1.098 against 1.213, +0.1 to +1.5 dB at every
     /// rate; spot and the horse keep the disk cut, 1.38 against 1.53 and 1.99 against 3.09).
     Auto,
 }
