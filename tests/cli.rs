@@ -689,7 +689,7 @@ fn rd_anchors_with_and_without_the_tools() {
         "{csv}"
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("65 stretch context") && !report.contains("Against the anchors"));
+    assert!(report.contains("65 auto context") && !report.contains("Against the anchors"));
     // With them.
     let out = tmp("anch-with");
     let o = rd(&out, None);
@@ -725,7 +725,7 @@ fn rd_anchors_with_and_without_the_tools() {
     assert!(
         report.contains("Against the anchors")
             && report.contains("Draco on the original mesh")
-            && report.contains("OpenJPEG on the same 65² stretch image"),
+            && report.contains("OpenJPEG on the same 65² auto image"),
         "{report}"
     );
     for f in ["rd.png", "rd.svg", "rd-ablation.png", "rd-ablation.svg"] {
