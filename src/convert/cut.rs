@@ -123,6 +123,28 @@ pub fn path_to_cut(t: &Topo, cut: &[bool], from: u32) -> Vec<u32> {
     if on_cut[from as usize] {
         return Vec::new();
     }
+    let (_, via, reached) = grow(t, from, |v| on_cut[v as usize]);
+    let Some(v) = reached else {
+        return Vec::new();
+    };
+    let mut path = Vec::new();
+    let mut u = v;
+    while u != from {
+        let e = via[u as usize];
+        path.push(e);
+        let [a, b] = t.edges[e as usize];
+        u = if a == u { b } else { a };
+    }
+    path
+}
+
+/// Dijkstra along edges from `from`, settling vertices nearest first until `stop` accepts one (returned) or every
+/// reachable one is settled: the distances (infinite where none leads) and the edge each vertex was reached by.
+fn grow(
+    t: &Topo,
+    from: u32,
+    mut stop: impl FnMut(u32) -> bool,
+) -> (Vec<f64>, Vec<u32>, Option<u32>) {
     let mut best = vec![f64::INFINITY; t.nv()];
     let mut via = vec![NONE; t.nv()];
     best[from as usize] = 0.0;
@@ -132,16 +154,8 @@ pub fn path_to_cut(t: &Topo, cut: &[bool], from: u32) -> Vec<u32> {
         if d > best[v as usize] {
             continue;
         }
-        if on_cut[v as usize] {
-            let mut path = Vec::new();
-            let mut u = v;
-            while u != from {
-                let e = via[u as usize];
-                path.push(e);
-                let [a, b] = t.edges[e as usize];
-                u = if a == u { b } else { a };
-            }
-            return path;
+        if stop(v) {
+            return (best, via, Some(v));
         }
         for &(w, e) in t.neighbours(v) {
             let nd = d + t.edge_len(e);
@@ -152,7 +166,7 @@ pub fn path_to_cut(t: &Topo, cut: &[bool], from: u32) -> Vec<u32> {
             }
         }
     }
-    Vec::new()
+    (best, via, None)
 }
 
 /// One cut-path on the disk's boundary loop: loop positions `start..=start+len` (mod the loop length).
@@ -580,23 +594,7 @@ fn chain_vertices(t: &Topo, chain: &[u32]) -> Vec<u32> {
 
 /// Distance along edges from `from` to every vertex (infinite where none leads).
 pub fn edge_distances(t: &Topo, from: u32) -> Vec<f64> {
-    let mut best = vec![f64::INFINITY; t.nv()];
-    best[from as usize] = 0.0;
-    let mut heap = BinaryHeap::new();
-    heap.push(Item(0.0, from));
-    while let Some(Item(d, v)) = heap.pop() {
-        if d > best[v as usize] {
-            continue;
-        }
-        for &(w, e) in t.neighbours(v) {
-            let nd = d + t.edge_len(e);
-            if nd < best[w as usize] {
-                best[w as usize] = nd;
-                heap.push(Item(nd, w));
-            }
-        }
-    }
-    best
+    grow(t, from, |_| false).0
 }
 
 /// Shortest path along edges from `from` to `to` through vertices `allowed` admits (`to` must be admitted too),
