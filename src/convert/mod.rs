@@ -627,6 +627,40 @@ fn augmented_cut(
     Ok(best)
 }
 
+/// Runs `job` for 0..`count` on `workers` threads, each taking the next index, and folds the (index, result) pairs
+/// with `better`, which must choose as if the jobs had run in order, so that the answer does not depend on threads.
+fn best_of<T: Send>(
+    count: usize,
+    workers: usize,
+    job: impl Fn(usize) -> Option<T> + Sync,
+    better: impl Fn(Option<(usize, T)>, Option<(usize, T)>) -> Option<(usize, T)> + Sync,
+) -> Option<(usize, T)> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..workers.max(1))
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = None;
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if k >= count {
+                            return mine;
+                        }
+                        mine = better(mine, job(k).map(|r| (k, r)));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .fold(None, &better)
+    })
+}
+
 /// `ParamMethod::Auto` tries the octahedron on closed genus-0 meshes of at most this many faces: its six trials cost
 /// about as much again as the disk cut (igea, 269K faces: 7.4 → 13.0 s), and beyond it they would break the
 /// converter's bound for a million faces (igea subdivided, 1.07M: 58 s and 2.6 GB instead of under 30 s and 2 GB).
@@ -668,27 +702,7 @@ fn octahedral_cut(topo: &Topo, vn: &[[f64; 3]], opts: &ConvertOptions) -> Result
             .map_or(1, |n| n.get())
             .clamp(1, candidates.len().max(1))
     };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let found = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..workers)
-            .map(|_| {
-                s.spawn(|| {
-                    let mut mine: Found = None;
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if k >= candidates.len() {
-                            return mine;
-                        }
-                        mine = better(mine, trial(k).map(|c| (k, c)));
-                    }
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("octahedron worker"))
-            .fold(None, better)
-    });
+    let found = best_of(candidates.len(), workers, trial, better);
     found.map(|(_, c)| c).ok_or_else(|| {
         ConvertError::Cut("no octahedron's lower edges could be laid on the surface".into()).into()
     })
@@ -799,7 +813,6 @@ fn convert_faces(
         let workers = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
             .clamp(1, seeds);
-        let next_seed = std::sync::atomic::AtomicUsize::new(0);
         type Found = Option<(usize, Result<CutChoice>)>;
         // What the seeds in order would give: the first error, else the first of the least stretched.
         let better = |a: Found, b: Found| -> Found {
@@ -815,36 +828,18 @@ fn convert_faces(
             };
             Some(if later_wins { later } else { first })
         };
-        let found = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..workers)
-                .map(|_| {
-                    let (topo, vn, next_seed) = (&topo, &vn, &next_seed);
-                    s.spawn(move || {
-                        let mut mine: Found = None;
-                        loop {
-                            let k = next_seed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            if k >= seeds {
-                                return mine;
-                            }
-                            let r = augmented_cut(
-                                topo,
-                                vn,
-                                opts,
-                                closed_genus0,
-                                k * nf / seeds,
-                                false,
-                                &mut |_, _| {},
-                            );
-                            mine = better(mine, Some((k, r)));
-                        }
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("cut worker"))
-                .fold(None, better)
-        });
+        let job = |k: usize| {
+            Some(augmented_cut(
+                &topo,
+                &vn,
+                opts,
+                closed_genus0,
+                k * nf / seeds,
+                false,
+                &mut |_, _| {},
+            ))
+        };
+        let found = best_of(seeds, workers, job, better);
         found.expect("at least one seed").1
     };
     let best = match best {
