@@ -110,10 +110,7 @@ impl ConvertedMesh {
             ("param.stretch_l2", format!("{:.4}", c.stretch.l2)),
             ("param.stretch_linf", format!("{:.4}", c.stretch.linf)),
             ("param.flipped_triangles", c.stretch.flipped.to_string()),
-            (
-                "param.domain",
-                if c.octahedral { "octahedral" } else { "disk" }.to_string(),
-            ),
+            ("param.domain", c.domain().to_string()),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))

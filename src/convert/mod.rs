@@ -139,6 +139,17 @@ pub struct Conversion {
     pub times: StageTimes,
 }
 
+impl Conversion {
+    /// The parameter domain as the metadata's `param.domain` names it: `octahedral` or `disk`.
+    pub fn domain(&self) -> &'static str {
+        if self.octahedral {
+            "octahedral"
+        } else {
+            "disk"
+        }
+    }
+}
+
 /// Progress callback: stage name and fraction done.
 pub type Progress<'a> = &'a mut dyn FnMut(&str, f64);
 

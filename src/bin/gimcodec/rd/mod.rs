@@ -180,7 +180,7 @@ pub fn run(a: RdArgs) -> Result<()> {
                     mesh: name.clone(),
                     size,
                     param: pname.clone(),
-                    domain: if c.octahedral { "octahedral" } else { "disk" },
+                    domain: c.domain(),
                     cut_paths: c.cut_paths,
                     stretch_l2: c.stretch.l2,
                     stretch_linf: c.stretch.linf,
