@@ -6,6 +6,9 @@
 pub struct BitModel {
     fast: u32,
     slow: u32,
+    /// `p1()`, kept up to date by `update` so that a decision waits on one load rather than on the sum of two
+    /// states.
+    p1: u16,
     count: u8,
 }
 
@@ -14,6 +17,7 @@ impl Default for BitModel {
         BitModel {
             fast: 1 << 30,
             slow: 1 << 30,
+            p1: 1 << 15,
             count: 0,
         }
     }
@@ -38,7 +42,7 @@ impl BitModel {
     /// The probability of a 1 in units of 1/65536, in [1, 65535].
     #[inline]
     pub fn p1(&self) -> u32 {
-        ((self.fast >> 16) + (self.slow >> 16)).clamp(1, 65535)
+        u32::from(self.p1)
     }
 
     #[inline]
@@ -48,11 +52,12 @@ impl BitModel {
         if self.count >= WARM {
             adapt(&mut self.fast, bit, FAST_RATE);
             adapt(&mut self.slow, bit, SLOW_RATE);
-            return;
+        } else {
+            let warm = 1 + (u32::from(self.count) + 1).ilog2();
+            adapt(&mut self.fast, bit, warm.min(FAST_RATE));
+            adapt(&mut self.slow, bit, warm.min(SLOW_RATE));
+            self.count += 1;
         }
-        let warm = 1 + (u32::from(self.count) + 1).ilog2();
-        adapt(&mut self.fast, bit, warm.min(FAST_RATE));
-        adapt(&mut self.slow, bit, warm.min(SLOW_RATE));
-        self.count += 1;
+        self.p1 = ((self.fast >> 16) + (self.slow >> 16)).clamp(1, 65535) as u16;
     }
 }
