@@ -2,7 +2,8 @@
 //! (levels, reconstruction offset, contexts, pass structure) on the same lossless geometry images.
 //!
 //! `cargo run --release --example coder_ablation -- MESH=LOSSLESS.gim...` where each argument pairs an original
-//! mesh with its lossless conversion (`gimcodec convert MESH -o LOSSLESS.gim`). Prints fused mesh PSNR per
+//! mesh with its lossless conversion (`gimcodec convert MESH -o LOSSLESS.gim`, or `.exr` to compare builds whose
+//! bitstreams differ). Prints fused mesh PSNR per
 //! configuration and rate, and each configuration's mean difference from the default. `--default-only` runs just
 //! the default, to compare two builds of the coder.
 
@@ -54,11 +55,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for arg in &meshes {
         let (mesh, gim) = arg.split_once('=').ok_or("MESH=LOSSLESS.gim")?;
         let original = gimcodec::mesh::clean(&gimcodec::mesh::load(std::path::Path::new(mesh))?).0;
-        let src = decode(&std::fs::read(gim)?, &DecodeOptions::default())?;
-        let n = src.image.n();
+        // An .exr source holds the same image and sideband independently of the coder's bitstream, so that two
+        // builds whose streams differ can be compared on one set of conversions.
+        let bytes = std::fs::read(gim)?;
+        let (image, sideband) = if gim.ends_with(".exr") {
+            gimcodec::export::read_exr(&bytes)?
+        } else {
+            let d = decode(&bytes, &DecodeOptions::default())?;
+            (d.image, d.sideband)
+        };
+        let n = image.n();
         let input = EncodeInput {
-            sideband: src.sideband.as_ref(),
-            ..EncodeInput::new(&src.image)
+            sideband: sideband.as_ref(),
+            ..EncodeInput::new(&image)
         };
         println!("\n{mesh} ({n}²): fused mesh PSNR, dB");
         print!("{:<14}", "config");
@@ -73,9 +82,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let opts = EncodeOptions::at(Rate::Bpp(*r))
                     .with_coder(*coder)
                     .with_normal_share(0.0);
-                let bytes = encode(&input, &opts)?;
+                let file = encode(&input, &opts)?;
                 let sampling = Sampling::new(samples, 3);
-                let db = evaluate(&original, &src.image, &bytes, sampling)?.mesh_psnr;
+                let db = evaluate(&original, &image, &file, sampling)?.mesh_psnr;
                 if k == 0 {
                     base.push(db);
                 } else {
