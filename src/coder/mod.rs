@@ -535,19 +535,21 @@ fn scan<D: Decisions>(
                         }
                         // Block coordinates kept as counters: a division per position was a tenth of the scan.
                         let (mut bx_in, mut by_in) = (pos % w, pos / w);
-                        // With passes, the positions some active channel still has to code here (bits 8·y + x):
-                        // not significant (those were refined) and not coded by the propagation pass.
-                        let todo = if passes {
-                            let mut t = 0u64;
-                            for (c, st) in coefs.iter().enumerate() {
-                                if bact >> c & 1 == 1 {
-                                    t |= !(st.sig[bslot] | st.seen[bslot]);
-                                }
+                        // Per channel, the positions still to code here (bits 8·y + x): with passes, those neither
+                        // significant (they were refined) nor coded by the propagation pass. Neither set changes
+                        // while the block is visited except at the position being coded, so the masks hold for the
+                        // whole block and a resumed one.
+                        let area = block_area(w, h);
+                        let chan_todo: [u64; 3] = std::array::from_fn(|c| {
+                            if bact >> c & 1 == 0 {
+                                0
+                            } else if passes {
+                                !(coefs[c].sig[bslot] | coefs[c].seen[bslot]) & area
+                            } else {
+                                u64::MAX
                             }
-                            t & block_area(w, h)
-                        } else {
-                            u64::MAX
-                        };
+                        });
+                        let todo = chan_todo[0] | chan_todo[1] | chan_todo[2];
                         while pos < w * h {
                             if passes {
                                 let from = by_in * BLOCK + bx_in;
@@ -564,8 +566,10 @@ fn scan<D: Decisions>(
                             let pidx = parent_band.map(|pb| {
                                 (pb.y0 + (y / 2).min(pb.h - 1)) * n + pb.x0 + (x / 2).min(pb.w - 1)
                             });
+                            let bit = by_in * BLOCK + bx_in;
                             for c in c0..3 {
-                                if bact >> c & 1 == 0 {
+                                if chan_todo[c] >> bit & 1 == 0 {
+                                    // Not active, refined, or coded in the significance propagation pass.
                                     continue;
                                 }
                                 // Each kind of decision reads only the parts of the context it uses.
@@ -573,14 +577,8 @@ fn scan<D: Decisions>(
                                 if layout.contexts {
                                     nb.set_counts(coefs[c].nb[idx]);
                                 }
-                                let f = coefs[c].flags[idx];
-                                if passes
-                                    && (f & SIG != 0
-                                        || coefs[c].seen[bslot] >> (by_in * BLOCK + bx_in) & 1 == 1)
-                                {
-                                    // Refined, or coded in the significance propagation pass.
-                                    continue;
-                                }
+                                // With passes every position left here is insignificant.
+                                let f = if passes { 0 } else { coefs[c].flags[idx] };
                                 if f & SIG == 0 {
                                     let searching = state.searching >> c & 1 == 1;
                                     let s = if sign_pending {
