@@ -8,7 +8,7 @@
 //! would have cost.
 
 use super::bands::Band;
-use super::{Coefs, Dequantizer};
+use super::{Coefs, Dequantizer, BLOCK};
 use crate::stream::StreamParams;
 use crate::wavelet;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -170,26 +170,45 @@ pub fn unrotate_planes(
 }
 
 /// The positions of framed levels where some channel's coefficient is significant, with their frames: the only
-/// places where unrotating changes anything (an all-zero vector stays zero).
+/// places where unrotating changes anything (an all-zero vector stays zero). `masks`: the coefficients' block
+/// masks are kept (with contexts), so only blocks with something significant are looked into.
 pub(super) fn significant_framed<'a>(
     n: usize,
+    masks: bool,
     bands: &[Band],
     frames: &'a Frames,
     coefs: &[Coefs; 3],
 ) -> Vec<(usize, &'a [f32; 9])> {
     let mut out = Vec::new();
+    let mut slot = 0;
     for band in bands {
+        let blocks = band.w.div_ceil(BLOCK) * band.h.div_ceil(BLOCK);
         let Some(lf) = frames.level(band.level).filter(|_| band.level > 0) else {
+            slot += blocks;
             continue;
         };
-        for y in 0..band.h {
-            let row = (band.y0 + y) * n + band.x0;
-            for x in 0..band.w {
-                if coefs.iter().any(|c| c.is_significant(row + x)) {
-                    out.push((row + x, lf.row(x, y)));
+        if masks {
+            // The union of the channels' significance masks, block by block (raster order inside a block).
+            super::for_each_significant(
+                n,
+                std::slice::from_ref(band),
+                |k| coefs.iter().fold(0, |m, c| m | c.sig[slot + k]),
+                |i| {
+                    let (x, y) = (i % n - band.x0, i / n - band.y0);
+                    out.push((i, lf.row(x, y)));
+                },
+            );
+        } else {
+            for y in 0..band.h {
+                let row = (band.y0 + y) * n + band.x0;
+                for x in 0..band.w {
+                    if coefs.iter().any(|c| c.is_significant(row + x)) {
+                        out.push((row + x, lf.row(x, y)));
+                    }
                 }
             }
         }
+        slot += blocks;
     }
     out
 }

@@ -1291,6 +1291,32 @@ impl StreamDecoder {
     }
 }
 
+/// Calls `f` with the sample index of every position whose block mask (`mask(slot)`, slots numbered as
+/// `ScanState::block_start` numbers them, bits as `block_bit`) has its bit set: the significant coefficients, when
+/// the masks are `Coefs::sig` (kept only with contexts).
+pub(super) fn for_each_significant(
+    n: usize,
+    bands: &[Band],
+    mask: impl Fn(usize) -> u64,
+    mut f: impl FnMut(usize),
+) {
+    let mut slot = 0;
+    for band in bands {
+        for by in 0..band.h.div_ceil(BLOCK) {
+            for bx in 0..band.w.div_ceil(BLOCK) {
+                let mut m = mask(slot);
+                slot += 1;
+                while m != 0 {
+                    let b = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let (x, y) = (bx * BLOCK + b % BLOCK, by * BLOCK + b / BLOCK);
+                    f((band.y0 + y) * n + band.x0 + x);
+                }
+            }
+        }
+    }
+}
+
 /// Reconstruction values of §6.5 for a 9/7 stream: `(m + δ·2^lsb)·Δ` with the δ·2^lsb term from a table (2^lsb
 /// is exact, so the table gives the same bits as computing it).
 struct Dequantizer {
@@ -1395,13 +1421,22 @@ fn reconstruct(
             let mut plane = Vec::with_capacity(len);
             let mut scratch = wavelet::Scratch::for_size(n);
             let framed = if params.frame_levels > 0 {
-                frames::significant_framed(n, bands, frames, coefs)
+                frames::significant_framed(n, params.contexts, bands, frames, coefs)
             } else {
                 Vec::new()
             };
             let channel = |c: usize, plane: &mut Vec<f64>, scratch: &mut wavelet::Scratch| {
                 plane.clear();
-                plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
+                if params.contexts {
+                    // Only the significant coefficients, found through the blocks' masks: at a bit per sample a
+                    // third of them or fewer.
+                    plane.resize(len, 0.0);
+                    for_each_significant(n, bands, |slot| coefs[c].sig[slot], |i| {
+                        plane[i] = deq.at(&coefs[c], i)
+                    });
+                } else {
+                    plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
+                }
                 frames::unrotate_channel(plane, c, &framed, params, coefs);
                 wavelet::inverse_97_with(plane, n, params.levels, scratch);
             };
