@@ -11,8 +11,8 @@ use super::bands::Band;
 use super::{Coefs, Dequantizer, BLOCK};
 use crate::stream::StreamParams;
 use crate::wavelet;
+use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex, OnceLock};
-use std::thread::JoinHandle;
 
 /// A frame at one position of a level's approximation: normal, first tangent, second tangent (rows).
 pub type Frame = [[f64; 3]; 3];
@@ -30,16 +30,16 @@ pub struct LevelFrames {
     rows: Vec<[f32; 9]>,
 }
 
-/// A level's frames, or the thread computing them. The decoder's scan never reads frames (only reconstruction and
-/// finer levels' frames do), so it goes on decoding while a second core computes them from the coefficients as they
-/// stood when the level's frame flag came out 1. The arithmetic is the same wherever it runs, so the frames are too.
-/// Clones (an incremental decoder's snapshot) share the one result.
+/// A level's frames, or where the frames worker will send them. The decoder's scan never reads frames (only
+/// reconstruction and finer levels' frames do), so it goes on decoding while a second core computes them from the
+/// coefficients as they stood when the level's frame flag came out 1. The arithmetic is the same wherever it runs,
+/// so the frames are too. Clones (an incremental decoder's snapshot) share the one result.
 #[derive(Clone)]
 pub struct FrameSlot(Arc<FrameCell>);
 
 struct FrameCell {
     ready: OnceLock<LevelFrames>,
-    job: Mutex<Option<JoinHandle<LevelFrames>>>,
+    job: Mutex<Option<Receiver<std::thread::Result<LevelFrames>>>>,
 }
 
 impl std::fmt::Debug for FrameSlot {
@@ -59,7 +59,7 @@ impl FrameSlot {
         }))
     }
 
-    /// The frames, waiting for their thread if it is still at work.
+    /// The frames, waiting for the worker if it is still at work on them.
     pub fn get(&self) -> &LevelFrames {
         self.0.ready.get_or_init(|| {
             let job = self
@@ -68,10 +68,60 @@ impl FrameSlot {
                 .lock()
                 .unwrap_or_else(|poisoned| poisoned.into_inner())
                 .take()
-                .expect("a pending frame slot holds its thread until the result is kept");
-            job.join()
+                .expect("a pending frame slot holds its receiver until the result is kept");
+            job.recv()
+                .expect("the frames worker answers every job it was given")
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
         })
+    }
+}
+
+type Job = Box<dyn FnOnce() + Send>;
+
+/// One thread that computes a decoder's frames, level after level in the order the scan fixes them, started at the
+/// first level that needs it (a thread per level cost 40–60 µs of the scan's time each on a 257² image). A job
+/// only reads the frames of levels fixed before it, which this worker finished first, so it never waits on a later
+/// one. The thread ends when the decoder and its clones are gone.
+#[derive(Clone, Default)]
+pub struct FramesWorker {
+    jobs: Option<Sender<Job>>,
+    /// Starting the thread failed once: the frames are computed on the scan's thread.
+    unavailable: bool,
+}
+
+impl std::fmt::Debug for FramesWorker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.jobs.is_some() {
+            "FramesWorker(running)"
+        } else {
+            "FramesWorker(idle)"
+        })
+    }
+}
+
+impl FramesWorker {
+    /// Runs `job` on the worker, starting it if needed; gives the job back when no thread can be had.
+    fn submit(&mut self, job: Job) -> Result<(), Job> {
+        if self.unavailable {
+            return Err(job);
+        }
+        if self.jobs.is_none() {
+            let (tx, rx) = mpsc::channel::<Job>();
+            let started = std::thread::Builder::new()
+                .name("gimcodec-frames".into())
+                .spawn(move || {
+                    for job in rx {
+                        job();
+                    }
+                });
+            if started.is_err() {
+                self.unavailable = true;
+                return Err(job);
+            }
+            self.jobs = Some(tx);
+        }
+        let tx = self.jobs.as_ref().expect("started above");
+        tx.send(job).map_err(|e| e.0)
     }
 }
 
@@ -237,67 +287,117 @@ pub(super) fn unrotate_channel(
     }
 }
 
-/// The dequantized coefficients of every band coarser than `level`: its m×m approximation (m = w_level) in the
-/// transform domain, still rotated where coarser levels are framed.
+/// The dequantized coefficients of every band coarser than `level`, as they stand now: the m×m approximation
+/// (m = w_level) in the transform domain, still rotated where coarser levels are framed, as (position y·m + x,
+/// value) per channel, the nonzero ones only. The scan's thread makes this snapshot; the planes are filled where
+/// the frames are computed.
 fn dequantized_approximation(
     params: &StreamParams,
+    bands: &[Band],
     coefs: &[Coefs; 3],
     level: usize,
-) -> ([Vec<f64>; 3], usize) {
+) -> (Approximation, usize) {
     let n = params.n;
     let m = wavelet::low_size(n, level);
     let deq = Dequantizer::new(params);
-    let planes = std::array::from_fn(|c| {
-        let mut plane = Vec::with_capacity(m * m);
-        for y in 0..m {
-            plane.extend((0..m).map(|x| deq.at(&coefs[c], y * n + x)));
+    let values = std::array::from_fn(|c| {
+        let mut out = Vec::new();
+        let mut put = |i: usize| {
+            let (x, y) = (i % n, i / n);
+            if x < m && y < m {
+                out.push(((y * m + x) as u32, deq.at(&coefs[c], i)));
+            }
+        };
+        if params.contexts {
+            // Through the blocks' significance masks: when a level's frames are fixed, few of the coarser
+            // levels' coefficients are significant.
+            // The bands coarser than `level` are a prefix of the coding order (LL, then the coarsest level
+            // first), so their block slots are too.
+            let coarser = bands
+                .iter()
+                .take_while(|b| b.level == 0 || b.level > level)
+                .count();
+            super::for_each_significant(n, &bands[..coarser], |slot| coefs[c].sig[slot], put);
+        } else {
+            for y in 0..m {
+                for x in 0..m {
+                    if coefs[c].is_significant(y * n + x) {
+                        put(y * n + x);
+                    }
+                }
+            }
         }
-        plane
+        out
     });
-    (planes, m)
+    (Approximation(values), m)
 }
 
-/// Approximations from this side (65², levels 1 and 2 of a 257² image) up get their frames on a thread of their
-/// own when there is a second core (never in WebAssembly): below it a thread costs more than it saves.
-const THREADED_FRAMES_SIDE: usize = 65;
+/// Nonzero values of an m×m approximation per channel (`dequantized_approximation`).
+struct Approximation([Vec<(u32, f64)>; 3]);
 
-/// The frames of `level` from what `coefs` hold now (see [`frames_of_approximation`]), computed on another
-/// thread when `threaded` and the level is large enough; the encoder, which rotates with them at once, asks for
-/// them at once.
+impl Approximation {
+    fn planes(&self, m: usize) -> [Vec<f64>; 3] {
+        std::array::from_fn(|c| {
+            let mut plane = vec![0.0; m * m];
+            for &(i, v) in &self.0[c] {
+                plane[i as usize] = v;
+            }
+            plane
+        })
+    }
+}
+
+/// Images from this size (129²) up get their frames from the worker when there is a second core (never in
+/// WebAssembly): below it the thread costs more than it saves.
+const THREADED_FRAMES_SAMPLES: usize = 129 * 129;
+
+/// The frames of `level` from what `coefs` hold now (see [`frames_of_approximation`]), computed by `worker` when
+/// it is given and the image is large enough; the encoder, which rotates with them at once, gives none.
 pub(crate) fn level_frames(
     params: &StreamParams,
     bands: &[Band],
     coefs: &[Coefs; 3],
     frames: &Frames,
     level: usize,
-    threaded: bool,
+    worker: Option<&mut FramesWorker>,
 ) -> FrameSlot {
-    let (planes, m) = dequantized_approximation(params, coefs, level);
-    if threaded && m >= THREADED_FRAMES_SIDE && super::second_core() {
-        let (p, b, f) = (*params, bands.to_vec(), frames.clone());
-        let spawned = std::thread::Builder::new()
-            .name("gimcodec-frames".into())
-            .spawn(move || frames_of_approximation(&p, &b, &f, planes, m, level));
-        // No thread to be had: the same frames, here.
-        match spawned {
-            Ok(job) => {
-                return FrameSlot(Arc::new(FrameCell {
-                    ready: OnceLock::new(),
-                    job: Mutex::new(Some(job)),
-                }))
-            }
-            Err(_) => {
-                // The closure, planes and all, went with the failed spawn.
-                let (planes, m) = dequantized_approximation(params, coefs, level);
-                return FrameSlot::ready(frames_of_approximation(
-                    params, bands, frames, planes, m, level,
-                ));
-            }
+    let (planes, m) = dequantized_approximation(params, bands, coefs, level);
+    let Some(worker) =
+        worker.filter(|_| params.n * params.n >= THREADED_FRAMES_SAMPLES && super::second_core())
+    else {
+        return FrameSlot::ready(frames_of_approximation(
+            params,
+            bands,
+            frames,
+            planes.planes(m),
+            m,
+            level,
+        ));
+    };
+    let (p, b, f) = (*params, bands.to_vec(), frames.clone());
+    let (tx, rx) = mpsc::channel();
+    let job: Job = Box::new(move || {
+        let lf = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            frames_of_approximation(&p, &b, &f, planes.planes(m), m, level)
+        }));
+        // The slot may be gone (a decoder dropped mid-stream): nobody wants these frames then.
+        let _ = tx.send(lf);
+    });
+    match worker.submit(job) {
+        Ok(()) => FrameSlot(Arc::new(FrameCell {
+            ready: OnceLock::new(),
+            job: Mutex::new(Some(rx)),
+        })),
+        // No thread to be had: the same frames, here (the job, planes and all, came back unrun).
+        Err(job) => {
+            job();
+            let lf = rx
+                .recv()
+                .expect("the job just ran")
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            FrameSlot::ready(lf)
         }
     }
-    FrameSlot::ready(frames_of_approximation(
-        params, bands, frames, planes, m, level,
-    ))
 }
 
 /// The frames of `level` from its dequantized approximation `a` (m×m): the coarser framed levels are unrotated

@@ -332,6 +332,8 @@ struct ScanState {
     block_start: Vec<usize>,
     /// The frames of the framed levels, fixed when a level's frame flag comes out 1.
     frames: Frames,
+    /// Where the decoder's frames are computed.
+    frames_worker: frames::FramesWorker,
 }
 
 impl ScanState {
@@ -358,6 +360,7 @@ impl ScanState {
             block_active: vec![0; total],
             block_start,
             frames: Frames::new(levels),
+            frames_worker: frames::FramesWorker::default(),
         }
     }
 
@@ -466,14 +469,12 @@ fn scan<D: Decisions>(
                     continue;
                 }
                 // The encoder rotates with the frames at once; the decoder's scan goes on while they are made.
-                let slot = frames::level_frames(
-                    params,
-                    bands,
-                    coefs,
-                    &state.frames,
-                    level,
-                    truth.is_none(),
-                );
+                let worker = if truth.is_none() {
+                    Some(&mut state.frames_worker)
+                } else {
+                    None
+                };
+                let slot = frames::level_frames(params, bands, coefs, &state.frames, level, worker);
                 if let Some(t) = truth.as_deref_mut() {
                     t.frame_level(params, bands, &state.block_start, level, slot.get());
                 }
@@ -1431,9 +1432,12 @@ fn reconstruct(
                     // Only the significant coefficients, found through the blocks' masks: at a bit per sample a
                     // third of them or fewer.
                     plane.resize(len, 0.0);
-                    for_each_significant(n, bands, |slot| coefs[c].sig[slot], |i| {
-                        plane[i] = deq.at(&coefs[c], i)
-                    });
+                    for_each_significant(
+                        n,
+                        bands,
+                        |slot| coefs[c].sig[slot],
+                        |i| plane[i] = deq.at(&coefs[c], i),
+                    );
                 } else {
                     plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
                 }
