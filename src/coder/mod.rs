@@ -717,15 +717,22 @@ fn early_pass<D: Decisions>(
                         return None;
                     }};
                 }
+                // Refinement: per channel, the coefficients significant before this plane (not those the
+                // propagation pass just made significant, which it marked seen); refining changes neither set.
+                let refine: [u64; 3] = std::array::from_fn(|c| {
+                    if propagation || bact >> c & 1 == 0 {
+                        0
+                    } else {
+                        coefs[c].sig[slot] & !coefs[c].seen[slot]
+                    }
+                });
                 loop {
-                    let mut m = 0u64;
-                    for (c, st) in coefs.iter().enumerate() {
-                        if bact >> c & 1 == 1 {
-                            m |= if propagation {
-                                st.near[slot] & !st.sig[slot]
-                            } else {
-                                st.sig[slot]
-                            };
+                    let mut m = refine[0] | refine[1] | refine[2];
+                    if propagation {
+                        for (c, st) in coefs.iter().enumerate() {
+                            if bact >> c & 1 == 1 {
+                                m |= st.near[slot] & !st.sig[slot];
+                            }
                         }
                     }
                     // A resumed position stays whatever the masks now say: its own decision is still to come.
@@ -740,7 +747,7 @@ fn early_pass<D: Decisions>(
                     let (x, y) = (x0 + pos % BLOCK, y0 + pos / BLOCK);
                     let idx = (band.y0 + y) * n + band.x0 + x;
                     for c in c0..3 {
-                        if bact >> c & 1 == 0 {
+                        if bact >> c & 1 == 0 || (!propagation && refine[c] >> pos & 1 == 0) {
                             continue;
                         }
                         let mut nb = base_nb;
@@ -778,14 +785,11 @@ fn early_pass<D: Decisions>(
                                 let st = &mut coefs[c];
                                 st.set_significant(idx, plane, neg);
                                 st.mark_significant(idx, x, y, band, state.block_start[bi], n, neg);
-                            } else {
-                                // Coded at this plane: the cleanup pass skips it.
-                                coefs[c].seen[slot] |= 1 << pos;
                             }
+                            // Coded at this plane: the cleanup pass skips it, and the refinement pass too if it
+                            // became significant.
+                            coefs[c].seen[slot] |= 1 << pos;
                         } else {
-                            if f & SIG == 0 || usize::from(coefs[c].lsb[idx]) <= plane {
-                                continue;
-                            }
                             let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
                             let Some(r) =
                                 io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
