@@ -90,7 +90,8 @@ pub fn grid_triangles(
             }
         }
     }
-    let mut seen = HashSet::new();
+    // Only triangles of the border ring of quads get here: about 8(n − 1) of them.
+    let mut seen = HashSet::with_capacity(if fuse_map.is_some() { 8 * n } else { 0 });
     let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
     for j in 0..n - 1 {
         let (row0, row1) = (
@@ -107,13 +108,11 @@ pub fn grid_triangles(
                     let main = dist2(row0[i], row1[i + 1]) <= dist2(row0[i + 1], row1[i]);
                     let (k00, k01) = ((j * n + i) as u32, ((j + 1) * n + i) as u32);
                     let (k10, k11) = (k00 + 1, k01 + 1);
-                    if main {
-                        out.push([k00, k10, k11]);
-                        out.push([k00, k11, k01]);
-                    } else {
-                        out.push([k00, k10, k01]);
-                        out.push([k10, k11, k01]);
-                    }
+                    // The split as selects, not a branch: which diagonal is shorter is data, and mispredicted it
+                    // cost more than the two triangles.
+                    let (a, b) = if main { (k11, k00) } else { (k01, k10) };
+                    out.push([k00, k10, a]);
+                    out.push([b, k11, k01]);
                 }
                 i = interior.end;
                 continue;

@@ -354,9 +354,7 @@ impl Level {
     }
 
     fn put_indices(&self, out: &mut [u32]) {
-        for (o, t) in out.chunks_exact_mut(3).zip(&self.triangles) {
-            o.copy_from_slice(t);
-        }
+        out.copy_from_slice(self.triangles.as_flattened());
     }
 
     /// Fills `buffers`, reusing their capacity: once they have held a level this large, no allocation happens.
