@@ -727,14 +727,21 @@ fn early_pass<D: Decisions>(
                     }
                 });
                 loop {
-                    let mut m = refine[0] | refine[1] | refine[2];
-                    if propagation {
-                        for (c, st) in coefs.iter().enumerate() {
+                    // Propagation: per channel, the insignificant coefficients with a significant neighbour, read
+                    // again after each position (one that became significant makes its later neighbours
+                    // candidates).
+                    let cand: [u64; 3] = if propagation {
+                        std::array::from_fn(|c| {
                             if bact >> c & 1 == 1 {
-                                m |= st.near[slot] & !st.sig[slot];
+                                coefs[c].near[slot] & !coefs[c].sig[slot]
+                            } else {
+                                0
                             }
-                        }
-                    }
+                        })
+                    } else {
+                        refine
+                    };
+                    let mut m = cand[0] | cand[1] | cand[2];
                     // A resumed position stays whatever the masks now say: its own decision is still to come.
                     m &= u64::MAX.checked_shl(pos as u32).unwrap_or(0) & area;
                     if sign_pending {
@@ -747,16 +754,12 @@ fn early_pass<D: Decisions>(
                     let (x, y) = (x0 + pos % BLOCK, y0 + pos / BLOCK);
                     let idx = (band.y0 + y) * n + band.x0 + x;
                     for c in c0..3 {
-                        if bact >> c & 1 == 0 || (!propagation && refine[c] >> pos & 1 == 0) {
+                        if !(sign_pending || cand[c] >> pos & 1 == 1) {
                             continue;
                         }
                         let mut nb = base_nb;
                         nb.set_counts(coefs[c].nb[idx]);
-                        let f = coefs[c].flags[idx];
                         if propagation {
-                            if !sign_pending && (f & SIG != 0 || !nb.any()) {
-                                continue;
-                            }
                             let s = if sign_pending {
                                 sign_pending = false;
                                 true
@@ -790,7 +793,8 @@ fn early_pass<D: Decisions>(
                             // became significant.
                             coefs[c].seen[slot] |= 1 << pos;
                         } else {
-                            let ctx = layout.refinement(&nb, f & REFINED != 0, bi, c, plane);
+                            let refined = coefs[c].flags[idx] & REFINED != 0;
+                            let ctx = layout.refinement(&nb, refined, bi, c, plane);
                             let Some(r) =
                                 io.code(&mut models[ctx], || bit_of(truth.unwrap().q[c][idx]))
                             else {
