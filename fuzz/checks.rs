@@ -136,14 +136,17 @@ pub fn chunked_decode(data: &[u8]) {
     }
 }
 
-/// Any bytes as a sideband for a small grid: unpack validates or errors; a valid one packs back to the same bytes.
+/// Any bytes as a sideband for a small grid: unpack validates or errors; a valid one packs, in the shorter of
+/// the two length codes (§5), to no more bytes, which unpack to the same sideband.
 pub fn sideband(data: &[u8]) {
     let Some((&first, rest)) = data.split_first() else {
         return;
     };
     let n = 2 + usize::from(first) * 4;
     if let Ok(s) = Sideband::unpack(rest, n) {
-        assert_eq!(s.pack(), rest);
+        let packed = s.pack();
+        assert!(packed.len() <= rest.len());
+        assert_eq!(Sideband::unpack(&packed, n).as_ref(), Ok(&s));
         let _ = s.classes();
         let _ = s.fuse_map();
     }

@@ -42,20 +42,20 @@ impl fmt::Display for FormatError {
                 supported,
             } => write!(
                 f,
-                "a .gim file of format version 1 (gimcodec 0.1); this decoder reads version {supported}: decode \
-                 it with gimcodec 0.1 (to .exr, which keeps the sideband) and encode that again",
+                "a .gim file of format version 1 (gimcodec 0.1); this decoder reads versions 3 to {supported}: \
+                 decode it with gimcodec 0.1 (to .exr, which keeps the sideband) and encode that again",
             ),
             FormatError::Version {
                 found: 2,
                 supported,
             } => write!(
                 f,
-                "a .gim file of format version 2 (gimcodec 0.2, one pass per bit plane); this decoder reads version \
-                 {supported}: decode it with gimcodec 0.2 (to .exr, which keeps the sideband) and encode that again",
+                "a .gim file of format version 2 (gimcodec 0.2, one pass per bit plane); this decoder reads \
+                 versions 3 to {supported}: decode it with gimcodec 0.2 (to .exr, which keeps the sideband) and encode that again",
             ),
             FormatError::Version { found, supported } => write!(
                 f,
-                "a .gim file of format version {found}; this decoder reads version {supported}",
+                "a .gim file of format version {found}; this decoder reads versions 3 to {supported}",
             ),
             FormatError::Truncated { what } => {
                 write!(f, "file is truncated: it ends inside {what}")

@@ -143,12 +143,42 @@ impl Sideband {
         write_gamma(w, self.paths.len() as u64)?;
         w.write_var::<u32>(4, g)?;
         w.write_var::<u64>(b, u64::from(self.start) >> g)?;
+        // Lengths in B₁ bits each, or as Exp-Golomb codes of order k after the escape `10` + k where that is
+        // shorter (many short paths: fertility's 21 lengths take 110 bits instead of 189).
+        let lengths: Vec<u64> = self
+            .paths
+            .iter()
+            .filter(|p| !matches!(p.kind, PathKind::Close { .. }))
+            .map(|p| u64::from(p.len) >> g)
+            .collect();
+        let fixed = lengths.len() as u64 * u64::from(b1);
+        let (k, golomb) = (0..=MAX_LENGTH_ORDER)
+            .map(|k| {
+                (
+                    k,
+                    6 + lengths
+                        .iter()
+                        .map(|&l| exp_golomb_len(l - 1, k))
+                        .sum::<u64>(),
+                )
+            })
+            .min_by_key(|&(_, bits)| bits)
+            .expect("orders 0 to 15");
+        let order = (golomb < fixed).then_some(k);
+        if let Some(k) = order {
+            w.write_var::<u8>(2, 0b10)?;
+            w.write_var::<u32>(4, k)?;
+        }
+        let write_len = |w: &mut W, units: u64| match order {
+            Some(k) => write_exp_golomb(w, units - 1, k),
+            None => w.write_var::<u64>(b1, units),
+        };
         let mut open: Vec<u32> = Vec::new();
         for p in &self.paths {
             match p.kind {
                 PathKind::Open { label } => {
                     w.write_bit(false)?;
-                    w.write_var::<u64>(b1, u64::from(p.len) >> g)?;
+                    write_len(w, u64::from(p.len) >> g)?;
                     open.push(label);
                 }
                 PathKind::Close { label } => {
@@ -162,7 +192,7 @@ impl Sideband {
                 }
                 PathKind::Boundary => {
                     w.write_var::<u8>(2, 0b11)?;
-                    w.write_var::<u64>(b1, u64::from(p.len) >> g)?;
+                    write_len(w, u64::from(p.len) >> g)?;
                 }
             }
         }
@@ -205,12 +235,48 @@ impl Sideband {
         let b = bits_for(units);
         let b1 = bits_for(units + 1);
         let start = r.read_var::<u64>(b).map_err(eof)? << g;
+        // A first record can never close a label, so `10` here is the escape to Exp-Golomb lengths (§5).
+        let mut first = Some(r.read_bit().map_err(eof)?);
+        let mut order = None;
+        if first == Some(true) {
+            if r.read_bit().map_err(eof)? {
+                first = None; // `11`: the first record is a boundary path, its code read
+            } else {
+                order = Some(r.read_var::<u32>(4).map_err(eof)?);
+                first = Some(r.read_bit().map_err(eof)?);
+            }
+        } else {
+            first = Some(false);
+        }
+        // The code bits of the first record already read: `0` (Some(false)), `1` to be followed by one more bit
+        // (Some(true)), or `11` whole (None).
+        let mut pending = Some(first);
+        let read_len = |r: &mut R| -> std::result::Result<u64, FormatError> {
+            let units = match order {
+                Some(k) => read_exp_golomb(r, k).map_err(eof)?.saturating_add(1),
+                None => r.read_var::<u64>(b1).map_err(eof)?,
+            };
+            units
+                .checked_shl(g)
+                .filter(|&len| len <= per)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "a path length exceeds the border's {per} positions"
+                    ))
+                })
+        };
         let mut paths = Vec::with_capacity(q.min(4096) as usize);
         let mut open: Vec<(u32, u32)> = Vec::new();
         let mut next_label = 0u32;
         for _ in 0..q {
-            let path = if !r.read_bit().map_err(eof)? {
-                let len = r.read_var::<u64>(b1).map_err(eof)? << g;
+            // Some(bit): the record's first code bit; None: the code was `11`.
+            let lead = match pending.take() {
+                Some(Some(bit)) => Some(bit),
+                Some(None) => None,
+                None => Some(r.read_bit().map_err(eof)?),
+            };
+            let path = if lead == Some(false) {
+                let len = read_len(r)?;
                 if len > per {
                     return Err(bad(format!("path length {len} exceeds the border's {per}")));
                 }
@@ -221,7 +287,7 @@ impl Sideband {
                     kind: PathKind::Open { label },
                     len: len as u32,
                 }
-            } else if !r.read_bit().map_err(eof)? {
+            } else if lead.is_some() && !r.read_bit().map_err(eof)? {
                 if open.is_empty() {
                     return Err(bad("a path closes a label while none is open"));
                 }
@@ -240,10 +306,7 @@ impl Sideband {
                     len,
                 }
             } else {
-                let len = r.read_var::<u64>(b1).map_err(eof)? << g;
-                if len > per {
-                    return Err(bad(format!("path length {len} exceeds the border's {per}")));
-                }
+                let len = read_len(r)?;
                 CutPath {
                     kind: PathKind::Boundary,
                     len: len as u32,
@@ -399,6 +462,29 @@ pub(crate) fn check_padding<R: BitRead>(r: &mut R) -> std::result::Result<(), St
         return Err("bytes follow the end of the data".into());
     }
     Ok(())
+}
+
+/// Largest Exp-Golomb order of the path lengths (§5).
+const MAX_LENGTH_ORDER: u32 = 15;
+
+/// Bits of the order-k Exp-Golomb code of v.
+fn exp_golomb_len(v: u64, k: u32) -> u64 {
+    let q = (v >> k) + 1;
+    u64::from(2 * (63 - q.leading_zeros()) + 1 + k)
+}
+
+fn write_exp_golomb<W: BitWrite>(w: &mut W, v: u64, k: u32) -> std::io::Result<()> {
+    write_gamma(w, (v >> k) + 1)?;
+    if k > 0 {
+        w.write_var::<u64>(k, v & ((1 << k) - 1))?;
+    }
+    Ok(())
+}
+
+fn read_exp_golomb<R: BitRead>(r: &mut R, k: u32) -> std::io::Result<u64> {
+    let q = read_gamma(r)? - 1;
+    let low = if k > 0 { r.read_var::<u64>(k)? } else { 0 };
+    Ok(q.checked_shl(k).map_or(u64::MAX, |h| h | low))
 }
 
 pub(crate) fn write_gamma<W: BitWrite>(w: &mut W, v: u64) -> std::io::Result<()> {
@@ -565,5 +651,99 @@ mod tests {
         extra.push(0);
         assert!(Sideband::unpack(&extra, n).is_err());
         assert!(Sideband::unpack(&good[..good.len() - 1], n).is_err());
+    }
+
+    /// Many short paths of different lengths (as on a genus-4 mesh) are written with Exp-Golomb lengths after the
+    /// `10` escape and read back; a few long ones keep B₁-bit lengths.
+    #[test]
+    fn exp_golomb_lengths_where_shorter() {
+        let n = 65;
+        let p = |kind, len| CutPath { kind, len };
+        let lens = [4, 8, 4, 12, 4, 20, 4, 8, 64, 4, 4, 8, 4, 12, 4, 92];
+        let paths: Vec<CutPath> = lens.iter().map(|&l| p(PathKind::Boundary, l)).collect();
+        let s = Sideband::new(n, 0, paths).unwrap();
+        let packed = s.pack();
+        assert_eq!(Sideband::unpack(&packed, n).unwrap(), s);
+        // q = 16 (γ: 9 bits), g = 2, start (6 bits), then the escape 10.
+        let mut r = BitReader::endian(&packed[..], BigEndian);
+        assert_eq!(read_gamma(&mut r).unwrap(), 16);
+        assert_eq!(r.read_var::<u32>(4).unwrap(), 2);
+        assert_eq!(r.read_var::<u32>(6).unwrap(), 0);
+        assert_eq!(
+            r.read_var::<u8>(2).unwrap(),
+            0b10,
+            "escape to Exp-Golomb lengths"
+        );
+        let fixed_bits = 9 + 4 + 6 + lens.len() as u64 * (2 + 7);
+        assert!(s.bit_len() < fixed_bits, "{} bits", s.bit_len());
+        // Mates and a label open across others, with Exp-Golomb lengths.
+        let mixed = Sideband::new(
+            n,
+            8,
+            vec![
+                p(PathKind::Open { label: 0 }, 4),
+                p(PathKind::Open { label: 1 }, 8),
+                p(PathKind::Open { label: 2 }, 12),
+                p(PathKind::Close { label: 1 }, 8),
+                p(PathKind::Open { label: 3 }, 4),
+                p(PathKind::Close { label: 3 }, 4),
+                p(PathKind::Close { label: 2 }, 12),
+                p(PathKind::Close { label: 0 }, 4),
+                p(PathKind::Boundary, 200),
+            ],
+        )
+        .unwrap();
+        assert_eq!(Sideband::unpack(&mixed.pack(), n).unwrap(), mixed);
+        // The torus: two long mate pairs, no escape; its first record is a new label (bit 0).
+        let torus = Sideband::torus(n).unwrap();
+        let packed = torus.pack();
+        assert_eq!(Sideband::unpack(&packed, n).unwrap(), torus);
+        let mut r = BitReader::endian(&packed[..], BigEndian);
+        read_gamma(&mut r).unwrap();
+        let g = r.read_var::<u32>(4).unwrap();
+        r.read_var::<u64>(bits_for(perimeter(n) >> g)).unwrap();
+        assert!(!r.read_bit().unwrap());
+    }
+
+    /// Exp-Golomb lengths from a stranger: too long a code, a length past the border or a first record closing a
+    /// label after the escape are errors, never a panic.
+    #[test]
+    fn rejects_hostile_exp_golomb_lengths() {
+        let n = 65;
+        type Bits = BitWriter<Vec<u8>, BigEndian>;
+        let write = |f: &dyn Fn(&mut Bits) -> std::io::Result<()>| {
+            let mut w = BitWriter::endian(Vec::new(), BigEndian);
+            write_gamma(&mut w, 1).unwrap();
+            w.write_var::<u32>(4, 8).unwrap(); // g = 8: one unit is the whole border
+            f(&mut w).unwrap();
+            w.byte_align().unwrap();
+            w.into_writer()
+        };
+        // Escape, k = 0, then 60 zeros: a gamma code too long.
+        let long = write(&|w| {
+            w.write_var::<u8>(2, 0b10)?;
+            w.write_var::<u32>(4, 0)?;
+            w.write_bit(false)?;
+            for _ in 0..60 {
+                w.write_bit(false)?;
+            }
+            w.write_bit(true)
+        });
+        assert!(Sideband::unpack(&long, n).is_err());
+        // Escape, k = 15, a boundary path of 2^15 units: past the border.
+        let past = write(&|w| {
+            w.write_var::<u8>(2, 0b10)?;
+            w.write_var::<u32>(4, 15)?;
+            w.write_var::<u8>(2, 0b11)?;
+            write_exp_golomb(w, 1 << 15, 15)
+        });
+        assert!(Sideband::unpack(&past, n).is_err());
+        // Escape, then a first record that closes a label.
+        let close = write(&|w| {
+            w.write_var::<u8>(2, 0b10)?;
+            w.write_var::<u32>(4, 0)?;
+            w.write_var::<u8>(2, 0b10)
+        });
+        assert!(Sideband::unpack(&close, n).is_err());
     }
 }

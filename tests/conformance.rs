@@ -32,7 +32,25 @@ struct Case {
     cut: Option<usize>,
     /// A second chart: this surface at this size, beside the first, in the frame of both (§2.1).
     second: Option<(Shape, usize)>,
+    /// A sideband instead of the surface's own (its paths in boundary order, as (kind, length)).
+    sideband: Option<fn(usize) -> gimcodec::Sideband>,
+    /// The version byte written instead of this crate's (a file of an older version that reads the same).
+    version: Option<u8>,
     what: &'static str,
+}
+
+/// Sixteen boundary paths of different short lengths on a 65² image: written with Exp-Golomb lengths (§5).
+fn short_boundary_paths(n: usize) -> gimcodec::Sideband {
+    use gimcodec::sideband::{CutPath, PathKind};
+    let lens = [4, 8, 4, 12, 4, 20, 4, 8, 64, 4, 4, 8, 4, 12, 4, 92];
+    let paths = lens
+        .iter()
+        .map(|&len| CutPath {
+            kind: PathKind::Boundary,
+            len,
+        })
+        .collect();
+    gimcodec::Sideband::new(n, 0, paths).unwrap()
 }
 
 fn cases() -> Vec<Case> {
@@ -45,6 +63,8 @@ fn cases() -> Vec<Case> {
         normal_map,
         cut,
         second: None,
+        sideband: None,
+        version: None,
         what,
     };
     let mut v = vec![
@@ -130,6 +150,32 @@ fn cases() -> Vec<Case> {
         ),
     ];
     v.push(Case {
+        version: Some(3),
+        ..c(
+            "torus-65-600B-v3.gim",
+            Shape::Torus,
+            65,
+            Rate::Bytes(600),
+            true,
+            None,
+            None,
+            "torus-65-600B.gim as format version 3 writes it (its sideband has B₁-bit lengths): read as it is",
+        )
+    });
+    v.push(Case {
+        sideband: Some(short_boundary_paths),
+        ..c(
+            "sphere-65-600B-golomb.gim",
+            Shape::Sphere,
+            65,
+            Rate::Bytes(600),
+            true,
+            None,
+            None,
+            "sphere with a sideband of 16 short boundary paths, written with Exp-Golomb lengths (§5)",
+        )
+    });
+    v.push(Case {
         second: Some((Shape::Sphere, 17)),
         ..c(
             "parts-2-1500B.gim",
@@ -147,6 +193,7 @@ fn cases() -> Vec<Case> {
 
 fn build(case: &Case) -> Vec<u8> {
     let (mut image, sideband) = case.surface.geometry_image(case.n).unwrap();
+    let sideband = case.sideband.map_or(sideband, |f| f(case.n));
     let second = case.second.map(|(shape, n)| {
         let (other, sb) = shape.geometry_image(n).unwrap();
         let first = image.positions();
@@ -190,6 +237,10 @@ fn build(case: &Case) -> Vec<u8> {
     let mut bytes = encode(&input, &opts).unwrap();
     if let Some(cut) = case.cut {
         bytes.truncate(cut);
+    }
+    if let Some(v) = case.version {
+        // The signature is outside every chunk's CRC.
+        bytes[3] = v;
     }
     bytes
 }
@@ -475,7 +526,7 @@ fn analytic_corpus_files_decode_to_the_generator_output() {
 #[ignore = "writes corpus/ and spec/example.md; run deliberately"]
 fn regenerate() {
     let mut manifest = String::from(
-        "# gimcodec conformance set, format version 3. Regenerate: cargo test --release --test conformance -- --ignored\n\
+        "# gimcodec conformance set, format version 4. Regenerate: cargo test --release --test conformance -- --ignored\n\
          # name  crc32-of-decoded-geometry/normal-map-samples (spec/gim.md §6.5; none: no normal map) | expected error  description\n",
     );
     for case in cases() {
@@ -548,7 +599,7 @@ fn hex_example(f: &[u8]) -> String {
          sphere coded losslessly (LeGall 5/3). Offsets are hexadecimal; multi-byte numbers are little-endian, bit\n\
          fields most significant bit first.\n\n```\n",
     );
-    o += &hex_line(&f[..4], 0, "signature G I M, format version 3");
+    o += &hex_line(&f[..4], 0, "signature G I M, format version 4");
     for c in split_chunks(f).unwrap() {
         let ty = type_name(c.ty);
         if c.ty == END {

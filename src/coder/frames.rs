@@ -11,8 +11,11 @@ use super::bands::Band;
 use super::{Coefs, Dequantizer, BLOCK};
 use crate::stream::StreamParams;
 use crate::wavelet;
+#[cfg(not(target_family = "wasm"))]
 use std::sync::mpsc::{self, Receiver, Sender};
-use std::sync::{Arc, Mutex, OnceLock};
+#[cfg(not(target_family = "wasm"))]
+use std::sync::Mutex;
+use std::sync::{Arc, OnceLock};
 
 /// A frame at one position of a level's approximation: normal, first tangent, second tangent (rows).
 pub type Frame = [[f64; 3]; 3];
@@ -39,6 +42,8 @@ pub struct FrameSlot(Arc<FrameCell>);
 
 struct FrameCell {
     ready: OnceLock<LevelFrames>,
+    /// WebAssembly has no threads, so its frames are always ready (and the channel code stays out of the module).
+    #[cfg(not(target_family = "wasm"))]
     job: Mutex<Option<Receiver<std::thread::Result<LevelFrames>>>>,
 }
 
@@ -55,11 +60,19 @@ impl FrameSlot {
     pub fn ready(lf: LevelFrames) -> Self {
         FrameSlot(Arc::new(FrameCell {
             ready: OnceLock::from(lf),
+            #[cfg(not(target_family = "wasm"))]
             job: Mutex::new(None),
         }))
     }
 
     /// The frames, waiting for the worker if it is still at work on them.
+    #[cfg(target_family = "wasm")]
+    pub fn get(&self) -> &LevelFrames {
+        self.0.ready.get().expect("without threads every level's frames are made at once")
+    }
+
+    /// The frames, waiting for the worker if it is still at work on them.
+    #[cfg(not(target_family = "wasm"))]
     pub fn get(&self) -> &LevelFrames {
         self.0.ready.get_or_init(|| {
             let job = self
@@ -76,6 +89,7 @@ impl FrameSlot {
     }
 }
 
+#[cfg(not(target_family = "wasm"))]
 type Job = Box<dyn FnOnce() + Send>;
 
 /// One thread that computes a decoder's frames, level after level in the order the scan fixes them, started at the
@@ -84,14 +98,20 @@ type Job = Box<dyn FnOnce() + Send>;
 /// one. The thread ends when the decoder and its clones are gone.
 #[derive(Clone, Default)]
 pub struct FramesWorker {
+    #[cfg(not(target_family = "wasm"))]
     jobs: Option<Sender<Job>>,
     /// Starting the thread failed once: the frames are computed on the scan's thread.
+    #[cfg(not(target_family = "wasm"))]
     unavailable: bool,
 }
 
 impl std::fmt::Debug for FramesWorker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.jobs.is_some() {
+        #[cfg(not(target_family = "wasm"))]
+        let running = self.jobs.is_some();
+        #[cfg(target_family = "wasm")]
+        let running = false;
+        f.write_str(if running {
             "FramesWorker(running)"
         } else {
             "FramesWorker(idle)"
@@ -99,6 +119,7 @@ impl std::fmt::Debug for FramesWorker {
     }
 }
 
+#[cfg(not(target_family = "wasm"))]
 impl FramesWorker {
     /// Runs `job` on the worker, starting it if needed; gives the job back when no thread can be had.
     fn submit(&mut self, job: Job) -> Result<(), Job> {
@@ -349,6 +370,7 @@ impl Approximation {
 
 /// Images from this size (129²) up get their frames from the worker when there is a second core (never in
 /// WebAssembly): below it the thread costs more than it saves.
+#[cfg(not(target_family = "wasm"))]
 const THREADED_FRAMES_SAMPLES: usize = 129 * 129;
 
 /// The frames of `level` from what `coefs` hold now (see [`frames_of_approximation`]), computed by `worker` when
@@ -362,18 +384,35 @@ pub(crate) fn level_frames(
     worker: Option<&mut FramesWorker>,
 ) -> FrameSlot {
     let (planes, m) = dequantized_approximation(params, bands, coefs, level);
-    let Some(worker) =
+    #[cfg(not(target_family = "wasm"))]
+    if let Some(worker) =
         worker.filter(|_| params.n * params.n >= THREADED_FRAMES_SAMPLES && super::second_core())
-    else {
-        return FrameSlot::ready(frames_of_approximation(
-            params,
-            bands,
-            frames,
-            planes.planes(m),
-            m,
-            level,
-        ));
-    };
+    {
+        return on_worker(worker, params, bands, frames, planes, m, level);
+    }
+    #[cfg(target_family = "wasm")]
+    let _ = worker;
+    FrameSlot::ready(frames_of_approximation(
+        params,
+        bands,
+        frames,
+        planes.planes(m),
+        m,
+        level,
+    ))
+}
+
+/// `level_frames` on the worker.
+#[cfg(not(target_family = "wasm"))]
+fn on_worker(
+    worker: &mut FramesWorker,
+    params: &StreamParams,
+    bands: &[Band],
+    frames: &Frames,
+    planes: Approximation,
+    m: usize,
+    level: usize,
+) -> FrameSlot {
     let (p, b, f) = (*params, bands.to_vec(), frames.clone());
     let (tx, rx) = mpsc::channel();
     let job: Job = Box::new(move || {

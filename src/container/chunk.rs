@@ -134,7 +134,8 @@ pub fn split_chunks(bytes: &[u8]) -> Result<Vec<RawChunk<'_>>, FormatError> {
 /// far are only the start of one (of this version, or of version 1, which gets its own error once it is clear).
 pub(crate) fn check_signature(bytes: &[u8]) -> Result<bool, FormatError> {
     let k = bytes.len().min(SIGNATURE.len());
-    if bytes[..k] == SIGNATURE[..k] {
+    let readable = super::header::OLDEST_READABLE_VERSION..=super::header::FORMAT_VERSION;
+    if bytes[..k.min(3)] == SIGNATURE[..k.min(3)] && (k < 4 || readable.contains(&bytes[3])) {
         return Ok(k == SIGNATURE.len());
     }
     let v1 = bytes.len().min(5);

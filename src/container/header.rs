@@ -6,8 +6,12 @@ use crate::sideband::{check_padding, read_gamma, write_gamma, Sideband};
 use crate::stream::{Filter, StreamParams, MAX_PLANES};
 use bitstream_io::{BigEndian, BitRead, BitReader, BitWrite, BitWriter};
 
-/// The format version this crate writes and reads (the byte after `GIM` in the signature).
-pub const FORMAT_VERSION: u8 = 3;
+/// The format version this crate writes (the byte after `GIM` in the signature).
+pub const FORMAT_VERSION: u8 = 4;
+
+/// The oldest version this crate reads: version 3 is version 4 without the sideband's Exp-Golomb lengths (§5),
+/// so its files read as they are.
+pub const OLDEST_READABLE_VERSION: u8 = 3;
 /// The largest n the format allows.
 pub const MAX_N: usize = 65537;
 /// The most charts a `HEAD` may declare (§3).

@@ -140,6 +140,8 @@ pub(crate) struct ChunkRules {
     taken: [bool; 2],
     /// Ancillary chunks that were skipped, and why.
     pub warnings: Vec<String>,
+    /// The signature's version byte (one this crate reads), which the header reports.
+    pub version: u8,
 }
 
 impl ChunkRules {
@@ -155,6 +157,7 @@ impl ChunkRules {
             attributes: [None; 2],
             taken: [false; 2],
             warnings: Vec::new(),
+            version: header::FORMAT_VERSION,
         }
     }
 
@@ -225,7 +228,8 @@ impl ChunkRules {
                 if self.stage != Stage::Start {
                     return Err(order("a second HEAD chunk"));
                 }
-                let h = GeometryHeader::parse(c.data)?;
+                let mut h = GeometryHeader::parse(c.data)?;
+                h.version = self.version;
                 self.accounted = 0;
                 for k in 0..h.chart_count() {
                     self.accounted = self.limits.check_stream(
@@ -393,6 +397,8 @@ impl ChunkRules {
 pub fn parse<'a>(bytes: &'a [u8], strict: bool, limits: &Limits) -> Result<GimFile<'a>> {
     let raw = split_chunks(bytes)?;
     let mut rules = ChunkRules::new(strict, *limits);
+    // `split_chunks` checked the signature: its version byte is one this crate reads.
+    rules.version = bytes[3];
     let mut geometry = Vec::new();
     let mut attribute_segments: [Vec<SegmentRef<'a>>; 2] = Default::default();
     let mut attribute_bytes = [0; 2];

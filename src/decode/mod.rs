@@ -395,6 +395,7 @@ impl Decoder {
             if !check_signature(&self.buf)? {
                 return Ok(false);
             }
+            self.rules.version = self.buf[3];
             self.buf.drain(..SIGNATURE.len());
             self.base = SIGNATURE.len();
         }

@@ -104,13 +104,15 @@ test('a truncated file and a corrupted file are rejected, not hung on', { timeou
 });
 
 // 150 KB / 70 KB until files of several charts (one per part of a mesh) were decoded too: that took 9.8 KB. 160 KB /
-// 72 KB until format version 3's three passes per bit plane: 6.5 KB, with the decision step kept out of line.
-test('the decoder module stays small: at most 168 KB, 74 KB gzipped', () => {
+// 72 KB until format version 3's three passes per bit plane: 6.5 KB, with the decision step kept out of line. 168 KB
+// / 74 KB until format version 4's Exp-Golomb sideband lengths and the scan's per-block masks: 4.8 KB (167,184 →
+// 172,006 bytes).
+test('the decoder module stays small: at most 170 KB, 75 KB gzipped', () => {
   const wasm = path.join(process.env.GIMCODEC_PACKAGE ?? path.join(here, '..'), 'wasm', 'gimcodec_wasm_bg.wasm');
   const raw = statSync(wasm).size;
   const gz = gzipSync(readFileSync(wasm), { level: 9 }).length;
-  assert.ok(raw <= 168 * 1024, `${raw} bytes`);
-  assert.ok(gz <= 74 * 1024, `${gz} bytes gzipped`);
+  assert.ok(raw <= 170 * 1024, `${raw} bytes`);
+  assert.ok(gz <= 75 * 1024, `${gz} bytes gzipped`);
 });
 
 test('limits: the defaults are the library\'s, and a bad limit is refused before any work', async () => {
