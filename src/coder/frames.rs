@@ -68,7 +68,10 @@ impl FrameSlot {
     /// The frames, waiting for the worker if it is still at work on them.
     #[cfg(target_family = "wasm")]
     pub fn get(&self) -> &LevelFrames {
-        self.0.ready.get().expect("without threads every level's frames are made at once")
+        self.0
+            .ready
+            .get()
+            .expect("without threads every level's frames are made at once")
     }
 
     /// The frames, waiting for the worker if it is still at work on them.
