@@ -829,7 +829,14 @@ fn parent_and_cross(
 ) {
     let st = &coefs[c];
     nb.parent = match pidx {
-        Some(p) if st.flags[p] & SIG != 0 => 1 + usize::from(st.mag[p] >> (plane + 2) != 0),
+        // q̂ ≥ 2^(p+2) (§7.3), which no 32-bit q̂ is from p = 30 on: a shift by 32 or more is no shift in Rust.
+        Some(p) if st.flags[p] & SIG != 0 => {
+            1 + usize::from(
+                st.mag[p]
+                    .checked_shr(plane as u32 + 2)
+                    .is_some_and(|v| v != 0),
+            )
+        }
         _ => 0,
     };
     nb.cross = (0..c).filter(|&k| coefs[k].flags[idx] & SIG != 0).count();
@@ -1491,4 +1498,24 @@ fn reconstruct(
         Error::Parameter(s) => Error::Format(FormatError::Stream(s)),
         e => e,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// π of §7.3 is 2 only for a parent with q̂ ≥ 2^(p+2): no 32-bit q̂ is from p = 30 on, so π = 1 there (a shift
+    /// by 32 or more once wrapped in release builds and panicked in debug ones: `tests/fuzz_findings/parse`).
+    #[test]
+    fn parent_state_at_the_top_planes() {
+        let mut coefs: [Coefs; 3] = std::array::from_fn(|_| Coefs::new(4, 1));
+        coefs[0].set_significant(0, 31, false);
+        let mut nb = Neighbourhood::default();
+        for (plane, want) in [(31, 1), (30, 1), (29, 2), (28, 2)] {
+            parent_and_cross(&mut nb, &coefs, 0, 1, Some(0), plane);
+            assert_eq!(nb.parent, want, "plane {plane}");
+        }
+        parent_and_cross(&mut nb, &coefs, 1, 1, Some(0), 30);
+        assert_eq!(nb.parent, 0, "another channel's parent is not significant");
+    }
 }
