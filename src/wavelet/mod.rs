@@ -286,6 +286,20 @@ mod tests {
     }
 
     #[test]
+    fn legall53_wraps_on_hostile_coefficients() {
+        // A hostile 5/3 stream can carry coefficients near 2^31: the lifting wraps (§6.3), the same in every
+        // build. In a debug build (plain `cargo test`) the unwrapped sums panicked here
+        // (`tests/fuzz_findings/chunked_decode/legall53-lifting-overflow`).
+        let hostile = |v: i32| {
+            let mut p = vec![v; 9 * 9];
+            inverse_53(&mut p, 9, 2);
+            p
+        };
+        assert_eq!(hostile(i32::MAX), hostile(i32::MAX));
+        assert_eq!(hostile(i32::MIN + 1), hostile(i32::MIN + 1));
+    }
+
+    #[test]
     fn legall53_is_exactly_reversible() {
         for n in [2usize, 3, 5, 8, 17, 65, 130] {
             let orig: Vec<i32> = pseudo(n * n, 3).iter().map(|&v| v as i32).collect();
