@@ -271,12 +271,17 @@ const RELAX_MAX_FACES: usize = 50_000;
 /// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
 const RELAX_FACE_STEPS: usize = 10_000_000;
 
-/// Folded quads that a relaxed map may add and still be kept (the count moves by a few from any change of the map).
+/// Folded quads that a relaxed map may add and still be kept, at least: the count moves by a few from any change of
+/// the map.
 const RELAX_FOLD_SLACK: usize = 2;
 
+/// Share of its folded quads that a relaxed map may add and still be kept: the horse's relaxation (L2 stretch 1.747
+/// → 1.517) adds 23 to its 1,086 for +1.5 … +3.2 dB at every rate from 0.25 to 16 bits per sample.
+const RELAX_FOLD_SHARE: usize = 20;
+
 /// Relaxes the final map (`param::relax`) from where the reweighting left it, and keeps the relaxed map when it has
-/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take `RELAX_FOLD_SLACK`, or any number
-/// under one cell in 2,000).
+/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
+/// `RELAX_FOLD_SLACK`, or any number under one cell in 2,000).
 fn relax_map(
     map: &mut SquareMap,
     positions: &mut Vec<[f64; 3]>,
@@ -323,8 +328,9 @@ fn relax_map(
     let relaxed = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
     // Folds under one cell in 2,000 (the bar) are not worth more than the PSNR the relaxation brings (spot:
     // 4 → 7 folds for +2 dB).
-    let allowed = (crate::metric::folded_quads(n, positions) + RELAX_FOLD_SLACK)
-        .max((n - 1) * (n - 1) / 2000);
+    let before = crate::metric::folded_quads(n, positions);
+    let allowed =
+        (before + (before / RELAX_FOLD_SHARE).max(RELAX_FOLD_SLACK)).max((n - 1) * (n - 1) / 2000);
     if crate::metric::folded_quads(n, &relaxed) <= allowed {
         map.uv = uv;
         map.stretch = s;
