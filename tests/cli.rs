@@ -983,9 +983,33 @@ fn meshes_of_several_parts_become_charts() {
         log.contains("in 4 parts, one chart each") && log.contains("chart 3: 17×17"),
         "{log}"
     );
+    // Each chart's parametrization: stretch, flipped parameter triangles and folded quads.
+    for line in log.lines().filter(|l| l.trim_start().starts_with("chart ")) {
+        assert!(
+            line.contains("L2 stretch ")
+                && line.contains("L∞ ")
+                && line.contains("0 flipped triangles")
+                && line.contains("folded quads ("),
+            "{line}"
+        );
+    }
     let o = gim(&["info", s(&g)]);
     ok(&o);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("charts        4"));
+    let info = String::from_utf8_lossy(&o.stdout);
+    assert!(info.contains("charts        4"), "{info}");
+    // The parametrization's quality per chart, in chart order.
+    for key in [
+        "remesh.folded_quads",
+        "param.stretch_l2",
+        "param.stretch_linf",
+        "param.domain",
+    ] {
+        let line = info
+            .lines()
+            .find(|l| l.contains(&format!("{key} = ")))
+            .unwrap_or_else(|| panic!("no {key} in {info}"));
+        assert_eq!(line.split(',').count(), 4, "{line}");
+    }
     let ply = tmp("suzanne-parts.ply");
     let o = gim(&["decode", s(&g), "-o", s(&ply), "--topology"]);
     ok(&o);

@@ -94,6 +94,17 @@ impl ConvertedMesh {
                 .collect::<Vec<_>>()
                 .join(",")
         };
+        let each_chart = |f: &dyn Fn(&Conversion, usize) -> String| {
+            std::iter::once((c, self.folded_quads))
+                .chain(
+                    self.extra_parts
+                        .iter()
+                        .map(|p| (&p.conversion, p.folded_quads)),
+                )
+                .map(|(c, folds)| f(c, folds))
+                .collect::<Vec<_>>()
+                .join(",")
+        };
         [
             ("source", self.source.clone()),
             ("source.faces", faces.to_string()),
@@ -104,13 +115,22 @@ impl ConvertedMesh {
             ("remesh.psnr_db", format!("{:.2}", self.remesh_psnr)),
             (
                 "remesh.stretch_efficiency",
-                format!("{:.4}", c.stretch.efficiency),
+                each_chart(&|c, _| format!("{:.4}", c.stretch.efficiency)),
             ),
-            ("remesh.folded_quads", self.folded_quads.to_string()),
-            ("param.stretch_l2", format!("{:.4}", c.stretch.l2)),
-            ("param.stretch_linf", format!("{:.4}", c.stretch.linf)),
-            ("param.flipped_triangles", c.stretch.flipped.to_string()),
-            ("param.domain", c.domain().to_string()),
+            ("remesh.folded_quads", each_chart(&|_, f| f.to_string())),
+            (
+                "param.stretch_l2",
+                each_chart(&|c, _| format!("{:.4}", c.stretch.l2)),
+            ),
+            (
+                "param.stretch_linf",
+                each_chart(&|c, _| format!("{:.4}", c.stretch.linf)),
+            ),
+            (
+                "param.flipped_triangles",
+                each_chart(&|c, _| c.stretch.flipped.to_string()),
+            ),
+            ("param.domain", each_chart(&|c, _| c.domain().to_string())),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))

@@ -401,14 +401,18 @@ fn print_parts(path: &Path, c: &ConvertedMesh, had_colour: bool) {
     for (k, (v, conv, folds)) in parts.iter().enumerate().take(SHOWN) {
         let n = conv.image.n();
         eprintln!(
-            "  chart {k}: {n}×{n}, {} faces, genus {}, {} boundary loops, {}{} cut-paths ({}), {} folded quads",
+            "  chart {k}: {n}×{n}, {} faces, genus {}, {} boundary loops, {}{} cut-paths ({}), L2 stretch {:.3}, L∞ {:.1}, {} flipped triangles, {} folded quads ({:.2} %)",
             v.faces,
             v.genus,
             v.boundary_loops,
             if conv.octahedral { "spherical, " } else { "" },
             conv.cut_paths,
             conv.sideband.label_string(),
-            folds
+            conv.stretch.l2,
+            conv.stretch.linf,
+            conv.stretch.flipped,
+            folds,
+            100.0 * *folds as f64 / ((n - 1) * (n - 1)) as f64
         );
     }
     if parts.len() > SHOWN {
