@@ -27,9 +27,26 @@ fn centroid(t: &Topo, f: usize) -> [f64; 3] {
 }
 
 /// The initial cut: every edge not crossed by a geodesic spanning tree of the faces grown from `seed`, with dangling
-/// trees trimmed away (original boundary edges always stay). For a closed genus-0 surface nothing is left, and two
-/// adjacent edges at `seed`'s first vertex are used.
+/// trees trimmed away (original boundary edges always stay), its paths straightened (`straighten`, `reattach`). For
+/// a closed genus-0 surface nothing is left, and two adjacent edges at `seed`'s first vertex are used.
 pub fn initial_cut(t: &Topo, seed: usize) -> Vec<bool> {
+    let mut cut = grown_tree_cut(t, seed);
+    trim(t, &mut cut);
+    straighten(t, &mut cut, 2);
+    reattach(t, &mut cut);
+    if !cut.iter().any(|&c| c) {
+        let v = t.faces[seed][0];
+        let nb = t.neighbours(v);
+        if nb.len() >= 2 {
+            cut[nb[0].1 as usize] = true;
+            cut[nb[1].1 as usize] = true;
+        }
+    }
+    cut
+}
+
+/// Every edge not crossed by the geodesic spanning tree of the faces grown from `seed`.
+fn grown_tree_cut(t: &Topo, seed: usize) -> Vec<bool> {
     let nf = t.faces.len();
     let mut best = vec![f64::INFINITY; nf];
     let mut done = vec![false; nf];
@@ -66,18 +83,7 @@ pub fn initial_cut(t: &Topo, seed: usize) -> Vec<bool> {
             }
         }
     }
-    let mut cut: Vec<bool> = crossed.iter().map(|c| !c).collect();
-    trim(t, &mut cut);
-    straighten(t, &mut cut, 2);
-    if !cut.iter().any(|&c| c) {
-        let v = t.faces[seed][0];
-        let nb = t.neighbours(v);
-        if nb.len() >= 2 {
-            cut[nb[0].1 as usize] = true;
-            cut[nb[1].1 as usize] = true;
-        }
-    }
-    cut
+    crossed.iter().map(|c| !c).collect()
 }
 
 /// Removes dangling cut edges (an endpoint of cut-valence 1) until none is left; original boundary edges stay.
@@ -530,6 +536,118 @@ pub fn straighten(t: &Topo, cut: &mut [bool], rings: usize) {
     }
 }
 
+/// Replaces each cut-path that ends on a mesh boundary by the shortest path from anywhere on that boundary loop to
+/// its other end (or to anywhere on the other end's loop), touching the rest of the cut only there. The paths that
+/// the face tree leaves between holes wander (the bunny's base: 19 paths, a third shorter in all once reattached),
+/// and the thin strips of surface between a wandering path and a rim are spread over whole regions of the square by
+/// a few long parametric slivers, which fold the grid cells over them (the bunny at 257²: 882 → 502 folded quads,
+/// +0.34 … +1.31 dB at every rate). A replacement that is not shorter, or would not open the mesh into a disk, is not
+/// taken.
+pub fn reattach(t: &Topo, cut: &mut [bool]) {
+    let rim = |v: u32| {
+        t.neighbours(v)
+            .iter()
+            .any(|&(_, e)| t.on_boundary[e as usize])
+    };
+    // The boundary loop through a rim vertex: its vertices, walking boundary edges.
+    let loop_of = |v: u32| -> std::collections::HashSet<u32> {
+        let mut seen = std::collections::HashSet::from([v]);
+        let mut stack = vec![v];
+        while let Some(u) = stack.pop() {
+            for &(w, e) in t.neighbours(u) {
+                if t.on_boundary[e as usize] && seen.insert(w) {
+                    stack.push(w);
+                }
+            }
+        }
+        seen
+    };
+    for chain in cut_chains(t, cut) {
+        if chain
+            .iter()
+            .any(|&e| !cut[e as usize] || t.on_boundary[e as usize])
+        {
+            continue;
+        }
+        let verts = chain_vertices(t, &chain);
+        let (from, to) = (verts[0], *verts.last().expect("non-empty"));
+        if from == to || !(rim(from) || rim(to)) {
+            continue;
+        }
+        let sources = if rim(from) {
+            loop_of(from)
+        } else {
+            [from].into()
+        };
+        let targets = if rim(to) { loop_of(to) } else { [to].into() };
+        if sources.iter().any(|v| targets.contains(v)) {
+            continue;
+        }
+        let mut others = std::collections::HashSet::new();
+        for (e, &c) in cut.iter().enumerate() {
+            if c && !chain.contains(&(e as u32)) {
+                others.insert(t.edges[e][0]);
+                others.insert(t.edges[e][1]);
+            }
+        }
+        // Multi-source Dijkstra from the source loop, through vertices off the rest of the cut, to the first target.
+        let mut best: std::collections::HashMap<u32, (f64, u32)> = std::collections::HashMap::new();
+        let mut heap = BinaryHeap::new();
+        for &v in &sources {
+            best.insert(v, (0.0, NONE));
+            heap.push(Item(0.0, v));
+        }
+        let mut reached = None;
+        while let Some(Item(d, v)) = heap.pop() {
+            if d > best[&v].0 {
+                continue;
+            }
+            if targets.contains(&v) {
+                reached = Some(v);
+                break;
+            }
+            for &(w, e) in t.neighbours(v) {
+                if t.on_boundary[e as usize]
+                    || (!targets.contains(&w) && !sources.contains(&w) && others.contains(&w))
+                {
+                    continue;
+                }
+                let nd = d + t.edge_len(e);
+                if best.get(&w).is_none_or(|&(bd, _)| nd < bd) {
+                    best.insert(w, (nd, e));
+                    heap.push(Item(nd, w));
+                }
+            }
+        }
+        let Some(end) = reached else {
+            continue;
+        };
+        let mut path = Vec::new();
+        let mut u = end;
+        while best[&u].1 != NONE {
+            let e = best[&u].1;
+            path.push(e);
+            let [a, b] = t.edges[e as usize];
+            u = if a == u { b } else { a };
+        }
+        let old_len: f64 = chain.iter().map(|&e| t.edge_len(e)).sum();
+        let new_len: f64 = path.iter().map(|&e| t.edge_len(e)).sum();
+        if path.is_empty() || new_len >= old_len - 1e-12 {
+            continue;
+        }
+        let mut trial = cut.to_vec();
+        for &e in &chain {
+            trial[e as usize] = false;
+        }
+        for &e in &path {
+            trial[e as usize] = true;
+        }
+        if open(t, &trial).is_ok() {
+            cut.copy_from_slice(&trial);
+        }
+    }
+}
+
 /// The cut's chains of edges between cut-nodes (vertices of cut-valence ≠ 2); closed loops without nodes are left out.
 fn cut_chains(t: &Topo, cut: &[bool]) -> Vec<Vec<u32>> {
     let mut valence = vec![0u32; t.nv()];
@@ -636,4 +754,53 @@ pub fn shortest_path(
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bunny() -> Topo {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("corpus/meshes/stanford-bunny.obj");
+        let (mesh, _) = crate::mesh::clean(&crate::mesh::load(&path).expect("corpus bunny"));
+        Topo::new(mesh.positions, mesh.triangles)
+    }
+
+    fn length(t: &Topo, cut: &[bool]) -> f64 {
+        (0..cut.len())
+            .filter(|&e| cut[e] && !t.on_boundary[e])
+            .map(|e| t.edge_len(e as u32))
+            .sum()
+    }
+
+    /// On the bunny (five holes): reattaching the paths between holes shortens the grown cut by a lot, the cut still
+    /// opens the mesh into a disk, and a reattached cut is a fixed point (no path can leave its loop shorter).
+    #[test]
+    fn reattached_paths_leave_boundaries_the_short_way() {
+        let t = bunny();
+        for seed in [0, t.faces.len() / 2] {
+            let cut = initial_cut(&t, seed);
+            open(&t, &cut).expect("a disk");
+            let mut again = cut.clone();
+            reattach(&t, &mut again);
+            assert_eq!(again, cut, "seed {seed}: reattach is not a fixed point");
+            // The same cut before reattaching.
+            let mut grown = cut_before_reattach(&t, seed);
+            let (before, after) = (length(&t, &grown), length(&t, &cut));
+            assert!(
+                after < 0.85 * before,
+                "seed {seed}: cut length {before:.4} → {after:.4}"
+            );
+            reattach(&t, &mut grown);
+            assert_eq!(grown, cut);
+        }
+    }
+
+    fn cut_before_reattach(t: &Topo, seed: usize) -> Vec<bool> {
+        let mut cut = grown_tree_cut(t, seed);
+        trim(t, &mut cut);
+        straighten(t, &mut cut, 2);
+        cut
+    }
 }
