@@ -201,6 +201,9 @@ struct ParamState {
     stopped: Option<(Vec<f64>, Vec<[f64; 2]>)>,
 }
 
+/// A reweighted map, its stretch, and whether the reweighting stopped by itself before its cap.
+type Reweighted = (Vec<[f64; 2]>, Stretch, bool);
+
 impl ParamState {
     /// A stretch map reweighted by `reweight`, from the mean-value solution.
     fn minimize(
@@ -208,17 +211,13 @@ impl ParamState {
         disk: &Disk,
         iterations: usize,
         reweight: param::Reweight,
-    ) -> Result<(Vec<[f64; 2]>, Stretch, bool)> {
+    ) -> Result<Reweighted> {
         let (w, uv) = (self.weights.clone(), self.uv.clone());
         self.reweight(disk, w, uv, iterations, reweight)
     }
 
     /// `iterations` more L2 reweightings from where the last one stopped at its cap (none if it stopped by itself).
-    fn resume(
-        &mut self,
-        disk: &Disk,
-        iterations: usize,
-    ) -> Result<Option<(Vec<[f64; 2]>, Stretch, bool)>> {
+    fn resume(&mut self, disk: &Disk, iterations: usize) -> Result<Option<Reweighted>> {
         let Some((w, uv)) = self.stopped.take() else {
             return Ok(None);
         };
@@ -233,7 +232,7 @@ impl ParamState {
         mut uv: Vec<[f64; 2]>,
         iterations: usize,
         reweight: param::Reweight,
-    ) -> Result<(Vec<[f64; 2]>, Stretch, bool)> {
+    ) -> Result<Reweighted> {
         let result = param::minimize_stretch(
             &mut self.solver,
             &disk.positions,
