@@ -562,6 +562,13 @@ pub fn reattach(t: &Topo, cut: &mut [bool]) {
         }
         seen
     };
+    // Cut edges at each vertex, kept up to date as paths are replaced.
+    let mut degree = vec![0u32; t.nv()];
+    for (e, _) in cut.iter().enumerate().filter(|(_, &c)| c) {
+        for v in t.edges[e] {
+            degree[v as usize] += 1;
+        }
+    }
     for chain in cut_chains(t, cut) {
         if chain
             .iter()
@@ -583,13 +590,14 @@ pub fn reattach(t: &Topo, cut: &mut [bool]) {
         if sources.iter().any(|v| targets.contains(v)) {
             continue;
         }
-        let mut others = std::collections::HashSet::new();
-        for (e, &c) in cut.iter().enumerate() {
-            if c && !chain.contains(&(e as u32)) {
-                others.insert(t.edges[e][0]);
-                others.insert(t.edges[e][1]);
+        // A vertex is on the rest of the cut when more cut edges meet there than this chain brings.
+        let mut own: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+        for &e in &chain {
+            for v in t.edges[e as usize] {
+                *own.entry(v).or_insert(0) += 1;
             }
         }
+        let on_others = |v: u32| degree[v as usize] > own.get(&v).copied().unwrap_or(0);
         // Multi-source Dijkstra from the source loop, through vertices off the rest of the cut, to the first target.
         let mut best: std::collections::HashMap<u32, (f64, u32)> = std::collections::HashMap::new();
         let mut heap = BinaryHeap::new();
@@ -608,7 +616,7 @@ pub fn reattach(t: &Topo, cut: &mut [bool]) {
             }
             for &(w, e) in t.neighbours(v) {
                 if t.on_boundary[e as usize]
-                    || (!targets.contains(&w) && !sources.contains(&w) && others.contains(&w))
+                    || (!targets.contains(&w) && !sources.contains(&w) && on_others(w))
                 {
                     continue;
                 }
@@ -644,6 +652,13 @@ pub fn reattach(t: &Topo, cut: &mut [bool]) {
         }
         if open(t, &trial).is_ok() {
             cut.copy_from_slice(&trial);
+            for (edges, step) in [(&chain, -1i32), (&path, 1)] {
+                for &e in edges.iter() {
+                    for v in t.edges[e as usize] {
+                        degree[v as usize] = degree[v as usize].wrapping_add_signed(step);
+                    }
+                }
+            }
         }
     }
 }

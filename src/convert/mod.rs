@@ -305,8 +305,8 @@ const RELAX_FACE_STEPS: usize = 10_000_000;
 /// the map.
 const RELAX_FOLD_SLACK: usize = 2;
 
-/// Share of its folded quads that a relaxed map may add and still be kept: the horse's relaxation (L2 stretch 1.747
-/// → 1.517) adds 23 to its 1,086 for +1.5 … +3.2 dB at every rate from 0.25 to 16 bits per sample.
+/// Share of its folded quads that a relaxed map may add and still be kept: the horse's relaxation at 513² (L2 stretch
+/// 1.747 → 1.545) adds 114 to its 3,163 for +1.07 … +1.62 dB at every rate from 0.25 to 16 bits per sample.
 const RELAX_FOLD_SHARE: usize = 20;
 
 /// Relaxes the final map (`param::relax`) from where the reweighting left it, and keeps the relaxed map when it has
