@@ -518,22 +518,29 @@ pub fn straighten(t: &Topo, cut: &mut [bool], rings: usize) {
         let Some(path) = shortest_path(t, from, to, &allowed) else {
             continue;
         };
-        let old_len: f64 = chain.iter().map(|&e| t.edge_len(e)).sum();
-        let new_len: f64 = path.iter().map(|&e| t.edge_len(e)).sum();
-        if new_len >= old_len - 1e-12 {
-            continue;
-        }
-        let mut trial = cut.to_vec();
-        for &e in &chain {
-            trial[e as usize] = false;
-        }
-        for &e in &path {
-            trial[e as usize] = true;
-        }
-        if open(t, &trial).is_ok() {
-            cut.copy_from_slice(&trial);
-        }
+        replace_if_shorter(t, cut, &chain, &path);
     }
+}
+
+/// Replaces `chain` by `path` in `cut` when the path is shorter and the cut still opens the mesh into a disk; says
+/// whether it did.
+fn replace_if_shorter(t: &Topo, cut: &mut [bool], chain: &[u32], path: &[u32]) -> bool {
+    let length = |edges: &[u32]| edges.iter().map(|&e| t.edge_len(e)).sum::<f64>();
+    if path.is_empty() || length(path) >= length(chain) - 1e-12 {
+        return false;
+    }
+    let mut trial = cut.to_vec();
+    for &e in chain {
+        trial[e as usize] = false;
+    }
+    for &e in path {
+        trial[e as usize] = true;
+    }
+    if open(t, &trial).is_err() {
+        return false;
+    }
+    cut.copy_from_slice(&trial);
+    true
 }
 
 /// Replaces each cut-path that ends on a mesh boundary by the shortest path from anywhere on that boundary loop to
@@ -638,20 +645,7 @@ pub fn reattach(t: &Topo, cut: &mut [bool]) {
             let [a, b] = t.edges[e as usize];
             u = if a == u { b } else { a };
         }
-        let old_len: f64 = chain.iter().map(|&e| t.edge_len(e)).sum();
-        let new_len: f64 = path.iter().map(|&e| t.edge_len(e)).sum();
-        if path.is_empty() || new_len >= old_len - 1e-12 {
-            continue;
-        }
-        let mut trial = cut.to_vec();
-        for &e in &chain {
-            trial[e as usize] = false;
-        }
-        for &e in &path {
-            trial[e as usize] = true;
-        }
-        if open(t, &trial).is_ok() {
-            cut.copy_from_slice(&trial);
+        if replace_if_shorter(t, cut, &chain, &path) {
             for (edges, step) in [(&chain, -1i32), (&path, 1)] {
                 for &e in edges.iter() {
                     for v in t.edges[e as usize] {
