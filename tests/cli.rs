@@ -728,6 +728,23 @@ fn rd_anchors_with_and_without_the_tools() {
             && report.contains("OpenJPEG on the same 65² auto image"),
         "{report}"
     );
+    // The summary's 129² file at Draco qp8's PSNR was measured, and reaches it.
+    let row: Vec<&str> = report
+        .lines()
+        .find(|l| l.starts_with("| anch-t33 |"))
+        .expect("the summary has the mesh's row")
+        .split(" | ")
+        .collect();
+    let db = |cell: &str| -> f64 {
+        cell.rsplit(", ")
+            .next()
+            .and_then(|d| d.strip_suffix(" dB"))
+            .unwrap_or_else(|| panic!("no PSNR in {cell:?}"))
+            .parse()
+            .unwrap()
+    };
+    assert!(db(row[3]) >= db(row[1]), "{row:?}");
+    assert_eq!(row[8].matches(" ms").count(), 3, "{row:?}");
     for f in ["rd.png", "rd.svg", "rd-ablation.png", "rd-ablation.svg"] {
         assert!(out.join(f).exists(), "{f} missing");
     }

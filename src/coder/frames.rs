@@ -374,7 +374,7 @@ impl Approximation {
 /// Images from this size (129²) up get their frames from the worker when there is a second core (never in
 /// WebAssembly): below it the thread costs more than it saves.
 #[cfg(not(target_family = "wasm"))]
-const THREADED_FRAMES_SAMPLES: usize = 129 * 129;
+const THREADED_FRAMES_SAMPLES: usize = 257 * 257;
 
 /// The frames of `level` from what `coefs` hold now (see [`frames_of_approximation`]), computed by `worker` when
 /// it is given and the image is large enough; the encoder, which rotates with them at once, gives none.

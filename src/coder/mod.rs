@@ -1382,7 +1382,7 @@ fn round_sample(x: f64, max: u16) -> u16 {
 
 /// Grids from this many samples up (129²) reconstruct on two cores when there are two: below it a thread costs
 /// more than it saves.
-const PARALLEL_SAMPLES: usize = 129 * 129;
+const PARALLEL_SAMPLES: usize = 257 * 257;
 
 /// Whether a second core is there to use (asked once: the answer can cost a few system calls). WebAssembly has no
 /// threads.

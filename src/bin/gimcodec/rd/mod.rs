@@ -82,8 +82,14 @@ pub struct DecodeTimes {
     pub gim_1bps: Option<f64>,
     pub openjpeg_1bps: Option<f64>,
     pub gim_at_qp8: Option<f64>,
+    /// The smallest 129² file that reaches Draco qp8's PSNR (searched and measured, not interpolated): its bytes,
+    /// its PSNR and its decode time. A grid of a quarter the samples decodes to a mesh of a quarter the vertices.
+    pub gim129_at_qp8: Option<(usize, f64, f64)>,
     pub draco_qp8: Option<f64>,
 }
+
+/// The grid of the small equal-quality file in the report.
+pub const SMALL_SIZE: usize = 129;
 
 /// Bytes of a budget of `bps` bits per sample at n×n.
 pub fn bps_bytes(bps: f64, n: usize) -> usize {
@@ -159,6 +165,7 @@ pub fn run(a: RdArgs) -> Result<()> {
             gim_1bps: None,
             openjpeg_1bps: None,
             gim_at_qp8: None,
+            gim129_at_qp8: None,
             draco_qp8: None,
         };
         for &size in &a.sizes {
@@ -277,6 +284,31 @@ pub fn run(a: RdArgs) -> Result<()> {
             }
         }
         if let Some(d) = draco_rows.iter().find(|d| d.row.param == "qp8") {
+            bar.set_message(format!("{name} {SMALL_SIZE} at Draco qp8's PSNR"));
+            let opts = ConvertOptions::default()
+                .with_size(SMALL_SIZE)
+                .with_param(params[0].1.method());
+            let c = convert(&v, &opts, &mut |_, _| {})?;
+            let conv = Converted {
+                image: c.image,
+                sideband: c.sideband,
+            };
+            let reached = gimcodec::evaluate::smallest_reaching(
+                &v.mesh,
+                &conv.input(),
+                &gimcodec::EncodeOptions::at(gimcodec::Rate::Full),
+                d.row.psnr,
+                sampling,
+            )?;
+            if let Some(r) = reached {
+                let path = work.join("timed-small-qp8.gim");
+                std::fs::write(&path, &r.file)?;
+                timing.gim129_at_qp8 = Some((
+                    r.file.len(),
+                    r.evaluation.mesh_psnr,
+                    time_gimcodec_decode(&work, &path)?,
+                ));
+            }
             timing.draco_qp8 = Some(anchors::time_process(5, || {
                 let mut c = std::process::Command::new("draco_decoder");
                 c.arg("-i")
@@ -324,7 +356,6 @@ fn timed_gimcodec(
     size: usize,
     timing: &mut DecodeTimes,
 ) -> Result<()> {
-    let exe = std::env::current_exe().context("cannot find the gimcodec executable to time")?;
     let time_decode = |bytes: usize, label: &str| -> Result<Option<f64>> {
         let file = match gimcodec::encode(
             &conv.input(),
@@ -336,14 +367,7 @@ fn timed_gimcodec(
         };
         let path = work.join(format!("timed-{label}.gim"));
         std::fs::write(&path, &file)?;
-        Ok(Some(anchors::time_process(5, || {
-            let mut c = std::process::Command::new(&exe);
-            c.arg("decode")
-                .arg(&path)
-                .arg("-o")
-                .arg(work.join("timed.ply"));
-            c
-        })?))
+        Ok(Some(time_gimcodec_decode(work, &path)?))
     };
     timing.gim_1bps = time_decode(bps_bytes(1.0, size), "1bps")?;
     let curve = report::dedicated_curve(rows, name, size);
@@ -353,4 +377,17 @@ fn timed_gimcodec(
         }
     }
     Ok(())
+}
+
+/// Median whole-process time of `gimcodec decode FILE -o timed.ply` (this executable), five runs.
+fn time_gimcodec_decode(work: &std::path::Path, file: &std::path::Path) -> Result<f64> {
+    let exe = std::env::current_exe().context("cannot find the gimcodec executable to time")?;
+    anchors::time_process(5, || {
+        let mut c = std::process::Command::new(&exe);
+        c.arg("decode")
+            .arg(file)
+            .arg("-o")
+            .arg(work.join("timed.ply"));
+        c
+    })
 }

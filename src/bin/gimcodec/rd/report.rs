@@ -196,17 +196,18 @@ fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> St
 
 ",
     );
-    o.push_str("gimcodec (each mesh's first configuration below, fused) against OpenJPEG coding the same 12-bit geometry image at the same bytes (`opj_compress -I -mct 0`, levels as gimcodec's, meshed on the grid, unfused; codestream bytes) and Draco coding the original mesh (`draco_encoder -qp Q -cl 10`). *bytes at Draco's PSNR*: what gimcodec's dedicated curve needs to reach Draco's PSNR (interpolated in log bytes), and its share of Draco's bytes. Decode times are whole processes to a mesh file (OpenJPEG to raw samples), medians of five runs.
+    o.push_str("gimcodec (each mesh's first configuration below, fused) against OpenJPEG coding the same 12-bit geometry image at the same bytes (`opj_compress -I -mct 0`, levels as gimcodec's, meshed on the grid, unfused; codestream bytes) and Draco coding the original mesh (`draco_encoder -qp Q -cl 10`). *gimcodec at qp8's PSNR*: what gimcodec's dedicated curve needs to reach Draco's PSNR (interpolated in log bytes), and its share of Draco's bytes; *129²*: the smallest file of a 129² image of the same parametrization that reaches it (searched and measured), a mesh of a quarter the vertices. Decode times are whole processes to a mesh file (OpenJPEG to raw samples), medians of five runs.
 
 ");
     let bps: Vec<String> = super::ANCHOR_BPS.iter().map(|b| format!("{b}")).collect();
     let _ = writeln!(
         o,
-        "| mesh | Draco qp8 | gimcodec at qp8's PSNR | Draco qp10 | gimcodec at qp10's PSNR | dB over OpenJPEG at {} b/s | decode: gimcodec / opj_decompress at 1 b/s | gimcodec / draco_decoder at qp8's PSNR |",
-        bps.join(" / ")
+        "| mesh | Draco qp8 | gimcodec at qp8's PSNR | gimcodec {small}² at qp8's PSNR | Draco qp10 | gimcodec at qp10's PSNR | dB over OpenJPEG at {} b/s | decode: gimcodec / opj_decompress at 1 b/s | decode at qp8's PSNR: gimcodec / gimcodec {small}² / draco_decoder |",
+        bps.join(" / "),
+        small = super::SMALL_SIZE
     );
     o.push_str(
-        "|---|---:|---:|---:|---:|---:|---:|---:|
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|
 ",
     );
     for mesh in meshes {
@@ -233,6 +234,14 @@ fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> St
             .map(|&b| over_openjpeg(rows, mesh, b).map_or("—".into(), |d| format!("{d:+.2}")))
             .collect();
         let t = times.iter().find(|t| &t.mesh == mesh);
+        let small_time = t.and_then(|t| t.gim129_at_qp8).map(|s| s.2);
+        let small = match (t.and_then(|t| t.gim129_at_qp8), draco_row(rows, mesh, 8)) {
+            (Some((bytes, db, _)), Some(d)) => format!(
+                "{bytes} B ({:.2}), {db:.2} dB",
+                bytes as f64 / d.bytes as f64
+            ),
+            _ => "—".into(),
+        };
         let (vs_opj, vs_draco) = match t {
             Some(t) => (
                 format!(
@@ -242,17 +251,19 @@ fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> St
                     ratio(t.gim_1bps, t.openjpeg_1bps)
                 ),
                 format!(
-                    "{} / {} ({})",
+                    "{} / {} / {} ({}, {})",
                     ms(t.gim_at_qp8),
+                    ms(small_time),
                     ms(t.draco_qp8),
-                    ratio(t.gim_at_qp8, t.draco_qp8)
+                    ratio(t.gim_at_qp8, t.draco_qp8),
+                    ratio(small_time, t.draco_qp8)
                 ),
             ),
             None => ("—".into(), "—".into()),
         };
         let _ = writeln!(
             o,
-            "| {mesh} | {d8} | {g8} | {d10} | {g10} | {} | {vs_opj} | {vs_draco} |",
+            "| {mesh} | {d8} | {g8} | {small} | {d10} | {g10} | {} | {vs_opj} | {vs_draco} |",
             deltas.join(" / ")
         );
     }
