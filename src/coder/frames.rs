@@ -371,8 +371,9 @@ impl Approximation {
     }
 }
 
-/// Images from this size (129²) up get their frames from the worker when there is a second core (never in
-/// WebAssembly): below it the thread costs more than it saves.
+/// Images from this size (257²) up get their frames from the worker when there is a second core (never in
+/// WebAssembly): below it the thread costs more than it saves (a whole-process 129² decode is ~15 % faster
+/// without it).
 #[cfg(not(target_family = "wasm"))]
 const THREADED_FRAMES_SAMPLES: usize = 257 * 257;
 

@@ -1380,7 +1380,7 @@ fn round_sample(x: f64, max: u16) -> u16 {
     r.min(u32::from(max)) as u16
 }
 
-/// Grids from this many samples up (129²) reconstruct on two cores when there are two: below it a thread costs
+/// Grids from this many samples up (257²) reconstruct on two cores when there are two: below it a thread costs
 /// more than it saves.
 const PARALLEL_SAMPLES: usize = 257 * 257;
 
