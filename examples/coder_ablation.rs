@@ -26,8 +26,9 @@ fn configs() -> Vec<(&'static str, CoderOptions)> {
         ("frames 3", with(&|c| c.frame_levels = 3)),
         ("tangent .375", with(&|c| c.tangent_weight = Some(5))),
         ("tangent .75", with(&|c| c.tangent_weight = Some(11))),
-        ("recon 0.375", with(&|c| c.recon_offset = 96)),
-        ("recon 0.5", with(&|c| c.recon_offset = 128)),
+        ("recon 0.5", with(&|c| c.recon_offset = Some(128))),
+        ("recon 0.625", with(&|c| c.recon_offset = Some(160))),
+        ("recon 0.75", with(&|c| c.recon_offset = Some(192))),
         ("levels 5", with(&|c| c.levels = Some(5))),
         ("contexts off", with(&|c| c.contexts = false)),
     ]

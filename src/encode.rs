@@ -322,7 +322,8 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
         } else {
             copts.step
         },
-        recon_offset: copts.recon_offset,
+        // Fixed-width fields too.
+        recon_offset: copts.recon_offset.unwrap_or(160),
         contexts: copts.contexts,
         frame_levels: 0,
         // The weight's field has a fixed width: any value gives the header's size.
@@ -473,7 +474,7 @@ fn encode_charts(
         let (p, segs) = coder::encode_grid(&charts[0].image.grid, copts, budget)?;
         return Ok((vec![p], segs.into_iter().map(|s| (0, s)).collect()));
     }
-    // One weight for every chart, from the whole budget: the charts are first coded whole, and the budget is split
+    // One weight and one offset for every chart, from the whole budget: the charts are first coded whole, and the budget is split
     // by what those streams cost.
     let samples = charts.iter().map(|c| c.image.n() * c.image.n()).sum();
     let copts = &CoderOptions {
@@ -482,6 +483,10 @@ fn encode_charts(
                 .tangent_weight
                 .unwrap_or_else(|| coder::default_tangent_weight(budget, samples)),
         ),
+        recon_offset: Some(copts.recon_offset.unwrap_or_else(|| {
+            let n = charts.iter().map(|c| c.image.n()).max().unwrap_or(0);
+            coder::default_recon_offset(budget, samples, n)
+        })),
         ..*copts
     };
     let code = |k: usize, b: Option<usize>| {

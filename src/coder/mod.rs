@@ -27,7 +27,10 @@ pub struct CoderOptions {
     pub levels: Option<usize>,
     /// Finest quantizer step for 9/7, in coefficient units (sample units, the transform being near-orthonormal).
     pub step: f64,
-    pub recon_offset: u8,
+    /// Reconstruction point δ·256 inside a quantizer bin; `None`: chosen by the budget and size, 0.625, and on grids
+    /// of 257² and smaller from half a bit per grid sample of geometry up, 1/16 more per doubling of the rate, to
+    /// 0.875 at 8.
+    pub recon_offset: Option<u8>,
     pub contexts: bool,
     /// Finest levels coded in local frames (§6.8; clamped to the level count, ignored by 5/3).
     pub frame_levels: usize,
@@ -42,7 +45,7 @@ with_setters!(CoderOptions {
     with_filter => filter: Filter,
     with_levels => levels: Option<usize>,
     with_step => step: f64,
-    with_recon_offset => recon_offset: u8,
+    with_recon_offset => recon_offset: Option<u8>,
     with_contexts => contexts: bool,
     with_frame_levels => frame_levels: usize,
     with_tangent_weight => tangent_weight: Option<u8>,
@@ -57,9 +60,7 @@ impl Default for CoderOptions {
             // 1/16 of a sample step: fine enough that the full 9/7 stream is longer than the lossless one, so any
             // byte budget below the lossless size is filled.
             step: 1.0 / 16.0,
-            // 0.625 of the bin: +0.5 dB of mesh PSNR over 0.375 on the corpus at 0.05 to 1 bit per sample
-            // (`examples/coder_ablation`).
-            recon_offset: 160,
+            recon_offset: None,
             contexts: true,
             // Every level in local frames: +0.9 dB of mesh PSNR on the corpus at 0.05 to 1 bit per sample
             // (`examples/coder_ablation`).
@@ -79,6 +80,25 @@ pub(crate) fn default_tangent_weight(budget: Option<usize>, samples: usize) -> u
         Some(b) if b.saturating_mul(32) >= samples.saturating_mul(3) => 5,
         _ => 7,
     }
+}
+
+/// The reconstruction offset δ·256 for `budget` bytes of geometry over `samples` grid samples, the largest image
+/// being n×n: 0.625, and on grids of 257² and smaller, from half a bit per sample up, 1/16 more per doubling of the
+/// rate, to 0.875 at 8. A coarse grid's triangles cut across the curved surface, and once the coefficients are
+/// fine enough for that to be most of the error, reconstructing them further out (larger detail) brings the
+/// triangles closer to it. Measured on the corpus (mesh PSNR, the paper's metric; `reports/coder-ablation.md`): at
+/// 257², 0.75 beats 0.625 by +0.08 … +0.22 dB on every mesh at 2 bits per sample and 0.8125 by +0.10 … +0.21 at 4;
+/// at 129², 0.875 by +0.55 … +0.65 at 4; at 513², whose triangles lie closer to the surface, 0.75 lost up to 0.27 dB
+/// at 1 and 2, and below half a bit per sample the best offset differs from mesh to mesh around 0.625.
+pub(crate) fn default_recon_offset(budget: Option<usize>, samples: usize, n: usize) -> u8 {
+    let Some(b) = budget.filter(|_| n <= 257) else {
+        return 160;
+    };
+    let bps = b as f64 * 8.0 / samples.max(1) as f64;
+    if bps <= 0.5 {
+        return 160;
+    }
+    (160.0 + 16.0 * (2.0 * bps).log2()).round().min(224.0) as u8
 }
 
 const SIG: u8 = 1;
@@ -1113,7 +1133,9 @@ pub(crate) fn encode_grid_traced(
         levels,
         planes,
         step,
-        recon_offset: opts.recon_offset,
+        recon_offset: opts
+            .recon_offset
+            .unwrap_or_else(|| default_recon_offset(budget, n * n, n)),
         contexts: opts.contexts,
         frame_levels: frame_levels as u8,
         tangent_weight: if frame_levels > 0 {

@@ -298,9 +298,10 @@ pub struct EncodeArgs {
     /// Davis-style zeroth-order models per band and plane instead of neighbour/parent/channel contexts.
     #[arg(long)]
     pub no_contexts: bool,
-    /// Reconstruction point inside a quantizer bin, 0…1 (0.5 = midpoint).
-    #[arg(long, default_value_t = 0.625)]
-    pub recon_offset: f64,
+    /// Reconstruction point inside a quantizer bin, 0…1 (0.5 = midpoint). Default: 0.625, and on grids of 257² and
+    /// smaller from 0.5 bit per sample of geometry up, 1/16 more per doubling of the rate, to 0.875 at 8
+    #[arg(long)]
+    pub recon_offset: Option<f64>,
     /// Code detail coefficients as x, y, z instead of in local frames (normal and two tangents).
     #[arg(long)]
     pub no_frames: bool,
@@ -326,8 +327,8 @@ pub struct EncodeArgs {
 impl EncodeArgs {
     /// The coder options the flags ask for, or what is wrong with them.
     pub fn coder(&self) -> Result<CoderOptions> {
-        if !(0.0..1.0).contains(&self.recon_offset) {
-            bail!("--recon-offset {} must be in [0, 1)", self.recon_offset);
+        if let Some(d) = self.recon_offset.filter(|d| !(0.0..1.0).contains(d)) {
+            bail!("--recon-offset {d} must be in [0, 1)");
         }
         let k = match self.tangent_weight {
             Some(w) => {
@@ -342,7 +343,7 @@ impl EncodeArgs {
         let mut c = CoderOptions::default();
         c.levels = self.levels;
         c.contexts = !self.no_contexts;
-        c.recon_offset = (self.recon_offset * 256.0).round() as u8;
+        c.recon_offset = self.recon_offset.map(|d| (d * 256.0).round() as u8);
         if self.no_frames {
             c.frame_levels = 0;
         }
