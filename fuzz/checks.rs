@@ -173,6 +173,7 @@ pub fn roundtrip(data: &[u8]) {
             origin: [0.0; 3],
             scale: 1.0,
         },
+        fine: None,
     };
     // An odd third byte adds a second chart (a file of two parts) from the bytes after the first image's.
     let second = (data[2] & 1 == 1).then(|| {
@@ -186,6 +187,7 @@ pub fn roundtrip(data: &[u8]) {
         GeometryImage {
             grid: SampleGrid::new(m, bits, samples).unwrap(),
             frame: image.frame,
+            fine: None,
         }
     });
     let extra: Vec<ChartInput<'_>> = second

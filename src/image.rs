@@ -267,6 +267,11 @@ impl Frame {
 pub struct GeometryImage {
     pub grid: SampleGrid,
     pub frame: Frame,
+    /// A decoded lossy image's values before rounding to samples, in sixteenths of a sample (`spec/gim.md` §9:
+    /// 16·v rounded, clamped to 0…16·max), which `positions` then uses: rounding adds up to half a sample of
+    /// error the decoded coefficients do not have, most of the error near lossless (+1.1 … +1.3 dB of mesh PSNR at
+    /// 2 bits per sample on a 513² image). `None` for images that are exactly their samples.
+    pub fine: Option<Vec<[u16; 3]>>,
 }
 
 impl GeometryImage {
@@ -298,6 +303,7 @@ impl GeometryImage {
         Ok(GeometryImage {
             grid: SampleGrid::new(n, bit_depth, samples)?,
             frame,
+            fine: None,
         })
     }
 
@@ -305,8 +311,19 @@ impl GeometryImage {
         self.grid.n
     }
 
-    /// World positions in raster order.
+    /// World positions in raster order: from the fine values where there are some, else from the samples.
     pub fn positions(&self) -> Vec<[f64; 3]> {
+        if let Some(fine) = self
+            .fine
+            .as_ref()
+            .filter(|f| f.len() == self.grid.samples.len())
+        {
+            let frame = Frame {
+                origin: self.frame.origin,
+                scale: self.frame.scale / 16.0,
+            };
+            return fine.iter().map(|&f| frame.to_world(f)).collect();
+        }
         self.grid
             .samples
             .iter()

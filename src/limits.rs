@@ -42,14 +42,14 @@ impl Default for Limits {
 /// Bytes a decode to a mesh allocates per sample of an n×n geometry stream. Decoding: coefficient state (flags,
 /// magnitude, last plane, neighbour counts and signs) of three channels, one f64 transform plane (the channels are
 /// reconstructed one after the other) and its half-size scratch, the list of framed positions to unrotate (16 bytes
-/// each, at most one per sample), the output samples and world positions, and local frames (§6.8: nine f32 and three
+/// each, at most one per sample), the output samples, their fine values (§9) and world positions, and local frames (§6.8: nine f32 and three
 /// f64 approximation values per position of the finest level's ¼-size approximation, 15 bytes per sample).
 /// Reconstruction of level 0: the fuse map (8), fold flags (1), two triangles (24) and the welding map (4). Export:
 /// f32 positions (12), texture coordinates (8) and u32 indices (24) as engine buffers write them. The writers free
 /// the coefficient state first or stream: `tests/limits.rs` measures PLY (145 B/sample), glTF with a normal-map
 /// texture (about 152, the texture counted per texel) and EXR (about 91) under this bound.
 pub(crate) const GEOMETRY_BYTES_PER_SAMPLE: u64 =
-    3 * (1 + 4 + 1 + 2) + 8 + 4 + 16 + 6 + 24 + 15 + (8 + 1 + 24 + 4) + (12 + 8 + 24);
+    3 * (1 + 4 + 1 + 2) + 8 + 4 + 16 + 6 + 6 + 24 + 15 + (8 + 1 + 24 + 4) + (12 + 8 + 24);
 
 /// Bytes per texel of an m×m normal map: coefficient state (24), one transform plane and scratch (12), samples (6)
 /// and an RGBA picture (4).

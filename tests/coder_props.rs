@@ -27,6 +27,7 @@ fn arb_image() -> impl Strategy<Value = GeometryImage> {
                         origin: [0.0; 3],
                         scale: 1.0,
                     },
+                    fine: None,
                 }
             },
         )

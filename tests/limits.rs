@@ -47,6 +47,7 @@ fn a_small_file_claiming_a_huge_grid_is_refused_before_it_allocates() {
             origin: [0.0; 3],
             scale: 1.0,
         },
+        fine: None,
     };
     let file = encode(
         &EncodeInput::new(&image),

@@ -347,3 +347,61 @@ fn a_lossy_file_with_its_sideband_costs_at_most_40_bytes_besides_its_payload() {
     let tiny = encode_surface(Shape::Torus, 257, Rate::Bytes(64), true);
     assert!(tiny.len() <= 64 && tiny.len() > 40, "{} bytes", tiny.len());
 }
+
+/// A lossy 9/7 decode places each sample by its value before rounding (spec §9, positions): within half a sample
+/// of the sample, and, where rounding is much of the error, closer to the true surface than the rounded samples.
+/// A lossless decode has no fine values: its positions are its samples'.
+#[test]
+fn lossy_positions_come_from_the_values_before_rounding() {
+    use gimcodec::metric::surface_distance;
+    use gimcodec::GeometryImage;
+    let shape = Shape::Sphere;
+    // The true ellipsoid, densely: what a 12-bit 257² image approximates.
+    let m = 1025;
+    let (_, dense_sideband) = shape.geometry_image(m).unwrap();
+    let dense: Vec<[f64; 3]> = (0..m * m)
+        .map(|k| {
+            let d = (m - 1) as f64;
+            shape.eval((k % m) as f64 / d, (k / m) as f64 / d).0
+        })
+        .collect();
+    let truth = remesh(m, &dense, Some(&dense_sideband.fuse_map()));
+    let n = 257;
+    let (image, sideband) = shape.geometry_image(n).unwrap();
+    let fuse_map = sideband.fuse_map();
+    let rms = |img: &GeometryImage| {
+        let p = fuse(n, &img.positions(), &sideband, false);
+        surface_distance(&truth, &remesh(n, &p, Some(&fuse_map)), 20_000, 1).rms()
+    };
+    let file = encode_surface(shape, n, Rate::Bpp(2.0), true);
+    let d = decode(&file, &DecodeOptions::default()).unwrap();
+    let fine = d
+        .image
+        .fine
+        .as_ref()
+        .expect("a lossy 9/7 decode has fine values");
+    for (f, s) in fine.iter().zip(d.image.grid.samples()) {
+        for c in 0..3 {
+            assert!(
+                (i32::from(f[c]) - 16 * i32::from(s[c])).abs() <= 8,
+                "{f:?} {s:?}"
+            );
+        }
+    }
+    let rounded = GeometryImage {
+        fine: None,
+        ..d.image.clone()
+    };
+    let (with_fine, without) = (rms(&d.image), rms(&rounded));
+    assert!(
+        with_fine < without * 0.95,
+        "fine {with_fine:e}, rounded {without:e}"
+    );
+    let lossless = decode(
+        &encode_surface(shape, n, Rate::Lossless, true),
+        &DecodeOptions::default(),
+    )
+    .unwrap();
+    assert!(lossless.image.fine.is_none());
+    assert_eq!(lossless.image.positions(), image.positions());
+}

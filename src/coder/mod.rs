@@ -1317,7 +1317,25 @@ impl StreamDecoder {
 
     /// The samples the decoded coefficients give.
     pub fn grid(&self) -> Result<SampleGrid> {
-        reconstruct(&self.params, &self.bands, &self.coefs, &self.state.frames)
+        Ok(reconstruct(
+            &self.params,
+            &self.bands,
+            &self.coefs,
+            &self.state.frames,
+            false,
+        )?
+        .grid)
+    }
+
+    /// The samples with their fine values (see [`Reconstruction`]).
+    pub fn reconstruction(&self) -> Result<Reconstruction> {
+        reconstruct(
+            &self.params,
+            &self.bands,
+            &self.coefs,
+            &self.state.frames,
+            true,
+        )
     }
 
     /// The samples after also decoding a cut segment, without changing `self` (the rest of that segment may still
@@ -1326,6 +1344,16 @@ impl StreamDecoder {
         let mut d = self.clone();
         d.push(partial)?;
         Ok((d.grid()?, d.stats()))
+    }
+
+    /// `reconstruction` after also decoding a cut segment, without changing `self`.
+    pub fn reconstruction_with(
+        &self,
+        partial: &SegmentRef<'_>,
+    ) -> Result<(Reconstruction, StreamStats)> {
+        let mut d = self.clone();
+        d.push(partial)?;
+        Ok((d.reconstruction()?, d.stats()))
     }
 }
 
@@ -1420,18 +1448,32 @@ fn second_core() -> bool {
     }
 }
 
+/// Decoded samples and, where the decoder has them finer (a 9/7 stream of at most [`FINE_MAX_BITS`] bits, when
+/// asked for), the values before rounding in sixteenths of a sample (`spec/gim.md` §9, positions).
+pub struct Reconstruction {
+    pub grid: SampleGrid,
+    pub fine: Option<Vec<[u16; 3]>>,
+}
+
+/// The deepest samples whose fine values (four more bits) fit in a u16.
+pub const FINE_MAX_BITS: u8 = 12;
+
 fn reconstruct(
     params: &StreamParams,
     bands: &[Band],
     coefs: &[Coefs; 3],
     frames: &Frames,
-) -> Result<SampleGrid> {
+    want_fine: bool,
+) -> Result<Reconstruction> {
     let n = params.n;
     let len = n * n;
     let centre = 1i64 << (params.bit_depth - 1);
     let max = i64::from(max_sample(params.bit_depth));
     let delta = f64::from(params.recon_offset) / 256.0;
     let mut samples = vec![[0u16; 3]; len];
+    let mut fine =
+        (want_fine && params.filter == Filter::Cdf97 && params.bit_depth <= FINE_MAX_BITS)
+            .then(|| vec![[0u16; 3]; len]);
     match params.filter {
         Filter::LeGall53 => {
             for (c, st) in coefs.iter().enumerate() {
@@ -1485,6 +1527,12 @@ fn reconstruct(
                 for (s, &v) in samples.iter_mut().zip(plane) {
                     s[c] = round_sample(v + centre as f64, max);
                 }
+                if let Some(fine) = fine.as_mut() {
+                    let fine_max = max << 4;
+                    for (f, &v) in fine.iter_mut().zip(plane) {
+                        f[c] = round_sample((v + centre as f64) * 16.0, fine_max);
+                    }
+                }
             };
             if len >= PARALLEL_SAMPLES && second_core() {
                 // Channels 1 and 2 on threads of their own while this one does channel 0: on two cores three equal
@@ -1516,10 +1564,11 @@ fn reconstruct(
             }
         }
     }
-    SampleGrid::new(n, params.bit_depth, samples).map_err(|e| match e {
+    let grid = SampleGrid::new(n, params.bit_depth, samples).map_err(|e| match e {
         Error::Parameter(s) => Error::Format(FormatError::Stream(s)),
         e => e,
-    })
+    })?;
+    Ok(Reconstruction { grid, fine })
 }
 
 #[cfg(test)]

@@ -244,12 +244,14 @@ impl Decoder {
             let mut charts = Vec::with_capacity(d.geometry.len());
             for (k, geometry) in d.geometry.iter().enumerate() {
                 charts.push(match cut_part {
-                    Some(Part::Geometry(c, s)) if c == k => match geometry.grid_with(&s) {
-                        Ok(r) => r,
-                        // The rest of the segment may still arrive; its error, if any, surfaces then.
-                        Err(_) => (geometry.grid()?, geometry.stats()),
-                    },
-                    _ => (geometry.grid()?, geometry.stats()),
+                    Some(Part::Geometry(c, s)) if c == k => {
+                        match geometry.reconstruction_with(&s) {
+                            Ok(r) => r,
+                            // The rest of the segment may still arrive; its error, if any, surfaces then.
+                            Err(_) => (geometry.reconstruction()?, geometry.stats()),
+                        }
+                    }
+                    _ => (geometry.reconstruction()?, geometry.stats()),
                 });
             }
             let stats = StreamStats {
@@ -257,7 +259,7 @@ impl Decoder {
                 complete: charts.iter().all(|c| c.1.complete),
             };
             let mut charts = charts.into_iter();
-            let (grid, _) = charts.next().expect("a header has a chart");
+            let (first, _) = charts.next().expect("a header has a chart");
             let [normal_map, colour_map] = AttributeKind::ALL.map(|kind| {
                 let decoder = d.attributes[kind.index()].as_ref()?;
                 let r = match cut_part {
@@ -274,15 +276,23 @@ impl Decoder {
             let frame = header.frame;
             let extra_charts = charts
                 .zip(&header.extra_charts)
-                .map(|((grid, stats), h)| DecodedChart {
-                    image: GeometryImage { grid, frame },
+                .map(|((r, stats), h)| DecodedChart {
+                    image: GeometryImage {
+                        grid: r.grid,
+                        frame,
+                        fine: r.fine,
+                    },
                     sideband: h.sideband.clone(),
                     stats,
                 })
                 .collect();
             Ok(Some(Decoded {
                 header,
-                image: GeometryImage { grid, frame },
+                image: GeometryImage {
+                    grid: first.grid,
+                    frame,
+                    fine: first.fine,
+                },
                 sideband: d.rules.sideband.clone(),
                 metadata: d.rules.metadata.clone(),
                 normal_map,

@@ -152,6 +152,7 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
             GeometryImage {
                 grid: SampleGrid::new(n, 12, samples)?,
                 frame,
+                fine: None,
             }
         }
         None => GeometryImage::from_positions(n, &positions, 12)?,

@@ -156,6 +156,7 @@ impl Surface {
             image: GeometryImage {
                 grid,
                 frame: self.image.frame,
+                fine: None,
             },
             positions,
             sideband,
