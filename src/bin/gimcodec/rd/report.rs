@@ -160,8 +160,8 @@ fn draco_row<'a>(rows: &'a [Row], mesh: &str, qp: u32) -> Option<&'a Row> {
 }
 
 /// gimcodec's PSNR minus OpenJPEG's on the same image at `bps` bits per sample (the first configuration).
-fn over_openjpeg(rows: &[Row], mesh: &str, bps: f64) -> Option<f64> {
-    let (size, param, coder) = first_config(rows, mesh)?;
+fn over_openjpeg(rows: &[Row], mesh: &str, size: usize, bps: f64) -> Option<f64> {
+    let (_, param, coder) = first_config(rows, mesh)?;
     let target = super::bps_bytes(bps, size);
     let at = |c: &str, mode: &str| {
         rows.iter()
@@ -229,9 +229,25 @@ fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> St
         };
         let (d8, g8) = draco(8);
         let (d10, g10) = draco(10);
-        let deltas: Vec<String> = super::ANCHOR_BPS
+        // Every size OpenJPEG coded, the first configuration's first.
+        let mut sizes: Vec<usize> = rows
             .iter()
-            .map(|&b| over_openjpeg(rows, mesh, b).map_or("—".into(), |d| format!("{d:+.2}")))
+            .filter(|r| r.mesh == *mesh && r.coder == "openjpeg")
+            .map(|r| r.size)
+            .collect();
+        sizes.sort_unstable_by_key(|&s| (s != size, s));
+        sizes.dedup();
+        let deltas: Vec<String> = sizes
+            .iter()
+            .map(|&s| {
+                let d: Vec<String> = super::ANCHOR_BPS
+                    .iter()
+                    .map(|&b| {
+                        over_openjpeg(rows, mesh, s, b).map_or("—".into(), |d| format!("{d:+.2}"))
+                    })
+                    .collect();
+                format!("{s}²: {}", d.join(" / "))
+            })
             .collect();
         let t = times.iter().find(|t| &t.mesh == mesh);
         let small_time = t.and_then(|t| t.gim129_at_qp8).map(|s| s.2);
@@ -264,7 +280,7 @@ fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> St
         let _ = writeln!(
             o,
             "| {mesh} | {d8} | {g8} | {small} | {d10} | {g10} | {} | {vs_opj} | {vs_draco} |",
-            deltas.join(" / ")
+            deltas.join("<br>")
         );
     }
     o.push('\n');
