@@ -1415,19 +1415,14 @@ impl Dequantizer {
 }
 
 /// `x.round().clamp(0, max) as u16` (round half away from zero) without the libm call that `round` is on the
-/// baseline x86-64 target: below 0 clamps to 0 either way, NaN gives 0 either way, and for 0 ≤ x < 2^16 the
-/// truncation and the fraction are exact.
+/// baseline x86-64 target, and without branches, so that the loops over samples vectorize: NaN clamps to NaN,
+/// truncates to 0 and compares false; for 0 ≤ x ≤ max < 2^16 the truncation and the fraction are exact. (x + 0.5
+/// truncated is not: 0.5 − 2^−54 gives 1.)
 #[inline]
 fn round_sample(x: f64, max: u16) -> u16 {
-    if x.is_nan() || x <= 0.0 {
-        return 0;
-    }
-    if x >= f64::from(max) {
-        return max;
-    }
+    let x = x.clamp(0.0, f64::from(max));
     let t = x as u32;
-    let r = t + u32::from(x - f64::from(t) >= 0.5);
-    r.min(u32::from(max)) as u16
+    (t + u32::from(x - f64::from(t) >= 0.5)) as u16
 }
 
 /// Grids from this many samples up (257²) reconstruct on two cores when there are two: below it a thread costs
@@ -1523,14 +1518,18 @@ fn reconstruct(
                 frames::unrotate_channel(plane, c, &framed, params, coefs);
                 wavelet::inverse_97_with(plane, n, params.levels, scratch);
             };
-            let mut put = |c: usize, plane: &[f64]| {
-                for (s, &v) in samples.iter_mut().zip(plane) {
-                    s[c] = round_sample(v + centre as f64, max);
-                }
-                if let Some(fine) = fine.as_mut() {
+            let mut put = |c: usize, plane: &[f64]| match fine.as_mut() {
+                Some(fine) => {
                     let fine_max = max << 4;
-                    for (f, &v) in fine.iter_mut().zip(plane) {
-                        f[c] = round_sample((v + centre as f64) * 16.0, fine_max);
+                    for ((s, f), &v) in samples.iter_mut().zip(fine.iter_mut()).zip(plane) {
+                        let x = v + centre as f64;
+                        s[c] = round_sample(x, max);
+                        f[c] = round_sample(x * 16.0, fine_max);
+                    }
+                }
+                None => {
+                    for (s, &v) in samples.iter_mut().zip(plane) {
+                        s[c] = round_sample(v + centre as f64, max);
                     }
                 }
             };
@@ -1577,6 +1576,46 @@ mod tests {
 
     /// π of §7.3 is 2 only for a parent with q̂ ≥ 2^(p+2): no 32-bit q̂ is from p = 30 on, so π = 1 there (a shift
     /// by 32 or more once wrapped in release builds and panicked in debug ones: `tests/fuzz_findings/parse`).
+    /// The branch-free rounding is `round` clamped, on halves, near halves, powers of two and out of range.
+    #[test]
+    fn round_sample_rounds_half_away_from_zero() {
+        let reference = |x: f64, max: u16| {
+            if x.is_nan() {
+                0
+            } else {
+                x.round().clamp(0.0, f64::from(max)) as u16
+            }
+        };
+        let mut xs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            -0.5,
+            -1e9,
+            1e9,
+        ];
+        for k in 0..70_000u32 {
+            let k = f64::from(k);
+            for d in [0.0, 0.5, -0.5, 0.25, 0.75] {
+                let x = k + d;
+                xs.extend([x, x.next_up(), x.next_down()]);
+            }
+        }
+        let mut seed = 1u64;
+        for _ in 0..200_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            xs.push((seed >> 11) as f64 / (1u64 << 53) as f64 * 70_000.0 - 10.0);
+        }
+        for &x in &xs {
+            for max in [4095, 65520, 65535, 255] {
+                assert_eq!(round_sample(x, max), reference(x, max), "{x:e} {max}");
+            }
+        }
+    }
+
     #[test]
     fn parent_state_at_the_top_planes() {
         let mut coefs: [Coefs; 3] = std::array::from_fn(|_| Coefs::new(4, 1));
