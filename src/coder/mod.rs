@@ -86,10 +86,11 @@ pub(crate) fn default_tangent_weight(budget: Option<usize>, samples: usize) -> u
 /// being n×n: 0.625, and on grids of 257² and smaller, from half a bit per sample up, 1/16 more per doubling of the
 /// rate, to 0.875 at 8. A coarse grid's triangles cut across the curved surface, and once the coefficients are
 /// fine enough for that to be most of the error, reconstructing them further out (larger detail) brings the
-/// triangles closer to it. Measured on the corpus (mesh PSNR, the paper's metric; `reports/coder-ablation.md`): at
-/// 257², 0.75 beats 0.625 by +0.08 … +0.22 dB on every mesh at 2 bits per sample and 0.8125 by +0.10 … +0.21 at 4;
-/// at 129², 0.875 by +0.55 … +0.65 at 4; at 513², whose triangles lie closer to the surface, 0.75 lost up to 0.27 dB
-/// at 1 and 2, and below half a bit per sample the best offset differs from mesh to mesh around 0.625.
+/// triangles closer to it. Measured on the corpus (mesh PSNR, the paper's metric; `reports/recon-offset.md`): over
+/// a fixed 0.625 the schedule gains −0.01 … +0.29 dB at 257² and 2 bits per sample, +0.18 … +0.28 at 4, and
+/// +0.34 … +0.55 at 129² and 4 (its worst: −0.11, the horse at 129² and 2); at 513², whose triangles lie closer to
+/// the surface, larger offsets lose, and below half a bit per sample the best offset differs from mesh to mesh
+/// around 0.625.
 pub(crate) fn default_recon_offset(budget: Option<usize>, samples: usize, n: usize) -> u8 {
     let Some(b) = budget.filter(|_| n <= 257) else {
         return 160;
@@ -1574,8 +1575,6 @@ fn reconstruct(
 mod tests {
     use super::*;
 
-    /// π of §7.3 is 2 only for a parent with q̂ ≥ 2^(p+2): no 32-bit q̂ is from p = 30 on, so π = 1 there (a shift
-    /// by 32 or more once wrapped in release builds and panicked in debug ones: `tests/fuzz_findings/parse`).
     /// The branch-free rounding is `round` clamped, on halves, near halves, powers of two and out of range.
     #[test]
     fn round_sample_rounds_half_away_from_zero() {
@@ -1616,6 +1615,8 @@ mod tests {
         }
     }
 
+    /// π of §7.3 is 2 only for a parent with q̂ ≥ 2^(p+2): no 32-bit q̂ is from p = 30 on, so π = 1 there (a shift
+    /// by 32 or more once wrapped in release builds and panicked in debug ones: `tests/fuzz_findings/parse`).
     #[test]
     fn parent_state_at_the_top_planes() {
         let mut coefs: [Coefs; 3] = std::array::from_fn(|_| Coefs::new(4, 1));
