@@ -1342,8 +1342,7 @@ impl StreamDecoder {
     /// The samples after also decoding a cut segment, without changing `self` (the rest of that segment may still
     /// arrive).
     pub fn grid_with(&self, partial: &SegmentRef<'_>) -> Result<(SampleGrid, StreamStats)> {
-        let mut d = self.clone();
-        d.push(partial)?;
+        let d = self.with_partial(partial)?;
         Ok((d.grid()?, d.stats()))
     }
 
@@ -1352,9 +1351,15 @@ impl StreamDecoder {
         &self,
         partial: &SegmentRef<'_>,
     ) -> Result<(Reconstruction, StreamStats)> {
+        let d = self.with_partial(partial)?;
+        Ok((d.reconstruction()?, d.stats()))
+    }
+
+    /// A copy that has also decoded `partial`.
+    fn with_partial(&self, partial: &SegmentRef<'_>) -> Result<StreamDecoder> {
         let mut d = self.clone();
         d.push(partial)?;
-        Ok((d.reconstruction()?, d.stats()))
+        Ok(d)
     }
 }
 
