@@ -144,11 +144,23 @@ impl From<ConvertError> for Error {
     }
 }
 
-/// A copy, for callers that keep an error (a sticky decoder): an I/O error is copied as its kind and message.
+/// A copy, for callers that keep an error: an I/O error is copied as its kind and message.
 impl Clone for Error {
     fn clone(&self) -> Self {
         match self {
             Error::Io(e) => Error::Io(std::io::Error::new(e.kind(), e.to_string())),
+            _ => self.copy_without_io_message(),
+        }
+    }
+}
+
+impl Error {
+    /// A copy for the sticky decoder, which reads no I/O: an I/O error keeps only its kind. Unlike `clone`, it does
+    /// not link io::Error's message boxing, whose string formatting (with its Unicode tables) was 2 KB of the
+    /// WebAssembly decoder.
+    pub(crate) fn copy_without_io_message(&self) -> Self {
+        match self {
+            Error::Io(e) => Error::Io(e.kind().into()),
             Error::Format(e) => Error::Format(e.clone()),
             Error::Parameter(s) => Error::Parameter(s.clone()),
             Error::BudgetTooSmall { budget, min } => Error::BudgetTooSmall {

@@ -365,11 +365,11 @@ impl Decoder {
 
     fn guard<T>(&mut self, f: impl FnOnce(&mut Self) -> Result<T>) -> Result<T> {
         if let Some(e) = &self.error {
-            return Err(e.clone());
+            return Err(e.copy_without_io_message());
         }
         let r = f(self);
         if let Err(e) = &r {
-            self.error = Some(e.clone());
+            self.error = Some(e.copy_without_io_message());
         }
         r
     }

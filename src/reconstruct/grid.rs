@@ -2,7 +2,6 @@
 //! its shorter diagonal, and fused border samples become one vertex, so a closed surface comes out watertight.
 
 use crate::mesh::Mesh;
-use std::collections::HashSet;
 
 #[inline]
 fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -91,7 +90,7 @@ pub fn grid_triangles(
         }
     }
     // Only triangles of the border ring of quads get here: about 8(n − 1) of them.
-    let mut seen = HashSet::with_capacity(if fuse_map.is_some() { 8 * n } else { 0 });
+    let mut seen = TriangleSet::with_capacity(if fuse_map.is_some() { 8 * n } else { 0 });
     let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
     for j in 0..n - 1 {
         let (row0, row1) = (
@@ -144,7 +143,7 @@ pub fn grid_triangles(
                 if fuse_map.is_some() && t.iter().any(|&k| target(k) != k || is_border(n, k)) {
                     let mut key = v;
                     key.sort_unstable();
-                    if !seen.insert(key) {
+                    if !seen.insert(key.map(|k| k as u32)) {
                         continue;
                     }
                 }
@@ -156,7 +155,75 @@ pub fn grid_triangles(
     out
 }
 
+/// The sorted corner triples of the triangles made so far at fused corners: open addressing with linear probing over
+/// a table kept at most half full. Not std's HashSet, whose hashing and tables were 2 KB of the WebAssembly decoder
+/// for a set of about 8(n − 1) keys.
+struct TriangleSet {
+    slots: Vec<[u32; 3]>,
+    len: usize,
+}
+
+impl TriangleSet {
+    const EMPTY: [u32; 3] = [u32::MAX; 3];
+
+    fn with_capacity(keys: usize) -> Self {
+        TriangleSet {
+            slots: vec![Self::EMPTY; (2 * keys).max(2).next_power_of_two()],
+            len: 0,
+        }
+    }
+
+    /// Adds `key`; false if it was already there.
+    fn insert(&mut self, key: [u32; 3]) -> bool {
+        if 2 * (self.len + 1) > self.slots.len() {
+            let grown = vec![Self::EMPTY; 2 * self.slots.len()];
+            let old = std::mem::replace(&mut self.slots, grown);
+            for k in old.into_iter().filter(|&k| k != Self::EMPTY) {
+                *self.probe(k) = k;
+            }
+        }
+        let slot = self.probe(key);
+        if *slot == key {
+            return false;
+        }
+        *slot = key;
+        self.len += 1;
+        true
+    }
+
+    /// The slot that holds `key`, or the empty one where it would go.
+    fn probe(&mut self, key: [u32; 3]) -> &mut [u32; 3] {
+        let h = (u64::from(key[0]) << 42 ^ u64::from(key[1]) << 21 ^ u64::from(key[2]))
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mask = self.slots.len() - 1;
+        let mut at = (h >> (64 - self.slots.len().trailing_zeros())) as usize;
+        while self.slots[at] != key && self.slots[at] != Self::EMPTY {
+            at = (at + 1) & mask;
+        }
+        &mut self.slots[at]
+    }
+}
+
 fn is_border(n: usize, k: usize) -> bool {
     let (i, j) = (k % n, k / n);
     i == 0 || j == 0 || i == n - 1 || j == n - 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TriangleSet;
+
+    #[test]
+    fn triangle_set_finds_every_repeat_and_grows_past_its_capacity() {
+        let mut set = TriangleSet::with_capacity(4);
+        let key = |k: u32| [k, k.wrapping_mul(7919) % 1000, k / 3];
+        for k in 0..500 {
+            assert!(set.insert(key(k)), "{k} is new");
+        }
+        for k in 0..500 {
+            assert!(!set.insert(key(k)), "{k} is a repeat");
+        }
+        assert_eq!(set.len, 500);
+        assert!(set.slots.len() >= 1000);
+    }
 }

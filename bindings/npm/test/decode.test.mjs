@@ -67,19 +67,23 @@ test('progressive decoding in a worker: stages as segments arrive, the last equa
   const file = path.join(root, 'corpus', 'sphere-257.gim');
   const bytes = readFileSync(file);
   const d = await GimDecoder.create({ useWorker: true });
-  let stages = 0;
-  for (let i = 0; i < bytes.length; i += 4096) {
-    const s = await d.feed(bytes.subarray(i, i + 4096));
-    if (s === 'better' || s === 'complete') {
-      stages++;
-      assert.ok((await d.current(0)).positions.length > 0);
+  // A failed assertion must not leave the worker running: node would wait on it for ever.
+  try {
+    let stages = 0;
+    for (let i = 0; i < bytes.length; i += 4096) {
+      const s = await d.feed(bytes.subarray(i, i + 4096));
+      if (s === 'better' || s === 'complete') {
+        stages++;
+        assert.ok((await d.current(0)).positions.length > 0);
+      }
     }
+    await d.finish();
+    assert.ok(stages >= 3, `${stages} stages`);
+    assert.equal(hashLine(await d.current(0)), native(file).hash);
+    assert.deepEqual(await d.state(), { bytes: bytes.length, complete: true });
+  } finally {
+    d.close();
   }
-  await d.finish();
-  assert.ok(stages >= 3, `${stages} stages`);
-  assert.equal(hashLine(await d.current(0)), native(file).hash);
-  assert.deepEqual(await d.state(), { bytes: bytes.length, complete: true });
-  d.close();
   await assert.rejects(d.current(0), /closed/);
 });
 
@@ -106,7 +110,9 @@ test('a truncated file and a corrupted file are rejected, not hung on', { timeou
 // 150 KB / 70 KB until files of several charts (one per part of a mesh) were decoded too: that took 9.8 KB. 160 KB /
 // 72 KB until format version 3's three passes per bit plane: 6.5 KB, with the decision step kept out of line. 168 KB
 // / 74 KB until format version 4's Exp-Golomb sideband lengths and the scan's per-block masks: 4.8 KB (167,184 →
-// 172,006 bytes).
+// 172,006 bytes). Positions before rounding (format 4's fine values) took 3.4 KB, over the budget; a small hash set
+// of the fused border triangles in place of std's HashSet and an error copy in the sticky decoder that does not box
+// an I/O message won 3.6 KB back (175,395 → 171,833 bytes, 76,934 → 75,196 gzipped).
 test('the decoder module stays small: at most 170 KB, 75 KB gzipped', () => {
   const wasm = path.join(process.env.GIMCODEC_PACKAGE ?? path.join(here, '..'), 'wasm', 'gimcodec_wasm_bg.wasm');
   const raw = statSync(wasm).size;
