@@ -158,6 +158,17 @@ pub(crate) fn max_sample(bit_depth: u8) -> u16 {
     ((1u32 << bit_depth) - 1) as u16
 }
 
+/// `x.round().clamp(0, max) as u16` (round half away from zero) without the libm call that `round` is on the
+/// baseline x86-64 target, and without branches, so that the loops over samples vectorize: NaN clamps to NaN,
+/// truncates to 0 and compares false; for 0 ≤ x ≤ max < 2^16 the truncation and the fraction are exact. (x + 0.5
+/// truncated is not: 0.5 − 2^−54 gives 1.)
+#[inline]
+pub(crate) fn round_sample(x: f64, max: u16) -> u16 {
+    let x = x.clamp(0.0, f64::from(max));
+    let t = x as u32;
+    (t + u32::from(x - f64::from(t) >= 0.5)) as u16
+}
+
 /// Maps integer samples to world coordinates: `origin + scale · sample`, one scale for all three axes so that
 /// image-domain squared error is proportional to 3-D squared error.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -253,12 +264,8 @@ impl Frame {
 
     /// Nearest sample value of a world point, clamped to the representable range.
     pub fn quantize(&self, p: [f64; 3], bit_depth: u8) -> [u16; 3] {
-        let max = f64::from(max_sample(bit_depth));
-        [0, 1, 2].map(|a| {
-            ((p[a] - self.origin[a]) / self.scale)
-                .round()
-                .clamp(0.0, max) as u16
-        })
+        let max = max_sample(bit_depth);
+        [0, 1, 2].map(|a| round_sample((p[a] - self.origin[a]) / self.scale, max))
     }
 }
 
@@ -352,4 +359,49 @@ pub fn image_psnr(a: &SampleGrid, b: &SampleGrid) -> f64 {
         return f64::INFINITY;
     }
     20.0 * (f64::from(max_sample(a.bit_depth)) / mse.sqrt()).log10()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_sample;
+
+    /// The branch-free rounding is `round` clamped, on halves, near halves, powers of two and out of range.
+    #[test]
+    fn round_sample_rounds_half_away_from_zero() {
+        let reference = |x: f64, max: u16| {
+            if x.is_nan() {
+                0
+            } else {
+                x.round().clamp(0.0, f64::from(max)) as u16
+            }
+        };
+        let mut xs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            -0.5,
+            -1e9,
+            1e9,
+        ];
+        for k in 0..70_000u32 {
+            let k = f64::from(k);
+            for d in [0.0, 0.5, -0.5, 0.25, 0.75] {
+                let x = k + d;
+                xs.extend([x, x.next_up(), x.next_down()]);
+            }
+        }
+        let mut seed = 1u64;
+        for _ in 0..200_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            xs.push((seed >> 11) as f64 / (1u64 << 53) as f64 * 70_000.0 - 10.0);
+        }
+        for &x in &xs {
+            for max in [4095, 65520, 65535, 255] {
+                assert_eq!(round_sample(x, max), reference(x, max), "{x:e} {max}");
+            }
+        }
+    }
 }

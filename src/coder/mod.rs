@@ -8,7 +8,7 @@ mod frames;
 
 use crate::entropy::{BitModel, RangeDecoder, RangeEncoder};
 use crate::error::{param, Error, FormatError, Result};
-use crate::image::{max_sample, SampleGrid};
+use crate::image::{max_sample, round_sample, SampleGrid};
 use crate::stream::{chart_segment_file_bytes, Filter, Segment, SegmentRef, StreamParams};
 use crate::wavelet;
 use bands::{band_layout, Band};
@@ -300,7 +300,8 @@ impl Truth {
                     );
                     let slot = block_start[bi] + (y / BLOCK) * bw + x / BLOCK;
                     for c in 0..3 {
-                        let q = r[c].abs().floor() as u32;
+                        // Truncation is floor here (|r| ≥ 0), without a libm call.
+                        let q = r[c].abs() as u32;
                         self.q[c][i] = q;
                         self.neg[c][i] = r[c] < 0.0;
                         self.band_max[bi][c] = self.band_max[bi][c].max(q);
@@ -1072,7 +1073,8 @@ pub(crate) fn encode_grid_traced(
                 }
                 let mut out = Vec::with_capacity(len);
                 for &v in &plane {
-                    let m = (v.abs() / step).floor();
+                    // Truncated by `as` below: floor, since m ≥ 0.
+                    let m = v.abs() / step;
                     if m >= f64::from(u32::MAX) {
                         return param(format!("quantizer step {step} is too fine for this image"));
                     }
@@ -1420,17 +1422,6 @@ impl Dequantizer {
     }
 }
 
-/// `x.round().clamp(0, max) as u16` (round half away from zero) without the libm call that `round` is on the
-/// baseline x86-64 target, and without branches, so that the loops over samples vectorize: NaN clamps to NaN,
-/// truncates to 0 and compares false; for 0 ≤ x ≤ max < 2^16 the truncation and the fraction are exact. (x + 0.5
-/// truncated is not: 0.5 − 2^−54 gives 1.)
-#[inline]
-fn round_sample(x: f64, max: u16) -> u16 {
-    let x = x.clamp(0.0, f64::from(max));
-    let t = x as u32;
-    (t + u32::from(x - f64::from(t) >= 0.5)) as u16
-}
-
 /// Grids from this many samples up (257²) reconstruct on two cores when there are two: below it a thread costs
 /// more than it saves.
 const PARALLEL_SAMPLES: usize = 257 * 257;
@@ -1482,8 +1473,8 @@ fn reconstruct(
                 for i in 0..len {
                     if st.flags[i] & SIG != 0 {
                         let lsb = u32::from(st.lsb[i]);
-                        let m =
-                            i64::from(st.mag[i]) + (delta * f64::from(1u32 << lsb)).floor() as i64;
+                        // The offset is ≥ 0: truncation is floor, without a libm call.
+                        let m = i64::from(st.mag[i]) + (delta * f64::from(1u32 << lsb)) as i64;
                         let m = m.min(i64::from(i32::MAX)) as i32;
                         plane[i] = if st.flags[i] & NEG != 0 { -m } else { m };
                     }
@@ -1579,46 +1570,6 @@ fn reconstruct(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The branch-free rounding is `round` clamped, on halves, near halves, powers of two and out of range.
-    #[test]
-    fn round_sample_rounds_half_away_from_zero() {
-        let reference = |x: f64, max: u16| {
-            if x.is_nan() {
-                0
-            } else {
-                x.round().clamp(0.0, f64::from(max)) as u16
-            }
-        };
-        let mut xs = vec![
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            -0.0,
-            -0.5,
-            -1e9,
-            1e9,
-        ];
-        for k in 0..70_000u32 {
-            let k = f64::from(k);
-            for d in [0.0, 0.5, -0.5, 0.25, 0.75] {
-                let x = k + d;
-                xs.extend([x, x.next_up(), x.next_down()]);
-            }
-        }
-        let mut seed = 1u64;
-        for _ in 0..200_000 {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            xs.push((seed >> 11) as f64 / (1u64 << 53) as f64 * 70_000.0 - 10.0);
-        }
-        for &x in &xs {
-            for max in [4095, 65520, 65535, 255] {
-                assert_eq!(round_sample(x, max), reference(x, max), "{x:e} {max}");
-            }
-        }
-    }
 
     /// π of §7.3 is 2 only for a parent with q̂ ≥ 2^(p+2): no 32-bit q̂ is from p = 30 on, so π = 1 there (a shift
     /// by 32 or more once wrapped in release builds and panicked in debug ones: `tests/fuzz_findings/parse`).

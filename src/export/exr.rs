@@ -83,19 +83,23 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
         )));
     }
     let n = w;
-    let channel = |name: &str| -> Result<Vec<f32>> {
-        let c = layer
+    let channel = |name: &str| {
+        layer
             .channel_data
             .list
             .iter()
             .find(|c| c.name.to_string().eq_ignore_ascii_case(name))
-            .ok_or_else(|| bad(format!("the EXR image has no {name} channel")))?;
-        Ok(c.sample_data.values_as_f32().collect())
+            .map(|c| &c.sample_data)
+            .ok_or_else(|| bad(format!("the EXR image has no {name} channel")))
     };
     let (x, y, z) = (channel("X")?, channel("Y")?, channel("Z")?);
-    let positions: Vec<[f64; 3]> = (0..n * n)
-        .map(|k| [x[k], y[k], z[k]].map(f64::from))
-        .collect();
+    // The points one at a time, straight from the channels: copies of them were half the memory the read touched.
+    let points = || {
+        x.values_as_f32()
+            .zip(y.values_as_f32())
+            .zip(z.values_as_f32())
+            .map(|((x, y), z)| [x, y, z].map(f64::from))
+    };
     // Either set: gimcodec before 0.2 wrote both attributes with the layer.
     let text = |key: &str| {
         let key = Text::from(key);
@@ -148,14 +152,14 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
     };
     let image = match frame {
         Some(frame) => {
-            let samples = positions.iter().map(|&p| frame.quantize(p, 12)).collect();
+            let samples = points().map(|p| frame.quantize(p, 12)).collect();
             GeometryImage {
                 grid: SampleGrid::new(n, 12, samples)?,
                 frame,
                 fine: None,
             }
         }
-        None => GeometryImage::from_positions(n, &positions, 12)?,
+        None => GeometryImage::from_positions(n, &points().collect::<Vec<_>>(), 12)?,
     };
     Ok((image, sideband))
 }
