@@ -145,6 +145,11 @@ impl Encoder {
         encode(input, &self.opts)
     }
 
+    /// The `.gim` bytes of `input` and the geometry samples they decode to (`encode_and_reconstruct`).
+    pub fn encode_and_reconstruct(&self, input: &EncodeInput<'_>) -> Result<EncodedFile> {
+        encode_and_reconstruct(input, &self.opts)
+    }
+
     /// Encodes `input` into `out`, returning the number of bytes written. The file is encoded completely before
     /// the first byte is written, so an error never leaves a partial file in `out`.
     pub fn encode_to<W: std::io::Write>(
@@ -216,6 +221,32 @@ impl<'a> EncodeInput<'a> {
 
 /// Encodes a file. Errors name the problem: a sideband for another size, a budget below the fixed overhead, ...
 pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> {
+    Ok(encode_file(input, opts, false)?.bytes)
+}
+
+/// A file with the geometry samples it decodes to.
+#[derive(Debug, Clone)]
+pub struct EncodedFile {
+    pub bytes: Vec<u8>,
+    /// Chart 0's 12-bit samples as a decoder reconstructs them from `bytes` (`decode(&bytes)?.image.grid`), or
+    /// None for a file of several charts.
+    pub decoded: Option<SampleGrid>,
+}
+
+/// `encode`, and what the geometry decodes to, found from the encoder's own state at the end of the stream: an
+/// inverse transform instead of a whole decode, for a caller that reports the image's quality.
+pub fn encode_and_reconstruct(
+    input: &EncodeInput<'_>,
+    opts: &EncodeOptions,
+) -> Result<EncodedFile> {
+    encode_file(input, opts, true)
+}
+
+fn encode_file(
+    input: &EncodeInput<'_>,
+    opts: &EncodeOptions,
+    want_decoded: bool,
+) -> Result<EncodedFile> {
     let n = input.image.n();
     if n > container::header::MAX_N {
         return param(format!(
@@ -413,7 +444,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             None => break (geo, budgets),
         }
     };
-    let (streams, segments) = encode_charts(&charts, &copts, geo_budget)?;
+    let (streams, segments, decoded) = encode_charts(&charts, &copts, geo_budget, want_decoded)?;
     let mut coded = Vec::with_capacity(attributes.len());
     for ((kind, grid, _), budget) in attributes.iter().zip(attribute_budgets) {
         let mut aopts = copts;
@@ -454,7 +485,7 @@ pub fn encode(input: &EncodeInput<'_>, opts: &EncodeOptions) -> Result<Vec<u8>> 
             bytes.len()
         );
     }
-    Ok(bytes)
+    Ok(EncodedFile { bytes, decoded })
 }
 
 /// A geometry segment with the index of its chart.
@@ -465,14 +496,18 @@ type ChartSegment = (usize, crate::stream::Segment);
 /// every chart can finish within the budget is found, and what is left is shared in proportion to the cost of each
 /// chart's next plane. Returns each chart's stream parameters and all segments in file order (by the plane each
 /// starts in, highest first, then by chart).
+/// With `want_decoded`, also the samples a single chart's stream decodes to (None for several charts).
 fn encode_charts(
     charts: &[ChartInput<'_>],
     copts: &CoderOptions,
     budget: Option<usize>,
-) -> Result<(Vec<StreamParams>, Vec<ChartSegment>)> {
+    want_decoded: bool,
+) -> Result<(Vec<StreamParams>, Vec<ChartSegment>, Option<SampleGrid>)> {
     if charts.len() == 1 {
-        let (p, segs) = coder::encode_grid(&charts[0].image.grid, copts, budget)?;
-        return Ok((vec![p], segs.into_iter().map(|s| (0, s)).collect()));
+        let c =
+            coder::encode_grid_traced(&charts[0].image.grid, copts, budget, None, want_decoded)?;
+        let segments = c.segments.into_iter().map(|s| (0, s)).collect();
+        return Ok((vec![c.params], segments, c.decoded));
     }
     // One weight and one offset for every chart, from the whole budget: the charts are first coded whole, and the budget is split
     // by what those streams cost.
@@ -490,7 +525,7 @@ fn encode_charts(
         ..*copts
     };
     let code = |k: usize, b: Option<usize>| {
-        coder::encode_grid_traced(&charts[k].image.grid, copts, b, Some(k))
+        coder::encode_grid_traced(&charts[k].image.grid, copts, b, Some(k), false)
     };
     let mut coded: Vec<coder::TracedStream> = (0..charts.len())
         .map(|k| code(k, None))
@@ -577,5 +612,6 @@ fn encode_charts(
     Ok((
         params,
         segments.into_iter().map(|(_, k, s)| (k, s)).collect(),
+        None,
     ))
 }

@@ -120,7 +120,10 @@ pub mod wavelet;
 mod wavelet;
 
 pub use decode::{decode, DecodeOptions, Decoded, DecodedChart, Decoder, Status};
-pub use encode::{encode, ChartInput, CoderOptions, EncodeInput, EncodeOptions, Encoder, Rate};
+pub use encode::{
+    encode, encode_and_reconstruct, ChartInput, CoderOptions, EncodeInput, EncodeOptions,
+    EncodedFile, Encoder, Rate,
+};
 pub use error::{Error, FormatError, Result};
 pub use image::{Frame, GeometryImage, SampleGrid};
 pub use limits::Limits;

@@ -1,9 +1,12 @@
 //! Property tests of the coder on arbitrary small images of any size n ≥ 2 (not only 2^k + 1): lossless is exact,
-//! a budget is never exceeded, and a prefix never decodes to more than the whole.
+//! a budget is never exceeded, a prefix never decodes to more than the whole, and what the encoder says a file decodes
+//! to is what it decodes to.
 
 use gimcodec::image::{image_psnr, Frame, GeometryImage, SampleGrid};
 use gimcodec::CoderOptions;
-use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
+use gimcodec::{
+    decode, encode, encode_and_reconstruct, DecodeOptions, EncodeInput, EncodeOptions, Rate,
+};
 use proptest::prelude::*;
 
 fn arb_image() -> impl Strategy<Value = GeometryImage> {
@@ -62,5 +65,38 @@ proptest! {
         prop_assert_eq!(half.image.n(), image.n());
         let (p_half, p_full) = (image_psnr(&image.grid, &half.image.grid), image_psnr(&image.grid, &full.image.grid));
         prop_assert!(p_half <= p_full + 0.5, "prefix {} dB, whole {} dB", p_half, p_full);
+    }
+
+    /// The samples `encode_and_reconstruct` finds from the encoder's state are the decoder's, at a budget that cuts
+    /// the stream anywhere (mid-plane, mid-block, between a significance and its sign), with and without contexts
+    /// and local frames, lossy and lossless; and the bytes are `encode`'s.
+    #[test]
+    fn the_encoders_reconstruction_is_the_decoded_image(
+        image in arb_image(),
+        budget in 100usize..3000,
+        contexts in any::<bool>(),
+        frames in any::<bool>(),
+        rate in 0u8..4,
+    ) {
+        let coder = CoderOptions::default()
+            .with_contexts(contexts)
+            .with_frame_levels(if frames { 2 } else { 0 });
+        let rate = match rate {
+            0 => Rate::Bytes(budget),
+            1 => Rate::Bpp(budget as f64 / 1000.0),
+            2 => Rate::Lossless,
+            _ => Rate::Full,
+        };
+        let opts = EncodeOptions::at(rate).with_coder(coder);
+        let input = EncodeInput::new(&image);
+        let file = match encode_and_reconstruct(&input, &opts) {
+            Ok(f) => f,
+            // A budget below a tiny image's fixed cost.
+            Err(gimcodec::Error::BudgetTooSmall { .. }) => return Ok(()),
+            Err(e) => panic!("{e}"),
+        };
+        prop_assert_eq!(&file.bytes, &encode(&input, &opts).unwrap());
+        let d = decode(&file.bytes, &DecodeOptions::default().with_strict(true)).unwrap();
+        prop_assert_eq!(file.decoded.as_ref(), Some(&d.image.grid));
     }
 }

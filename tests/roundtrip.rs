@@ -405,3 +405,39 @@ fn lossy_positions_come_from_the_values_before_rounding() {
     assert!(lossless.image.fine.is_none());
     assert_eq!(lossless.image.positions(), image.positions());
 }
+
+/// On a real-sized image with its sideband and a normal map, what `encode_and_reconstruct` says the geometry
+/// decodes to is the decoder's grid at every rate, and a file of several charts says nothing.
+#[test]
+fn the_encoder_knows_what_its_file_decodes_to() {
+    let s = Shape::Torus;
+    let (image, sideband) = s.geometry_image(129).unwrap();
+    let nm = s.normal_map(128, 8).unwrap();
+    let input = EncodeInput {
+        sideband: Some(&sideband),
+        normal_map: Some(&nm),
+        ..EncodeInput::new(&image)
+    };
+    for rate in [
+        Rate::Bytes(300),
+        Rate::Bytes(2_000),
+        Rate::Bpp(1.0),
+        Rate::Bpp(4.0),
+        Rate::Lossless,
+    ] {
+        let file = gimcodec::encode_and_reconstruct(&input, &EncodeOptions::at(rate)).unwrap();
+        let d = decode(&file.bytes, &DecodeOptions::default().with_strict(true)).unwrap();
+        assert_eq!(file.decoded.as_ref(), Some(&d.image.grid), "{rate:?}");
+    }
+    let charts = [gimcodec::ChartInput {
+        image: &image,
+        sideband: Some(&sideband),
+    }];
+    let two = EncodeInput {
+        extra_charts: &charts,
+        ..EncodeInput::new(&image)
+    };
+    let file =
+        gimcodec::encode_and_reconstruct(&two, &EncodeOptions::at(Rate::Bytes(3_000))).unwrap();
+    assert!(file.decoded.is_none());
+}

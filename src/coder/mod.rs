@@ -1002,7 +1002,7 @@ pub fn encode_grid(
     opts: &CoderOptions,
     budget: Option<usize>,
 ) -> Result<(StreamParams, Vec<Segment>)> {
-    let c = encode_grid_traced(grid, opts, budget, None)?;
+    let c = encode_grid_traced(grid, opts, budget, None, false)?;
     Ok((c.params, c.segments))
 }
 
@@ -1014,15 +1014,20 @@ pub(crate) struct TracedStream {
     pub segments: Vec<Segment>,
     pub segment_planes: Vec<usize>,
     pub plane_ends: Vec<(usize, usize)>,
+    /// The samples a decoder reconstructs from these segments, when asked for.
+    pub decoded: Option<SampleGrid>,
 }
 
 /// `encode_grid` for chart `chart` of a file of several charts (its `GDAT`s start with the index, which the budget
-/// counts), with its rate trace.
+/// counts), with its rate trace; with `want_decoded`, also the samples the stream decodes to. The encoder's scan
+/// state is the decoder's after the last segment (a decision that does not fit is rolled back, not coded), so they
+/// are reconstructed from it, for the cost of an inverse transform rather than of a decode.
 pub(crate) fn encode_grid_traced(
     grid: &SampleGrid,
     opts: &CoderOptions,
     budget: Option<usize>,
     chart: Option<usize>,
+    want_decoded: bool,
 ) -> Result<TracedStream> {
     let n = grid.n();
     let levels = opts.levels.unwrap_or_else(|| wavelet::default_levels(n));
@@ -1199,11 +1204,17 @@ pub(crate) fn encode_grid_traced(
         &mut state,
     );
     sink.close_segment();
+    let decoded = if want_decoded {
+        Some(reconstruct(&params, &bands, &coefs, &state.frames, false)?.grid)
+    } else {
+        None
+    };
     Ok(TracedStream {
         params,
         segments: sink.segments,
         segment_planes: sink.segment_planes,
         plane_ends: sink.plane_ends,
+        decoded,
     })
 }
 

@@ -7,7 +7,7 @@ use crate::output::{extension, refuse_overwriting_input, write_atomic};
 use anyhow::{bail, Result};
 use gimcodec::evaluate::{evaluate, smallest_reaching, Sampling};
 use gimcodec::image::image_psnr;
-use gimcodec::{decode, encode, DecodeOptions, Rate};
+use gimcodec::{decode, encode, encode_and_reconstruct, DecodeOptions, Rate};
 
 /// The metric's samples each way for the searches: enough to rank sizes and budgets to about 0.05 dB.
 const SEARCH_SAMPLING: Sampling = Sampling::new(100_000, 1);
@@ -50,18 +50,29 @@ pub fn run(a: EncodeArgs) -> Result<()> {
     let meta = src.metadata(a.meta || matches!(rate, Rate::Lossless | Rate::Full));
     let start = std::time::Instant::now();
     let charts = src.chart_inputs();
-    let bytes = encode(&src.input(&meta, &charts), &a.options(rate)?)?;
+    let file = encode_and_reconstruct(&src.input(&meta, &charts), &a.options(rate)?)?;
     let secs = start.elapsed().as_secs_f64();
+    let bytes = file.bytes;
     write_atomic(&a.output, &bytes)?;
     let n = src.image.n();
-    let opts = DecodeOptions::default()
-        .with_normal_map(false)
-        .with_colour_map(src.colour_map.is_some());
-    let check = decode(&bytes, &opts)?;
-    let colour = match (&src.colour_map, &check.colour_map) {
-        (Some(a), Some(b)) => format!(", base colour PSNR {}", fmt_db(image_psnr(a, b))),
-        (Some(_), None) => ", base colour left out (its share of the budget is too small)".into(),
-        _ => String::new(),
+    // The image's quality from what the encoder reconstructed; a decode only where the colour's is reported too, or
+    // for several charts.
+    let (decoded, colour) = match (file.decoded, &src.colour_map) {
+        (Some(grid), None) => (grid, String::new()),
+        _ => {
+            let opts = DecodeOptions::default()
+                .with_normal_map(false)
+                .with_colour_map(src.colour_map.is_some());
+            let check = decode(&bytes, &opts)?;
+            let colour = match (&src.colour_map, &check.colour_map) {
+                (Some(a), Some(b)) => format!(", base colour PSNR {}", fmt_db(image_psnr(a, b))),
+                (Some(_), None) => {
+                    ", base colour left out (its share of the budget is too small)".into()
+                }
+                _ => String::new(),
+            };
+            (check.image.grid, colour)
+        }
     };
     let samples = n * n
         + src
@@ -82,7 +93,7 @@ pub fn run(a: EncodeArgs) -> Result<()> {
         a.output.display(),
         bytes.len(),
         bytes.len() as f64 * 8.0 / samples as f64,
-        fmt_db(image_psnr(&src.image.grid, &check.image.grid)),
+        fmt_db(image_psnr(&src.image.grid, &decoded)),
         secs
     );
     Ok(())
