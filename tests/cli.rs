@@ -198,6 +198,23 @@ fn session_generate_encode_decode_info() {
     let a = gimcodec::decode(&std::fs::read(&src).unwrap(), &Default::default()).unwrap();
     let b = gimcodec::decode(&std::fs::read(&back).unwrap(), &Default::default()).unwrap();
     assert_eq!(a.image.grid, b.image.grid);
+    // .rawl: the samples planar, x then y then z, as 16-bit little-endian words.
+    let rawl = tmp("torus.rawl");
+    ok(&gim(&["decode", s(&src), "-o", s(&rawl), "--no-fuse"]));
+    let words: Vec<u16> = std::fs::read(&rawl)
+        .unwrap()
+        .chunks_exact(2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .collect();
+    let samples = a.image.grid.samples();
+    assert_eq!(words.len(), 3 * samples.len());
+    for c in 0..3 {
+        let plane: Vec<u16> = samples.iter().map(|s| s[c]).collect();
+        assert_eq!(
+            &words[c * samples.len()..(c + 1) * samples.len()],
+            &plane[..]
+        );
+    }
     assert_eq!(a.sideband, b.sideband);
 
     let info = gim(&["info", s(&small), "--json"]);

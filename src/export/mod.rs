@@ -1,6 +1,7 @@
 //! Writing what was decoded: meshes as Wavefront OBJ and binary little-endian PLY; with feature `gltf` a mip level
 //! with its normal map as glTF 2.0; with `png` geometry images, normal maps and rendered pictures as PNG; with
-//! `exr` the float geometry image and its sideband as OpenEXR (and reading it back).
+//! `exr` the float geometry image and its sideband as OpenEXR (and reading it back); the samples as raw planar
+//! 16-bit words, for image codecs to compare with.
 
 #[cfg(feature = "exr")]
 mod exr;
@@ -16,8 +17,21 @@ pub use gltf::Gltf;
 #[cfg(feature = "png")]
 pub use png::{grid_png, picture_png};
 
+use crate::image::SampleGrid;
 use crate::mesh::Mesh;
 use std::io::{self, Write};
+
+/// The samples as raw planar 16-bit little-endian words, all of x, then y, then z, row by row: what
+/// `opj_compress -i image.rawl -F n,n,3,12,u` reads (`.raw` would be big-endian).
+pub fn planar_rawl(grid: &SampleGrid) -> Vec<u8> {
+    let mut b = Vec::with_capacity(grid.samples().len() * 6);
+    for c in 0..3 {
+        for s in grid.samples() {
+            b.extend_from_slice(&s[c].to_le_bytes());
+        }
+    }
+    b
+}
 
 pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
     writeln!(w, "# gimcodec {}", env!("CARGO_PKG_VERSION"))?;

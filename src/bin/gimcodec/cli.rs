@@ -26,7 +26,8 @@ pub enum Command {
     /// Encode a geometry image (.gim or .exr) or a mesh to a .gim file at a chosen size.
     Encode(EncodeArgs),
     /// Decode a .gim file to a mesh (.obj, .ply), a glTF 2.0 asset with the normal map as its texture (.glb,
-    /// .gltf), a float image (.exr) or a picture (.png).
+    /// .gltf), a float image (.exr), a picture (.png) or the raw samples (.rawl: planar 16-bit little-endian, what
+    /// `opj_compress -F n,n,3,12,u` reads).
     Decode(DecodeArgs),
     /// Show a .gim file's header, chunks, sideband and sizes.
     Info {

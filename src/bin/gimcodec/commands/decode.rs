@@ -10,7 +10,10 @@ use gimcodec::export::{self, Gltf};
 use gimcodec::{decode, DecodeOptions, Limits};
 
 pub fn run(a: DecodeArgs) -> Result<()> {
-    let ext = extension(&a.output, &["obj", "ply", "glb", "gltf", "exr", "png"])?;
+    let ext = extension(
+        &a.output,
+        &["obj", "ply", "glb", "gltf", "exr", "png", "rawl"],
+    )?;
     refuse_overwriting_input(&a.output, &[&a.input])?;
     if let Some(p) = &a.normal_map {
         extension(p, &["png"])?;
@@ -107,6 +110,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             &frame,
             level.sideband(),
         )?),
+        "rawl" => Some(export::planar_rawl(&level.image().grid)),
         _ => Some(export::grid_png(&level.image().grid)?),
     };
     if let Some(out) = out {

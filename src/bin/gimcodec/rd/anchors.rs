@@ -106,14 +106,7 @@ pub fn openjpeg(
     let n = image.n();
     let raw = work.join("image.rawl");
     if !raw.exists() {
-        // Planar, 16-bit little-endian (`.rawl`; `.raw` would be big-endian): what opj_compress reads as `-F n,n,3,12,u`.
-        let mut b = Vec::with_capacity(n * n * 6);
-        for c in 0..3 {
-            for s in image.grid.samples() {
-                b.extend_from_slice(&s[c].to_le_bytes());
-            }
-        }
-        std::fs::write(&raw, b)?;
+        std::fs::write(&raw, gimcodec::export::planar_rawl(&image.grid))?;
     }
     let j2k = work.join(format!("openjpeg-{budget}.j2k"));
     let levels = openjpeg_levels(n).to_string();
