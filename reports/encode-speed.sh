@@ -37,7 +37,9 @@ RUNS=${RUNS:-40}
       hyperfine -N -w 3 -r "$RUNS" --export-json "$W/h.json" \
         "$B encode $W/l.exr -o $W/x.gim --bpp $r --normal-share 0" \
         "opj_compress -i $W/l.rawl -F 257,257,3,12,u -o $W/x.j2k -r $ratio -I -n 7 -mct 0" > /dev/null 2>&1
-      read -r g o < <(sed -n 's/.*"median": *\([0-9.e-]*\).*/\1/p' "$W/h.json" | tr '\n' ' ')
+      medians=($(sed -n 's/.*"median": *\([0-9.e-]*\).*/\1/p' "$W/h.json"))
+      g=${medians[0]}
+      o=${medians[1]}
       awk -v m="${m%.*}" -v r="$r" -v b="$bytes" -v j="$(stat -c %s "$W/x.j2k")" -v g="$g" -v o="$o" \
         'BEGIN{printf "| %s | %s | %d | %d | %.1f | %.1f | %.2f |\n", m, r, b, j, g*1e3, o*1e3, g/o}'
     done
