@@ -899,11 +899,70 @@ struct EncoderSink {
     open_plane: usize,
     /// File bytes of the stream at the end of each plane coded whole, with the plane.
     plane_ends: Vec<(usize, usize)>,
+    /// The most flushed payload bytes the open segment can hold within the budget while its decision count stays
+    /// below `payload_cap_until` (the count's varint, and so the segment's overhead, is one width up to there): one
+    /// comparison per decision instead of the file size's varints, which were a tenth of the encoder's scan.
+    payload_cap: usize,
+    payload_cap_until: u32,
 }
 
 impl EncoderSink {
+    fn new(
+        budget: Option<usize>,
+        segment_bytes: usize,
+        chart: Option<usize>,
+        plane: usize,
+    ) -> Self {
+        EncoderSink {
+            enc: RangeEncoder::new(),
+            decisions: 0,
+            segments: Vec::new(),
+            bytes_done: 0,
+            budget,
+            segment_bytes,
+            chart,
+            plane,
+            segment_planes: Vec::new(),
+            open_plane: 0,
+            plane_ends: Vec::new(),
+            payload_cap: 0,
+            // Computed before the first decision.
+            payload_cap_until: 0,
+        }
+    }
+
     fn file_bytes(&self, decisions: u32, payload: usize) -> usize {
         chart_segment_file_bytes(self.chart, decisions, payload)
+    }
+
+    /// `payload_cap` for segments of `decisions` decisions and every count of the same varint width.
+    fn set_payload_cap(&mut self, decisions: u32) {
+        let width = (32 - decisions.max(1).leading_zeros()).div_ceil(7);
+        self.payload_cap_until = 1u64
+            .checked_shl(7 * width)
+            .map_or(u32::MAX, |v| v.min(u64::from(u32::MAX)) as u32);
+        self.payload_cap = match self.budget {
+            None => usize::MAX,
+            Some(budget) => {
+                let room = budget.saturating_sub(self.bytes_done);
+                // The file size grows with the payload: the largest payload that fits, by bisection.
+                let fits = |p: usize| self.file_bytes(decisions, p) <= room;
+                if !fits(0) {
+                    0
+                } else {
+                    let (mut lo, mut hi) = (0, room);
+                    while lo < hi {
+                        let mid = lo + (hi - lo).div_ceil(2);
+                        if fits(mid) {
+                            lo = mid;
+                        } else {
+                            hi = mid - 1;
+                        }
+                    }
+                    lo
+                }
+            }
+        };
     }
 
     fn close_segment(&mut self) {
@@ -918,6 +977,8 @@ impl EncoderSink {
             self.segment_planes.push(self.open_plane);
         }
         self.decisions = 0;
+        // The next segment's room is what this one left.
+        self.payload_cap_until = 0;
     }
 }
 
@@ -925,15 +986,14 @@ impl Decisions for EncoderSink {
     #[inline]
     fn code(&mut self, model: &mut BitModel, truth: impl FnOnce() -> bool) -> Option<bool> {
         let bit = truth();
+        if self.decisions + 1 >= self.payload_cap_until {
+            self.set_payload_cap(self.decisions + 1);
+        }
         let mark = self.enc.checkpoint();
         self.enc.encode(bit, model.p1());
-        if let Some(budget) = self.budget {
-            if self.bytes_done + self.file_bytes(self.decisions + 1, self.enc.flushed_len())
-                > budget
-            {
-                self.enc.rollback(mark);
-                return None;
-            }
+        if self.enc.flushed_len() > self.payload_cap {
+            self.enc.rollback(mark);
+            return None;
         }
         model.update(bit);
         if self.decisions == 0 {
@@ -1180,19 +1240,12 @@ pub(crate) fn encode_grid_traced(
         coef,
         norm_q: norm_max.iter().map(|v| v.floor() as u32).collect(),
     };
-    let mut sink = EncoderSink {
-        enc: RangeEncoder::new(),
-        decisions: 0,
-        segments: Vec::new(),
-        bytes_done: 0,
+    let mut sink = EncoderSink::new(
         budget,
-        segment_bytes: opts.segment_bytes.max(64),
+        opts.segment_bytes.max(64),
         chart,
-        plane: usize::from(planes).saturating_sub(1),
-        segment_planes: Vec::new(),
-        open_plane: 0,
-        plane_ends: Vec::new(),
-    };
+        usize::from(planes).saturating_sub(1),
+    );
     scan(
         &params,
         &bands,
