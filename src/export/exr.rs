@@ -89,8 +89,13 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
             .list
             .iter()
             .find(|c| c.name.to_string().eq_ignore_ascii_case(name))
-            .map(|c| &c.sample_data)
             .ok_or_else(|| bad(format!("the EXR image has no {name} channel")))
+            .and_then(|c| match c.sample_data.len() {
+                len if len == n * n => Ok(&c.sample_data),
+                len => Err(bad(format!(
+                    "the EXR image's {name} channel holds {len} samples, not {n}×{n} (a subsampled channel?)"
+                ))),
+            })
     };
     let (x, y, z) = (channel("X")?, channel("Y")?, channel("Z")?);
     // The points one at a time, straight from the channels: copies of them were half the memory the read touched.
