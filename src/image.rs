@@ -158,15 +158,18 @@ pub(crate) fn max_sample(bit_depth: u8) -> u16 {
     ((1u32 << bit_depth) - 1) as u16
 }
 
-/// `x.round().clamp(0, max) as u16` (round half away from zero) without the libm call that `round` is on the
-/// baseline x86-64 target, and without branches, so that the loops over samples vectorize: NaN clamps to NaN,
-/// truncates to 0 and compares false; for 0 ≤ x ≤ max < 2^16 the truncation and the fraction are exact. (x + 0.5
-/// truncated is not: 0.5 − 2^−54 gives 1.)
+/// `x.round().clamp(0, max) as u16` (round half away from zero, NaN to 0) without the libm call that `round` is on
+/// the baseline x86-64 target and without a float-to-integer conversion, whose saturation fix-ups kept the loops over
+/// samples one lane at a time: adding 2^52 puts the nearest integer in the low bits of the mantissa, and every step is
+/// exact for 0 ≤ x ≤ max < 2^16. (x + 0.5 truncated is not: 0.5 − 2^−54 gives 1.)
 #[inline]
 pub(crate) fn round_sample(x: f64, max: u16) -> u16 {
-    let x = x.clamp(0.0, f64::from(max));
-    let t = x as u32;
-    (t + u32::from(x - f64::from(t) >= 0.5)) as u16
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let x = x.max(0.0).min(f64::from(max));
+    let nearest = (x + TWO_52) - TWO_52;
+    let floor = nearest - if nearest > x { 1.0 } else { 0.0 };
+    let rounded = floor + if x - floor >= 0.5 { 1.0 } else { 0.0 };
+    (rounded + TWO_52).to_bits() as u16
 }
 
 /// Maps integer samples to world coordinates: `origin + scale · sample`, one scale for all three axes so that

@@ -1514,6 +1514,30 @@ pub struct Reconstruction {
 /// The deepest samples whose fine values (four more bits) fit in a u16.
 pub const FINE_MAX_BITS: u8 = 12;
 
+/// One channel's reconstructed samples, and its fine values (sixteenths) when asked for, in raster order.
+#[derive(Default)]
+struct RoundedChannel {
+    samples: Vec<u16>,
+    fine: Vec<u16>,
+}
+
+impl RoundedChannel {
+    fn round(&mut self, plane: &[f64], centre: f64, max: u16, want_fine: bool) {
+        self.samples.clear();
+        self.samples
+            .extend(plane.iter().map(|&v| round_sample(v + centre, max)));
+        self.fine.clear();
+        if want_fine {
+            let fine_max = max << 4;
+            self.fine.extend(
+                plane
+                    .iter()
+                    .map(|&v| round_sample((v + centre) * 16.0, fine_max)),
+            );
+        }
+    }
+}
+
 fn reconstruct(
     params: &StreamParams,
     bands: &[Band],
@@ -1561,7 +1585,13 @@ fn reconstruct(
             } else {
                 Vec::new()
             };
-            let channel = |c: usize, plane: &mut Vec<f64>, scratch: &mut wavelet::Scratch| {
+            let want_fine = fine.is_some();
+            // A channel's samples (and fine values) come back planar, rounded where the channel was transformed:
+            // planar rounding vectorizes, where stores into the interleaved samples were one lane at a time.
+            let channel = |c: usize,
+                           plane: &mut Vec<f64>,
+                           scratch: &mut wavelet::Scratch,
+                           out: &mut RoundedChannel| {
                 plane.clear();
                 if params.contexts {
                     // Only the significant coefficients, found through the blocks' masks: at a bit per sample a
@@ -1578,22 +1608,19 @@ fn reconstruct(
                 }
                 frames::unrotate_channel(plane, c, &framed, params, coefs);
                 wavelet::inverse_97_with(plane, n, params.levels, scratch);
+                out.round(plane, centre as f64, max, want_fine);
             };
-            let mut put = |c: usize, plane: &[f64]| match fine.as_mut() {
-                Some(fine) => {
-                    let fine_max = max << 4;
-                    for ((s, f), &v) in samples.iter_mut().zip(fine.iter_mut()).zip(plane) {
-                        let x = v + centre as f64;
-                        s[c] = round_sample(x, max);
-                        f[c] = round_sample(x * 16.0, fine_max);
-                    }
+            let mut put = |c: usize, out: &RoundedChannel| {
+                for (s, &v) in samples.iter_mut().zip(&out.samples) {
+                    s[c] = v;
                 }
-                None => {
-                    for (s, &v) in samples.iter_mut().zip(plane) {
-                        s[c] = round_sample(v + centre as f64, max);
+                if let Some(fine) = fine.as_mut() {
+                    for (f, &v) in fine.iter_mut().zip(&out.fine) {
+                        f[c] = v;
                     }
                 }
             };
+            let mut rounded = RoundedChannel::default();
             if len >= PARALLEL_SAMPLES && second_core() {
                 // Channels 1 and 2 on threads of their own while this one does channel 0: on two cores three equal
                 // jobs end after 1.5 jobs' time, where two and one ended after two. Each channel's arithmetic is
@@ -1601,14 +1628,19 @@ fn reconstruct(
                 std::thread::scope(|s| {
                     let spawn = |c: usize| {
                         s.spawn(move || {
-                            let mut plane = Vec::with_capacity(len);
-                            channel(c, &mut plane, &mut wavelet::Scratch::for_size(n));
-                            plane
+                            let mut out = RoundedChannel::default();
+                            channel(
+                                c,
+                                &mut Vec::with_capacity(len),
+                                &mut wavelet::Scratch::for_size(n),
+                                &mut out,
+                            );
+                            out
                         })
                     };
                     let others = [spawn(1), spawn(2)];
-                    channel(0, &mut plane, &mut scratch);
-                    put(0, &plane);
+                    channel(0, &mut plane, &mut scratch, &mut rounded);
+                    put(0, &rounded);
                     for (c, job) in others.into_iter().enumerate() {
                         let other = job
                             .join()
@@ -1618,8 +1650,8 @@ fn reconstruct(
                 });
             } else {
                 for c in 0..3 {
-                    channel(c, &mut plane, &mut scratch);
-                    put(c, &plane);
+                    channel(c, &mut plane, &mut scratch, &mut rounded);
+                    put(c, &rounded);
                 }
             }
         }

@@ -73,31 +73,38 @@ pub fn write_ply_coloured<W: Write>(
         },
         mesh.triangles.len()
     )?;
-    // Records go out through a small staging buffer: no copy of the whole body in memory.
-    let mut buf = Vec::with_capacity(1 << 16);
+    // Records go out through a small staging buffer, a few thousand at a time: no copy of the whole body in memory,
+    // and each record is assembled whole and appended once (appending field by field was a third of the time).
+    const RECORDS: usize = 4096;
+    let mut buf = Vec::with_capacity(RECORDS * 16);
     // binary32 like Draco's and most tools' PLY: 24 significant bits, far finer than the 12-bit samples.
-    for (v, p) in mesh.positions.iter().enumerate() {
-        for &c in p {
-            buf.extend_from_slice(&(c as f32).to_le_bytes());
+    for (k, chunk) in mesh.positions.chunks(RECORDS).enumerate() {
+        buf.clear();
+        for (v, p) in chunk.iter().enumerate() {
+            let mut rec = [0u8; 15];
+            for (c, &x) in p.iter().enumerate() {
+                rec[4 * c..4 * c + 4].copy_from_slice(&(x as f32).to_le_bytes());
+            }
+            match colours {
+                Some(colours) => {
+                    rec[12..].copy_from_slice(&colours[k * RECORDS + v]);
+                    buf.extend_from_slice(&rec);
+                }
+                None => buf.extend_from_slice(&rec[..12]),
+            }
         }
-        if let Some(colours) = colours {
-            buf.extend_from_slice(&colours[v]);
-        }
-        if buf.len() > (1 << 16) - 64 {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
+        w.write_all(&buf)?;
     }
-    for t in &mesh.triangles {
-        buf.push(3);
-        for v in t {
-            buf.extend_from_slice(&v.to_le_bytes());
+    for chunk in mesh.triangles.chunks(RECORDS) {
+        buf.clear();
+        for t in chunk {
+            let mut rec = [3u8; 13];
+            for (c, &v) in t.iter().enumerate() {
+                rec[1 + 4 * c..5 + 4 * c].copy_from_slice(&v.to_le_bytes());
+            }
+            buf.extend_from_slice(&rec);
         }
-        if buf.len() > (1 << 16) - 64 {
-            w.write_all(&buf)?;
-            buf.clear();
-        }
+        w.write_all(&buf)?;
     }
-    w.write_all(&buf)?;
     w.flush()
 }
