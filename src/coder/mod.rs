@@ -989,11 +989,17 @@ impl Decisions for EncoderSink {
         if self.decisions + 1 >= self.payload_cap_until {
             self.set_payload_cap(self.decisions + 1);
         }
-        let mark = self.enc.checkpoint();
-        self.enc.encode(bit, model.p1());
-        if self.enc.flushed_len() > self.payload_cap {
-            self.enc.rollback(mark);
-            return None;
+        // One decision adds at most two bytes to the flushed length (the range loses at most 16 bits): only within
+        // reach of the cap can it overflow and need undoing.
+        if self.enc.flushed_len() + 2 > self.payload_cap {
+            let mark = self.enc.checkpoint();
+            self.enc.encode(bit, model.p1());
+            if self.enc.flushed_len() > self.payload_cap {
+                self.enc.rollback(mark);
+                return None;
+            }
+        } else {
+            self.enc.encode(bit, model.p1());
         }
         model.update(bit);
         if self.decisions == 0 {
