@@ -10,7 +10,7 @@ for t in hyperfine opj_compress; do
   command -v "$t" > /dev/null || { echo "encode-speed: $t is not installed" >&2; exit 1; }
 done
 cargo build --release --quiet
-B=$PWD/target/release/gimcodec
+B=${CARGO_TARGET_DIR:-$PWD/target}/release/gimcodec
 C=$PWD/corpus/meshes
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
