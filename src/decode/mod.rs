@@ -58,6 +58,16 @@ pub enum Status {
     NeedMoreData,
 }
 
+/// What waits in the decoder's queue, in file order.
+#[derive(Debug, Clone)]
+enum Step {
+    Segment(Queued),
+    /// A damaged `nDAT` of this attribute image came after the segments queued before it: the image is dropped
+    /// here, in file order, so that a whole-file decode meets an earlier segment's error (a warning) just as an
+    /// incremental decoder, which decoded that segment before the damaged chunk arrived, does.
+    Drop(AttributeKind),
+}
+
 /// A segment waiting to be decoded, its bytes copied out of the input.
 #[derive(Debug, Clone)]
 struct Queued {
@@ -113,7 +123,7 @@ pub struct Decoder {
     /// The attribute images' decoders, by `AttributeKind::index`.
     attributes: [Option<StreamDecoder>; 2],
     /// Segments accepted but not yet decoded (`from_bytes` and `from_reader` read the whole file first).
-    queue: VecDeque<Queued>,
+    queue: VecDeque<Step>,
     warnings: Vec<String>,
     error: Option<Error>,
     header_reported: bool,
@@ -466,7 +476,7 @@ impl Decoder {
             }
             return Err(FormatError::TrailingData.into());
         }
-        let decoded = !self.queue.is_empty();
+        let decoded = self.queue.iter().any(|q| matches!(q, Step::Segment(_)));
         if !defer {
             self.drain()?;
         }
@@ -487,10 +497,12 @@ impl Decoder {
         }
         let cut: Option<RawChunk<'_>> = chunk_at(&self.buf, 0, self.base)?.filter(|c| !c.complete);
         match self.rules.finish(cut.as_ref())? {
-            Some(Part::Geometry(c, s)) => self.queue.push_back(Queued::new(None, c, &s)),
-            Some(Part::Attribute(k, s)) if self.attributes[k.index()].is_some() => {
-                self.queue.push_back(Queued::new(Some(k), 0, &s))
-            }
+            Some(Part::Geometry(c, s)) => self
+                .queue
+                .push_back(Step::Segment(Queued::new(None, c, &s))),
+            Some(Part::Attribute(k, s)) if self.attributes[k.index()].is_some() => self
+                .queue
+                .push_back(Step::Segment(Queued::new(Some(k), 0, &s))),
             _ => {}
         }
         if let Some(c) = cut {
@@ -510,7 +522,14 @@ impl Decoder {
 
     /// Decodes the queued segments. A geometry error is fatal; an attribute image's error drops that image.
     fn drain(&mut self) -> Result<()> {
-        while let Some(q) = self.queue.pop_front() {
+        while let Some(step) = self.queue.pop_front() {
+            let q = match step {
+                Step::Drop(kind) => {
+                    self.attributes[kind.index()] = None;
+                    continue;
+                }
+                Step::Segment(q) => q,
+            };
             if let Some(kind) = q.attribute {
                 let slot = &mut self.attributes[kind.index()];
                 if let Some(ad) = slot.as_mut() {
@@ -537,7 +556,7 @@ fn accept(
     rules: &mut ChunkRules,
     geometry: &mut Vec<StreamDecoder>,
     attributes: &mut [Option<StreamDecoder>; 2],
-    queue: &mut VecDeque<Queued>,
+    queue: &mut VecDeque<Step>,
     warnings: &mut Vec<String>,
     c: &RawChunk<'_>,
 ) -> Result<()> {
@@ -555,12 +574,13 @@ fn accept(
                 Err(e) => warnings.push(format!("ignored the {}: {e}", kind.name())),
             }
         }
-        Part::Geometry(c, s) => queue.push_back(Queued::new(None, c, &s)),
+        Part::Geometry(c, s) => queue.push_back(Step::Segment(Queued::new(None, c, &s))),
         Part::Attribute(k, s) if attributes[k.index()].is_some() => {
-            queue.push_back(Queued::new(Some(k), 0, &s))
+            queue.push_back(Step::Segment(Queued::new(Some(k), 0, &s)))
         }
-        // Queued segments of a dropped image go with it: `drain` skips them once its decoder is `None`.
-        Part::AttributeDropped(k) => attributes[k.index()] = None,
+        // The rules take no more of this image's chunks (nor a second header of its kind), so the decoder stays
+        // until `drain` reaches the drop.
+        Part::AttributeDropped(k) => queue.push_back(Step::Drop(k)),
         _ => {}
     }
     Ok(())
