@@ -53,7 +53,22 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         d.stats,
         d.truncated,
     );
-    let level = d.into_surface(!a.no_fuse).into_level(a.level)?;
+    let surface = d.into_surface(!a.no_fuse);
+    // The images (.exr, .png, .rawl) of level 0 are the surface's own samples and positions: no triangles needed.
+    if a.level == 0 && matches!(ext.as_str(), "exr" | "png" | "rawl") && !a.hash {
+        let out = match ext.as_str() {
+            "exr" => {
+                export::write_exr(surface.n(), surface.positions(), &frame, surface.sideband())?
+            }
+            "rawl" => export::planar_rawl(&surface.image().grid),
+            _ => export::grid_png(&surface.image().grid)?,
+        };
+        write_atomic(&a.output, &out)?;
+        write_normal_map(&a, normal_map.as_ref())?;
+        print_decoded(&a, bytes.len(), truncated, stats);
+        return Ok(());
+    }
+    let level = surface.into_level(a.level)?;
     if a.level > 0 {
         eprintln!("level {}: {}×{} samples", a.level, level.n(), level.n());
     }
@@ -116,8 +131,15 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     if let Some(out) = out {
         write_atomic(&a.output, &out)?;
     }
+    write_normal_map(&a, normal_map.as_ref())?;
+    print_decoded(&a, bytes.len(), truncated, stats);
+    Ok(())
+}
+
+/// `--normal-map`: the file's normal map as a PNG, or a note that it has none.
+fn write_normal_map(a: &DecodeArgs, normal_map: Option<&gimcodec::SampleGrid>) -> Result<()> {
     if let Some(p) = &a.normal_map {
-        match &normal_map {
+        match normal_map {
             Some(nm) => write_atomic(p, &export::grid_png(nm)?)?,
             None => eprintln!(
                 "gimcodec: note: the file has no normal map; {} not written",
@@ -125,7 +147,6 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             ),
         }
     }
-    print_decoded(&a, bytes.len(), truncated, stats);
     Ok(())
 }
 
