@@ -1263,6 +1263,8 @@ pub(crate) fn encode_grid_traced(
         &mut state,
     );
     sink.close_segment();
+    // The true values are not needed any more: their memory goes back before the reconstruction takes its own.
+    drop(truth);
     let decoded = if want_decoded {
         Some(reconstruct(&params, &bands, &coefs, &state.frames, false)?.grid)
     } else {
