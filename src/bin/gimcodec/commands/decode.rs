@@ -56,13 +56,13 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     let surface = d.into_surface(!a.no_fuse);
     // The images (.exr, .png, .rawl) of level 0 are the surface's own samples and positions: no triangles needed.
     if a.level == 0 && matches!(ext.as_str(), "exr" | "png" | "rawl") && !a.hash {
-        let out = match ext.as_str() {
-            "exr" => {
-                export::write_exr(surface.n(), surface.positions(), &frame, surface.sideband())?
-            }
-            "rawl" => export::planar_rawl(&surface.image().grid),
-            _ => export::grid_png(&surface.image().grid)?,
-        };
+        let out = image_file(
+            &ext,
+            surface.positions(),
+            &frame,
+            surface.sideband(),
+            &surface.image().grid,
+        )?;
         write_atomic(&a.output, &out)?;
         write_normal_map(&a, normal_map.as_ref())?;
         print_decoded(&a, bytes.len(), truncated, stats);
@@ -119,14 +119,13 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             }
             None
         }
-        "exr" => Some(export::write_exr(
-            level.n(),
+        _ => Some(image_file(
+            &ext,
             level.positions(),
             &frame,
             level.sideband(),
+            &level.image().grid,
         )?),
-        "rawl" => Some(export::planar_rawl(&level.image().grid)),
-        _ => Some(export::grid_png(&level.image().grid)?),
     };
     if let Some(out) = out {
         write_atomic(&a.output, &out)?;
@@ -134,6 +133,21 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     write_normal_map(&a, normal_map.as_ref())?;
     print_decoded(&a, bytes.len(), truncated, stats);
     Ok(())
+}
+
+/// The bytes of an image output (.exr, .rawl, else .png) of a surface or level.
+fn image_file(
+    ext: &str,
+    positions: &[[f64; 3]],
+    frame: &gimcodec::Frame,
+    sideband: Option<&gimcodec::Sideband>,
+    grid: &gimcodec::SampleGrid,
+) -> Result<Vec<u8>> {
+    Ok(match ext {
+        "exr" => export::write_exr(grid.n(), positions, frame, sideband)?,
+        "rawl" => export::planar_rawl(grid),
+        _ => export::grid_png(grid)?,
+    })
 }
 
 /// `--normal-map`: the file's normal map as a PNG, or a note that it has none.
