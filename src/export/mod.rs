@@ -33,15 +33,71 @@ pub fn planar_rawl(grid: &SampleGrid) -> Vec<u8> {
     b
 }
 
+/// Wavefront OBJ: `v x y z` with each coordinate the shortest decimal that reads back as the same binary32 (the
+/// precision PLY carries, far finer than the 12-bit samples), then `f a b c` with 1-based indices.
 pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
     writeln!(w, "# gimcodec {}", env!("CARGO_PKG_VERSION"))?;
-    for p in &mesh.positions {
-        writeln!(w, "v {} {} {}", p[0], p[1], p[2])?;
+    // Lines are assembled in a staging buffer and written a few thousand at a time: one formatting call per line
+    // through the writer was most of the time of a decode to .obj.
+    const LINES: usize = 4096;
+    let mut buf: Vec<u8> = Vec::with_capacity(LINES * 40);
+    for chunk in mesh.positions.chunks(LINES) {
+        buf.clear();
+        for p in chunk {
+            buf.push(b'v');
+            for &x in p {
+                buf.push(b' ');
+                push_f32(&mut buf, x as f32);
+            }
+            buf.push(b'\n');
+        }
+        w.write_all(&buf)?;
     }
-    for t in &mesh.triangles {
-        writeln!(w, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1)?;
+    for chunk in mesh.triangles.chunks(LINES) {
+        buf.clear();
+        for t in chunk {
+            buf.push(b'f');
+            for &v in t {
+                buf.push(b' ');
+                push_u64(&mut buf, u64::from(v) + 1);
+            }
+            buf.push(b'\n');
+        }
+        w.write_all(&buf)?;
     }
     w.flush()
+}
+
+/// Appends `v` in decimal.
+fn push_u64(buf: &mut Vec<u8>, mut v: u64) {
+    let mut digits = [0u8; 20];
+    let mut k = digits.len();
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    buf.extend_from_slice(&digits[k..]);
+}
+
+/// Appends `x` as the shortest decimal that reads back as `x` (an exponent where it is very small or large, as
+/// `strtod` and every OBJ reader parse).
+fn push_f32(buf: &mut Vec<u8>, x: f32) {
+    if x.is_finite() {
+        buf.extend_from_slice(ryu::Buffer::new().format_finite(x).as_bytes());
+    } else {
+        // Positions are finite; an overflow to infinity still writes something readers reject loudly.
+        buf.extend_from_slice(if x.is_nan() {
+            b"nan"
+        } else if x > 0.0 {
+            b"inf"
+        } else {
+            b"-inf"
+        });
+    }
 }
 
 pub fn write_ply<W: Write>(mesh: &Mesh, w: W) -> io::Result<()> {
@@ -107,4 +163,57 @@ pub fn write_ply_coloured<W: Write>(
         w.write_all(&buf)?;
     }
     w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every coordinate reads back as the binary32 PLY would carry, with std's parser (what readers use), across
+    /// magnitudes that need an exponent; indices are 1-based.
+    #[test]
+    fn obj_coordinates_read_back_as_their_binary32() {
+        let values = [
+            0.0, -0.0, 1.0, -2.5, 0.1, 1e-7, -3.4e-12, 123456.79, 6.02e23, 0.17881198,
+        ];
+        let positions: Vec<[f64; 3]> = values
+            .chunks(2)
+            .map(|v| [v[0], v[1], v[0] * 3.0 + v[1]])
+            .collect();
+        let mesh = Mesh {
+            triangles: vec![[0, 1, 2], [2, 3, 4]],
+            positions,
+        };
+        let mut out = Vec::new();
+        write_obj(&mesh, &mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let mut lines = text.lines().skip(1);
+        for p in &mesh.positions {
+            let line = lines.next().unwrap();
+            let got: Vec<f32> = line
+                .strip_prefix("v ")
+                .unwrap()
+                .split(' ')
+                .map(|s| s.parse().unwrap())
+                .collect();
+            let want: Vec<f32> = p.iter().map(|&x| x as f32).collect();
+            assert_eq!(
+                got.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "{line}"
+            );
+        }
+        assert_eq!(lines.next(), Some("f 1 2 3"));
+        assert_eq!(lines.next(), Some("f 3 4 5"));
+        assert_eq!(lines.next(), None);
+    }
+
+    #[test]
+    fn decimal_indices() {
+        for v in [0u64, 7, 10, 99, 1000, 4_294_967_296, u64::MAX] {
+            let mut b = Vec::new();
+            push_u64(&mut b, v);
+            assert_eq!(String::from_utf8(b).unwrap(), v.to_string());
+        }
+    }
 }
