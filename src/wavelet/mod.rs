@@ -222,18 +222,19 @@ fn deinterleave<T: Copy>(x: &mut [T], work: &mut Vec<T>) {
 }
 
 fn interleave<T: Copy>(x: &mut [T], work: &mut Vec<T>) {
-    let w = x.len();
-    let ns = w.div_ceil(2);
-    let (s, d) = x.split_at(ns);
+    let ns = x.len().div_ceil(2);
     work.clear();
-    for (&a, &b) in s.iter().zip(d) {
-        work.push(a);
-        work.push(b);
+    work.extend_from_slice(x);
+    let (s, d) = work.split_at(ns);
+    // Pairs written by index: a push per sample checked the capacity each time and did not vectorize.
+    let (pairs, odd) = x.split_at_mut(2 * d.len());
+    for ((out, &a), &b) in pairs.chunks_exact_mut(2).zip(s).zip(d) {
+        out[0] = a;
+        out[1] = b;
     }
-    if ns > d.len() {
-        work.push(s[ns - 1]);
+    if let Some(last) = odd.first_mut() {
+        *last = s[ns - 1];
     }
-    x.copy_from_slice(work);
 }
 
 #[cfg(test)]
@@ -282,6 +283,117 @@ mod tests {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
             assert!(err < 1e-9, "n = {n}: max error {err}");
+        }
+    }
+
+    /// The inverse of §6.2 step by step, one column and one row at a time, as the spec writes it.
+    fn inverse_97_by_the_spec(plane: &mut [f64], n: usize, levels: usize) {
+        const ALPHA: f64 = -1.586134342059924;
+        const BETA: f64 = -0.052980118572961;
+        const GAMMA: f64 = 0.882911075530934;
+        const DELTA: f64 = 0.443506852043971;
+        const K: f64 = 1.230174104914001;
+        let one = |x: &mut [f64]| {
+            let ns = x.len().div_ceil(2);
+            let (s, d) = x.split_at_mut(ns);
+            s.iter_mut()
+                .for_each(|v| *v /= std::f64::consts::SQRT_2 / K);
+            d.iter_mut()
+                .for_each(|v| *v /= K / std::f64::consts::SQRT_2);
+            update_step(s, d, |x, a, b| *x -= DELTA * (a + b));
+            predict_step(s, d, |x, a, b| *x -= GAMMA * (a + b));
+            update_step(s, d, |x, a, b| *x -= BETA * (a + b));
+            predict_step(s, d, |x, a, b| *x -= ALPHA * (a + b));
+            let mut out = Vec::new();
+            for i in 0..x.len() {
+                out.push(if i % 2 == 0 { x[i / 2] } else { x[ns + i / 2] });
+            }
+            x.copy_from_slice(&out);
+        };
+        for l in (0..levels).rev() {
+            let w = low_size(n, l);
+            if w < 2 {
+                continue;
+            }
+            for col in 0..w {
+                let mut c: Vec<f64> = (0..w).map(|r| plane[r * n + col]).collect();
+                one(&mut c);
+                for (r, v) in c.into_iter().enumerate() {
+                    plane[r * n + col] = v;
+                }
+            }
+            for r in 0..w {
+                one(&mut plane[r * n..r * n + w]);
+            }
+        }
+    }
+
+    /// The forward transform of §6.2 step by step, one column and one row at a time.
+    fn forward_97_by_the_spec(plane: &mut [f64], n: usize, levels: usize) {
+        const ALPHA: f64 = -1.586134342059924;
+        const BETA: f64 = -0.052980118572961;
+        const GAMMA: f64 = 0.882911075530934;
+        const DELTA: f64 = 0.443506852043971;
+        const K: f64 = 1.230174104914001;
+        let one = |x: &mut [f64]| {
+            let mut split: Vec<f64> = x.iter().copied().step_by(2).collect();
+            split.extend(x.iter().copied().skip(1).step_by(2));
+            let (s, d) = split.split_at_mut(x.len().div_ceil(2));
+            predict_step(s, d, |x, a, b| *x += ALPHA * (a + b));
+            update_step(s, d, |x, a, b| *x += BETA * (a + b));
+            predict_step(s, d, |x, a, b| *x += GAMMA * (a + b));
+            update_step(s, d, |x, a, b| *x += DELTA * (a + b));
+            s.iter_mut()
+                .for_each(|v| *v *= std::f64::consts::SQRT_2 / K);
+            d.iter_mut()
+                .for_each(|v| *v *= K / std::f64::consts::SQRT_2);
+            x.copy_from_slice(&split);
+        };
+        for l in 0..levels {
+            let w = low_size(n, l);
+            if w < 2 {
+                continue;
+            }
+            for r in 0..w {
+                one(&mut plane[r * n..r * n + w]);
+            }
+            for col in 0..w {
+                let mut c: Vec<f64> = (0..w).map(|r| plane[r * n + col]).collect();
+                one(&mut c);
+                for (r, v) in c.into_iter().enumerate() {
+                    plane[r * n + col] = v;
+                }
+            }
+        }
+    }
+
+    /// The encoder's fused passes give the same bits as the spec's steps (the conformance files depend on it).
+    #[test]
+    fn cdf97_forward_matches_the_spec_bit_for_bit() {
+        for n in [2usize, 3, 4, 5, 6, 9, 16, 17, 33, 65, 100, 129] {
+            for levels in [1, max_levels(n)] {
+                let samples = pseudo(n * n, 11 + n as u64);
+                let (mut fast, mut spec) = (samples.clone(), samples);
+                forward_97(&mut fast, n, levels);
+                forward_97_by_the_spec(&mut spec, n, levels);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert!(bits(&fast) == bits(&spec), "n = {n}, {levels} levels");
+            }
+        }
+    }
+
+    /// The decoder's fused passes give the same bits as the spec's steps (conformance depends on it).
+    #[test]
+    fn cdf97_inverse_matches_the_spec_bit_for_bit() {
+        for n in [2usize, 3, 4, 5, 6, 9, 16, 17, 33, 65, 100, 129] {
+            for levels in [1, max_levels(n)] {
+                let coefs = pseudo(n * n, 7 + n as u64);
+                let (mut fast, mut spec) = (coefs.clone(), coefs);
+                inverse_97(&mut fast, n, levels);
+                inverse_97_by_the_spec(&mut spec, n, levels);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert!(bits(&fast) == bits(&spec), "n = {n}, {levels} levels");
+            }
         }
     }
 
