@@ -73,14 +73,28 @@ fn run(cmd: &mut Command) -> Result<f64> {
     Ok(start.elapsed().as_secs_f64())
 }
 
-/// Median wall time of `reps` runs of a whole process.
-pub fn time_process(reps: usize, mut make: impl FnMut() -> Command) -> Result<f64> {
-    let mut t = Vec::new();
+/// Median wall times of `reps` runs of each command, the commands run in turn (one run of each, then the next
+/// round), so that a slow stretch of a shared machine slows each of them alike.
+pub fn time_in_turn(reps: usize, cmds: &[&Command]) -> Result<Vec<f64>> {
+    let mut t = vec![Vec::with_capacity(reps); cmds.len()];
     for _ in 0..reps {
-        t.push(run(&mut make())?);
+        for (cmd, t) in cmds.iter().zip(&mut t) {
+            t.push(run(&mut rebuilt(cmd))?);
+        }
     }
-    t.sort_by(f64::total_cmp);
-    Ok(t[reps / 2])
+    Ok(t.into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            t[reps / 2]
+        })
+        .collect())
+}
+
+/// A fresh `Command` with `cmd`'s program and arguments (a `Command` runs once per value here).
+fn rebuilt(cmd: &Command) -> Command {
+    let mut c = Command::new(cmd.get_program());
+    c.args(cmd.get_args());
+    c
 }
 
 /// A measured anchor file, with where it is (for timing its decode again).

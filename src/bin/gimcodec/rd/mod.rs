@@ -76,7 +76,7 @@ pub struct RdArgs {
 pub const ANCHOR_BPS: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0];
 
 /// Whole-process decode times of one mesh: gimcodec and OpenJPEG at 1 bit per sample, gimcodec at Draco qp8's PSNR
-/// and Draco qp8 (medians of five runs).
+/// and Draco qp8 (medians of `TIMING_RUNS` runs, each group of processes compared run by run in turn).
 pub struct DecodeTimes {
     pub mesh: String,
     pub gim_1bps: Option<f64>,
@@ -87,6 +87,10 @@ pub struct DecodeTimes {
     pub gim129_at_qp8: Option<(usize, f64, f64)>,
     pub draco_qp8: Option<f64>,
 }
+
+/// Runs of each timed process: the decoders compared in one row run in turn, so that a slow stretch of a shared
+/// machine slows all of them, and their medians are compared.
+pub const TIMING_RUNS: usize = 15;
 
 /// The grid of the small equal-quality file in the report.
 pub const SMALL_SIZE: usize = 129;
@@ -168,6 +172,8 @@ pub fn run(a: RdArgs) -> Result<()> {
             gim129_at_qp8: None,
             draco_qp8: None,
         };
+        // The files whose decodes are timed, once all of this mesh's are made.
+        let mut timed = TimedFiles::default();
         for &size in &a.sizes {
             // With the anchors, gimcodec is also coded at the rates the report compares with OpenJPEG.
             let mut targets = mesh_targets.clone();
@@ -263,21 +269,14 @@ pub fn run(a: RdArgs) -> Result<()> {
                             o.row.param = pname.clone();
                             o.row.bpv = o.row.bytes as f64 * 8.0 / v.vertices as f64;
                             if first && target == bps_bytes(1.0, size) {
-                                timing.openjpeg_1bps = Some(anchors::time_process(5, || {
-                                    let mut c = std::process::Command::new("opj_decompress");
-                                    c.arg("-i")
-                                        .arg(&o.file)
-                                        .arg("-o")
-                                        .arg(dir.join("timed.rawl"));
-                                    c
-                                })?);
+                                timed.openjpeg_1bps = Some(o.file.clone());
                             }
                             rows.push(o.row);
                         }
                     }
                 }
                 if first && a.anchors {
-                    timed_gimcodec(&work, &conv, &rows, &draco_rows, &name, size, &mut timing)?;
+                    timed_gimcodec(&work, &conv, &rows, &draco_rows, &name, size, &mut timed)?;
                 }
                 done_configs += 1;
                 bar.set_position((done_configs * 100 / total_configs) as u64);
@@ -303,20 +302,13 @@ pub fn run(a: RdArgs) -> Result<()> {
             if let Some(r) = reached {
                 let path = work.join("timed-small-qp8.gim");
                 std::fs::write(&path, &r.file)?;
-                timing.gim129_at_qp8 = Some((
-                    r.file.len(),
-                    r.evaluation.mesh_psnr,
-                    time_gimcodec_decode(&work, &path)?,
-                ));
+                timed.gim129_at_qp8 = Some((r.file.len(), r.evaluation.mesh_psnr, path));
             }
-            timing.draco_qp8 = Some(anchors::time_process(5, || {
-                let mut c = std::process::Command::new("draco_decoder");
-                c.arg("-i")
-                    .arg(&d.file)
-                    .arg("-o")
-                    .arg(work.join("timed.ply"));
-                c
-            })?);
+            timed.draco_qp8 = Some(d.file.clone());
+        }
+        if a.anchors {
+            bar.set_message(format!("{name} decode times"));
+            timed.measure(&work, &mut timing)?;
         }
         rows.extend(draco_rows.into_iter().map(|d| d.row));
         times.push(timing);
@@ -345,8 +337,8 @@ pub fn run(a: RdArgs) -> Result<()> {
     Ok(())
 }
 
-/// Whole-process `gimcodec decode` times of the first configuration's files: at 1 bit per sample, and at the bytes
-/// its dedicated curve needs to reach Draco qp8's PSNR (interpolated, then encoded).
+/// The first configuration's files whose whole-process `gimcodec decode` is timed: at 1 bit per sample, and at the
+/// bytes its dedicated curve needs to reach Draco qp8's PSNR (interpolated, then encoded).
 fn timed_gimcodec(
     work: &std::path::Path,
     conv: &Converted,
@@ -354,9 +346,9 @@ fn timed_gimcodec(
     draco: &[anchors::Anchor],
     name: &str,
     size: usize,
-    timing: &mut DecodeTimes,
+    timed: &mut TimedFiles,
 ) -> Result<()> {
-    let time_decode = |bytes: usize, label: &str| -> Result<Option<f64>> {
+    let encode_at = |bytes: usize, label: &str| -> Result<Option<PathBuf>> {
         let file = match gimcodec::encode(
             &conv.input(),
             &gimcodec::EncodeOptions::at(gimcodec::Rate::Bytes(bytes)),
@@ -367,27 +359,76 @@ fn timed_gimcodec(
         };
         let path = work.join(format!("timed-{label}.gim"));
         std::fs::write(&path, &file)?;
-        Ok(Some(time_gimcodec_decode(work, &path)?))
+        Ok(Some(path))
     };
-    timing.gim_1bps = time_decode(bps_bytes(1.0, size), "1bps")?;
+    timed.gim_1bps = encode_at(bps_bytes(1.0, size), "1bps")?;
     let curve = report::dedicated_curve(rows, name, size);
     if let Some(d) = draco.iter().find(|d| d.row.param == "qp8") {
         if let Some(b) = report::bytes_to_reach(&curve, d.row.psnr) {
-            timing.gim_at_qp8 = time_decode(b.ceil() as usize, "qp8")?;
+            timed.gim_at_qp8 = encode_at(b.ceil() as usize, "qp8")?;
         }
     }
     Ok(())
 }
 
-/// Median whole-process time of `gimcodec decode FILE -o timed.ply` (this executable), five runs.
-fn time_gimcodec_decode(work: &std::path::Path, file: &std::path::Path) -> Result<f64> {
-    let exe = std::env::current_exe().context("cannot find the gimcodec executable to time")?;
-    anchors::time_process(5, || {
-        let mut c = std::process::Command::new(&exe);
-        c.arg("decode")
-            .arg(file)
-            .arg("-o")
-            .arg(work.join("timed.ply"));
-        c
-    })
+/// The files of one mesh whose decodes the report times (see [`DecodeTimes`]).
+#[derive(Default)]
+struct TimedFiles {
+    gim_1bps: Option<PathBuf>,
+    openjpeg_1bps: Option<PathBuf>,
+    gim_at_qp8: Option<PathBuf>,
+    /// Bytes, mesh PSNR and path of the smallest 129² file at Draco qp8's PSNR.
+    gim129_at_qp8: Option<(usize, f64, PathBuf)>,
+    draco_qp8: Option<PathBuf>,
+}
+
+impl TimedFiles {
+    /// Times the decodes in two groups, each run in turn: gimcodec and OpenJPEG at 1 bit per sample; gimcodec,
+    /// gimcodec 129² and Draco at Draco qp8's PSNR. gimcodec and Draco write a mesh (.ply), OpenJPEG raw samples.
+    fn measure(&self, work: &std::path::Path, timing: &mut DecodeTimes) -> Result<()> {
+        let exe = std::env::current_exe().context("cannot find the gimcodec executable to time")?;
+        let ply = work.join("timed.ply");
+        let rawl = work.join("timed.rawl");
+        let gim = |file: &PathBuf| {
+            let mut c = std::process::Command::new(&exe);
+            c.arg("decode").arg(file).arg("-o").arg(&ply);
+            c
+        };
+        let opj = |file: &PathBuf| {
+            let mut c = std::process::Command::new("opj_decompress");
+            c.arg("-i").arg(file).arg("-o").arg(&rawl);
+            c
+        };
+        let draco = |file: &PathBuf| {
+            let mut c = std::process::Command::new("draco_decoder");
+            c.arg("-i").arg(file).arg("-o").arg(&ply);
+            c
+        };
+        let group = |cmds: Vec<Option<std::process::Command>>| -> Result<Vec<Option<f64>>> {
+            let present: Vec<&std::process::Command> = cmds.iter().flatten().collect();
+            let mut medians = anchors::time_in_turn(TIMING_RUNS, &present)?.into_iter();
+            Ok(cmds
+                .iter()
+                .map(|c| c.as_ref().and_then(|_| medians.next()))
+                .collect())
+        };
+        let t = group(vec![
+            self.gim_1bps.as_ref().map(gim),
+            self.openjpeg_1bps.as_ref().map(opj),
+        ])?;
+        (timing.gim_1bps, timing.openjpeg_1bps) = (t[0], t[1]);
+        let t = group(vec![
+            self.gim_at_qp8.as_ref().map(gim),
+            self.gim129_at_qp8.as_ref().map(|(_, _, f)| gim(f)),
+            self.draco_qp8.as_ref().map(draco),
+        ])?;
+        timing.gim_at_qp8 = t[0];
+        timing.gim129_at_qp8 = self
+            .gim129_at_qp8
+            .as_ref()
+            .zip(t[1])
+            .map(|((bytes, db, _), s)| (*bytes, *db, s));
+        timing.draco_qp8 = t[2];
+        Ok(())
+    }
 }

@@ -196,9 +196,9 @@ fn anchors_summary(rows: &[Row], meshes: &[String], times: &[DecodeTimes]) -> St
 
 ",
     );
-    o.push_str("gimcodec (each mesh's first configuration below, fused) against OpenJPEG coding the same 12-bit geometry image at the same bytes (`opj_compress -I -mct 0`, levels as gimcodec's, meshed on the grid, unfused; codestream bytes) and Draco coding the original mesh (`draco_encoder -qp Q -cl 10`). *gimcodec at qp8's PSNR*: what gimcodec's dedicated curve needs to reach Draco's PSNR (interpolated in log bytes), and its share of Draco's bytes; *129²*: the smallest file of a 129² image of the same parametrization that reaches it (searched and measured), a mesh of a quarter the vertices. Decode times are whole processes to a mesh file (OpenJPEG to raw samples), medians of five runs.
+    o.push_str(&format!("gimcodec (each mesh's first configuration below, fused) against OpenJPEG coding the same 12-bit geometry image at the same bytes (`opj_compress -I -mct 0`, levels as gimcodec's, meshed on the grid, unfused; codestream bytes) and Draco coding the original mesh (`draco_encoder -qp Q -cl 10`). *gimcodec at qp8's PSNR*: what gimcodec's dedicated curve needs to reach Draco's PSNR (interpolated in log bytes), and its share of Draco's bytes; *129²*: the smallest file of a 129² image of the same parametrization that reaches it (searched and measured), a mesh of a quarter the vertices. Decode times are whole processes to a mesh file (OpenJPEG to raw samples), medians of {} runs, the decoders compared in one cell run in turn.
 
-");
+", super::TIMING_RUNS));
     let bps: Vec<String> = super::ANCHOR_BPS.iter().map(|b| format!("{b}")).collect();
     let _ = writeln!(
         o,
