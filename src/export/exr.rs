@@ -97,13 +97,25 @@ pub fn read_exr(bytes: &[u8]) -> Result<(GeometryImage, Option<Sideband>)> {
                 ))),
             })
     };
-    let (x, y, z) = (channel("X")?, channel("Y")?, channel("Z")?);
+    // Float channels as they are (what `write_exr` writes), others converted: reading each sample through the
+    // storage's type match was a tenth of an encode from .exr.
+    fn floats(c: &FlatSamples) -> std::borrow::Cow<'_, [f32]> {
+        match c {
+            FlatSamples::F32(v) => std::borrow::Cow::Borrowed(v.as_slice()),
+            other => std::borrow::Cow::Owned(other.values_as_f32().collect()),
+        }
+    }
+    let (x, y, z) = (
+        floats(channel("X")?),
+        floats(channel("Y")?),
+        floats(channel("Z")?),
+    );
     // The points one at a time, straight from the channels: copies of them were half the memory the read touched.
     let points = || {
-        x.values_as_f32()
-            .zip(y.values_as_f32())
-            .zip(z.values_as_f32())
-            .map(|((x, y), z)| [x, y, z].map(f64::from))
+        x.iter()
+            .zip(y.iter())
+            .zip(z.iter())
+            .map(|((&x, &y), &z)| [x, y, z].map(f64::from))
     };
     // Either set: gimcodec before 0.2 wrote both attributes with the layer.
     let text = |key: &str| {
@@ -186,5 +198,46 @@ mod tests {
         let (back, sb) = read_exr(&first).unwrap();
         assert_eq!(back, image);
         assert_eq!(sb.as_ref(), Some(&sideband));
+    }
+
+    /// A half-float EXR (another tool's) is read too, through the conversion the float channels skip.
+    #[test]
+    fn half_float_channels_are_read() {
+        let n = 9;
+        let value = |k: usize, c: usize| (k * 3 + c) as f32 / 64.0;
+        let chan = |c: usize, name: &str| {
+            AnyChannel::new(
+                name,
+                FlatSamples::F16((0..n * n).map(|k| f16::from_f32(value(k, c))).collect()),
+            )
+        };
+        let layer = Layer::new(
+            (n, n),
+            LayerAttributes::named("geometry"),
+            Encoding::UNCOMPRESSED,
+            AnyChannels::sort(SmallVec::from_vec(vec![
+                chan(0, "X"),
+                chan(1, "Y"),
+                chan(2, "Z"),
+            ])),
+        );
+        let mut buf = Cursor::new(Vec::new());
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(&mut buf)
+            .unwrap();
+        let (image, sideband) = read_exr(&buf.into_inner()).unwrap();
+        assert!(sideband.is_none());
+        assert_eq!(image.n(), n);
+        // Multiples of 1/64 below 4 are exact in half floats; 12-bit quantization keeps them within a step.
+        let step = image.frame.scale;
+        for (k, p) in image.positions().iter().enumerate() {
+            for c in 0..3 {
+                assert!(
+                    (p[c] - f64::from(value(k, c))).abs() <= step,
+                    "sample {k}, channel {c}"
+                );
+            }
+        }
     }
 }
