@@ -1139,19 +1139,22 @@ pub(crate) fn encode_grid_traced(
                     .map(|s| f64::from(s[c]) - f64::from(centre))
                     .collect();
                 wavelet::forward_97(&mut plane, n, levels);
-                if frame_levels > 0 {
-                    coef[c] = plane.iter().map(|v| v / step).collect();
-                }
-                let mut out = Vec::with_capacity(len);
-                for &v in &plane {
+                // Each coefficient over Δ once, for the magnitudes and (framed) the rotations: |c|/Δ is |c/Δ|.
+                let over: Vec<f64> = plane.iter().map(|v| v / step).collect();
+                let (mut qc, mut nc) = (Vec::with_capacity(len), Vec::with_capacity(len));
+                for (&v, &o) in plane.iter().zip(&over) {
                     // Truncated by `as` below: floor, since m ≥ 0.
-                    let m = v.abs() / step;
+                    let m = o.abs();
                     if m >= f64::from(u32::MAX) {
                         return param(format!("quantizer step {step} is too fine for this image"));
                     }
-                    out.push((m as u32, v < 0.0));
+                    qc.push(m as u32);
+                    nc.push(v < 0.0);
                 }
-                out.into_iter().unzip()
+                if frame_levels > 0 {
+                    coef[c] = over;
+                }
+                (qc, nc)
             }
         };
         q[c] = qc;
