@@ -287,36 +287,25 @@ pub(super) fn significant_framed<'a>(
     out
 }
 
-/// The rotated values at the positions of `significant_framed`, dequantized, with the tangential ones divided by
-/// the weight (`unrotate`'s first step): computed once for the three channels' `unrotate_channel`.
-pub(super) fn framed_values(
-    at: &[(usize, &[f32; 9])],
-    params: &StreamParams,
-    coefs: &[Coefs; 3],
-) -> Vec<[f64; 3]> {
-    let deq = Dequantizer::new(params);
-    let w = tangent_weight(params);
-    at.iter()
-        .map(|&(i, _)| {
-            [
-                deq.at(&coefs[0], i),
-                deq.at(&coefs[1], i) / w,
-                deq.at(&coefs[2], i) / w,
-            ]
-        })
-        .collect()
-}
-
 /// Component `k` of `unrotate_planes`, into the dequantized channel k alone (`plane`, n-wide) at the positions of
-/// `significant_framed`, from their `framed_values` (which come from all three channels' coefficients, so the
-/// caller needs only one plane).
+/// `significant_framed`: the rotated values come from all three channels' coefficients, so the caller needs only
+/// one plane.
 pub(super) fn unrotate_channel(
     plane: &mut [f64],
     k: usize,
     at: &[(usize, &[f32; 9])],
-    values: &[[f64; 3]],
+    params: &StreamParams,
+    coefs: &[Coefs; 3],
 ) {
-    for (&(i, f), &[a, b, c]) in at.iter().zip(values) {
+    let deq = Dequantizer::new(params);
+    let w = tangent_weight(params);
+    for &(i, f) in at {
+        let r = [
+            deq.at(&coefs[0], i),
+            deq.at(&coefs[1], i),
+            deq.at(&coefs[2], i),
+        ];
+        let (a, b, c) = (r[0], r[1] / w, r[2] / w);
         // `unrotate`'s component k, the same operations in the same order.
         plane[i] = a * f64::from(f[k]) + b * f64::from(f[3 + k]) + c * f64::from(f[6 + k]);
     }

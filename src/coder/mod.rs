@@ -1596,7 +1596,6 @@ fn reconstruct(
             } else {
                 Vec::new()
             };
-            let framed_values = frames::framed_values(&framed, params, coefs);
             let want_fine = fine.is_some();
             // A channel's samples (and fine values) come back planar, rounded where the channel was transformed:
             // planar rounding vectorizes, where stores into the interleaved samples were one lane at a time.
@@ -1618,7 +1617,7 @@ fn reconstruct(
                 } else {
                     plane.extend((0..len).map(|i| deq.at(&coefs[c], i)));
                 }
-                frames::unrotate_channel(plane, c, &framed, &framed_values);
+                frames::unrotate_channel(plane, c, &framed, params, coefs);
                 wavelet::inverse_97_with(plane, n, params.levels, scratch);
                 out.round(plane, centre as f64, max, want_fine);
             };
