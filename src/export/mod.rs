@@ -37,35 +37,44 @@ pub fn planar_rawl(grid: &SampleGrid) -> Vec<u8> {
 /// precision PLY carries, far finer than the 12-bit samples), then `f a b c` with 1-based indices.
 pub fn write_obj<W: Write>(mesh: &Mesh, mut w: W) -> io::Result<()> {
     writeln!(w, "# gimcodec {}", env!("CARGO_PKG_VERSION"))?;
-    // Lines are assembled in a staging buffer and written a few thousand at a time: one formatting call per line
-    // through the writer was most of the time of a decode to .obj.
-    const LINES: usize = 4096;
-    let mut buf: Vec<u8> = Vec::with_capacity(LINES * 40);
-    for chunk in mesh.positions.chunks(LINES) {
-        buf.clear();
-        for p in chunk {
-            buf.push(b'v');
-            for &x in p {
-                buf.push(b' ');
-                push_f32(&mut buf, x as f32);
-            }
-            buf.push(b'\n');
+    let mut buf = Vec::new();
+    write_staged(&mut w, &mesh.positions, &mut buf, |buf, _, p| {
+        buf.push(b'v');
+        for &x in p {
+            buf.push(b' ');
+            push_f32(buf, x as f32);
         }
-        w.write_all(&buf)?;
-    }
-    for chunk in mesh.triangles.chunks(LINES) {
-        buf.clear();
-        for t in chunk {
-            buf.push(b'f');
-            for &v in t {
-                buf.push(b' ');
-                push_u64(&mut buf, u64::from(v) + 1);
-            }
-            buf.push(b'\n');
+        buf.push(b'\n');
+    })?;
+    write_staged(&mut w, &mesh.triangles, &mut buf, |buf, _, t| {
+        buf.push(b'f');
+        for &v in t {
+            buf.push(b' ');
+            push_u64(buf, u64::from(v) + 1);
         }
-        w.write_all(&buf)?;
-    }
+        buf.push(b'\n');
+    })?;
     w.flush()
+}
+
+/// Writes one record per item, `put(buf, index, item)` appending it, through `buf` a few thousand records at a
+/// time: no copy of the whole body in memory, and no formatting or write call per record through the writer (one
+/// per line was most of the time of a decode to .obj, one per field a third of a decode to .ply).
+fn write_staged<W: Write, T>(
+    w: &mut W,
+    items: &[T],
+    buf: &mut Vec<u8>,
+    put: impl Fn(&mut Vec<u8>, usize, &T),
+) -> io::Result<()> {
+    const RECORDS: usize = 4096;
+    for (k, chunk) in items.chunks(RECORDS).enumerate() {
+        buf.clear();
+        for (v, item) in chunk.iter().enumerate() {
+            put(buf, k * RECORDS + v, item);
+        }
+        w.write_all(buf)?;
+    }
+    Ok(())
 }
 
 /// Appends `v` in decimal.
@@ -129,39 +138,29 @@ pub fn write_ply_coloured<W: Write>(
         },
         mesh.triangles.len()
     )?;
-    // Records go out through a small staging buffer, a few thousand at a time: no copy of the whole body in memory,
-    // and each record is assembled whole and appended once (appending field by field was a third of the time).
-    const RECORDS: usize = 4096;
-    let mut buf = Vec::with_capacity(RECORDS * 16);
+    let mut buf = Vec::new();
     // binary32 like Draco's and most tools' PLY: 24 significant bits, far finer than the 12-bit samples.
-    for (k, chunk) in mesh.positions.chunks(RECORDS).enumerate() {
-        buf.clear();
-        for (v, p) in chunk.iter().enumerate() {
-            let mut rec = [0u8; 15];
-            for (c, &x) in p.iter().enumerate() {
-                rec[4 * c..4 * c + 4].copy_from_slice(&(x as f32).to_le_bytes());
-            }
-            match colours {
-                Some(colours) => {
-                    rec[12..].copy_from_slice(&colours[k * RECORDS + v]);
-                    buf.extend_from_slice(&rec);
-                }
-                None => buf.extend_from_slice(&rec[..12]),
-            }
+    write_staged(&mut w, &mesh.positions, &mut buf, |buf, k, p| {
+        let mut rec = [0u8; 15];
+        for (c, &x) in p.iter().enumerate() {
+            rec[4 * c..4 * c + 4].copy_from_slice(&(x as f32).to_le_bytes());
         }
-        w.write_all(&buf)?;
-    }
-    for chunk in mesh.triangles.chunks(RECORDS) {
-        buf.clear();
-        for t in chunk {
-            let mut rec = [3u8; 13];
-            for (c, &v) in t.iter().enumerate() {
-                rec[1 + 4 * c..5 + 4 * c].copy_from_slice(&v.to_le_bytes());
+        // Each record is assembled whole and appended once.
+        match colours {
+            Some(colours) => {
+                rec[12..].copy_from_slice(&colours[k]);
+                buf.extend_from_slice(&rec);
             }
-            buf.extend_from_slice(&rec);
+            None => buf.extend_from_slice(&rec[..12]),
         }
-        w.write_all(&buf)?;
-    }
+    })?;
+    write_staged(&mut w, &mesh.triangles, &mut buf, |buf, _, t| {
+        let mut rec = [3u8; 13];
+        for (c, &v) in t.iter().enumerate() {
+            rec[1 + 4 * c..5 + 4 * c].copy_from_slice(&v.to_le_bytes());
+        }
+        buf.extend_from_slice(&rec);
+    })?;
     w.flush()
 }
 

@@ -286,35 +286,54 @@ mod tests {
         }
     }
 
-    /// The inverse of §6.2 step by step, one column and one row at a time, as the spec writes it.
-    fn inverse_97_by_the_spec(plane: &mut [f64], n: usize, levels: usize) {
+    /// §6.2 step by step, as the spec writes it, one row and one column at a time (forward: rows then columns,
+    /// finest level first; inverse: columns then rows, coarsest level first).
+    fn cdf97_by_the_spec(plane: &mut [f64], n: usize, levels: usize, forward: bool) {
         const ALPHA: f64 = -1.586134342059924;
         const BETA: f64 = -0.052980118572961;
         const GAMMA: f64 = 0.882911075530934;
         const DELTA: f64 = 0.443506852043971;
         const K: f64 = 1.230174104914001;
+        let (zl, zh) = (std::f64::consts::SQRT_2 / K, K / std::f64::consts::SQRT_2);
         let one = |x: &mut [f64]| {
             let ns = x.len().div_ceil(2);
-            let (s, d) = x.split_at_mut(ns);
-            s.iter_mut()
-                .for_each(|v| *v /= std::f64::consts::SQRT_2 / K);
-            d.iter_mut()
-                .for_each(|v| *v /= K / std::f64::consts::SQRT_2);
-            update_step(s, d, |x, a, b| *x -= DELTA * (a + b));
-            predict_step(s, d, |x, a, b| *x -= GAMMA * (a + b));
-            update_step(s, d, |x, a, b| *x -= BETA * (a + b));
-            predict_step(s, d, |x, a, b| *x -= ALPHA * (a + b));
-            let mut out = Vec::new();
-            for i in 0..x.len() {
-                out.push(if i % 2 == 0 { x[i / 2] } else { x[ns + i / 2] });
+            // s = even samples, d = odd ones (forward input, inverse output).
+            let mut split: Vec<f64> = if forward {
+                x.iter()
+                    .copied()
+                    .step_by(2)
+                    .chain(x.iter().copied().skip(1).step_by(2))
+                    .collect()
+            } else {
+                x.to_vec()
+            };
+            let (s, d) = split.split_at_mut(ns);
+            if forward {
+                predict_step(s, d, |x, a, b| *x += ALPHA * (a + b));
+                update_step(s, d, |x, a, b| *x += BETA * (a + b));
+                predict_step(s, d, |x, a, b| *x += GAMMA * (a + b));
+                update_step(s, d, |x, a, b| *x += DELTA * (a + b));
+                s.iter_mut().for_each(|v| *v *= zl);
+                d.iter_mut().for_each(|v| *v *= zh);
+                x.copy_from_slice(&split);
+            } else {
+                s.iter_mut().for_each(|v| *v /= zl);
+                d.iter_mut().for_each(|v| *v /= zh);
+                update_step(s, d, |x, a, b| *x -= DELTA * (a + b));
+                predict_step(s, d, |x, a, b| *x -= GAMMA * (a + b));
+                update_step(s, d, |x, a, b| *x -= BETA * (a + b));
+                predict_step(s, d, |x, a, b| *x -= ALPHA * (a + b));
+                for (i, v) in x.iter_mut().enumerate() {
+                    *v = split[if i % 2 == 0 { i / 2 } else { ns + i / 2 }];
+                }
             }
-            x.copy_from_slice(&out);
         };
-        for l in (0..levels).rev() {
-            let w = low_size(n, l);
-            if w < 2 {
-                continue;
+        let rows = |plane: &mut [f64], w: usize| {
+            for r in 0..w {
+                one(&mut plane[r * n..r * n + w]);
             }
+        };
+        let columns = |plane: &mut [f64], w: usize| {
             for col in 0..w {
                 let mut c: Vec<f64> = (0..w).map(|r| plane[r * n + col]).collect();
                 one(&mut c);
@@ -322,77 +341,50 @@ mod tests {
                     plane[r * n + col] = v;
                 }
             }
-            for r in 0..w {
-                one(&mut plane[r * n..r * n + w]);
-            }
-        }
-    }
-
-    /// The forward transform of §6.2 step by step, one column and one row at a time.
-    fn forward_97_by_the_spec(plane: &mut [f64], n: usize, levels: usize) {
-        const ALPHA: f64 = -1.586134342059924;
-        const BETA: f64 = -0.052980118572961;
-        const GAMMA: f64 = 0.882911075530934;
-        const DELTA: f64 = 0.443506852043971;
-        const K: f64 = 1.230174104914001;
-        let one = |x: &mut [f64]| {
-            let mut split: Vec<f64> = x.iter().copied().step_by(2).collect();
-            split.extend(x.iter().copied().skip(1).step_by(2));
-            let (s, d) = split.split_at_mut(x.len().div_ceil(2));
-            predict_step(s, d, |x, a, b| *x += ALPHA * (a + b));
-            update_step(s, d, |x, a, b| *x += BETA * (a + b));
-            predict_step(s, d, |x, a, b| *x += GAMMA * (a + b));
-            update_step(s, d, |x, a, b| *x += DELTA * (a + b));
-            s.iter_mut()
-                .for_each(|v| *v *= std::f64::consts::SQRT_2 / K);
-            d.iter_mut()
-                .for_each(|v| *v *= K / std::f64::consts::SQRT_2);
-            x.copy_from_slice(&split);
         };
-        for l in 0..levels {
+        let order: Vec<usize> = if forward {
+            (0..levels).collect()
+        } else {
+            (0..levels).rev().collect()
+        };
+        for l in order {
             let w = low_size(n, l);
             if w < 2 {
                 continue;
             }
-            for r in 0..w {
-                one(&mut plane[r * n..r * n + w]);
-            }
-            for col in 0..w {
-                let mut c: Vec<f64> = (0..w).map(|r| plane[r * n + col]).collect();
-                one(&mut c);
-                for (r, v) in c.into_iter().enumerate() {
-                    plane[r * n + col] = v;
-                }
+            if forward {
+                rows(plane, w);
+                columns(plane, w);
+            } else {
+                columns(plane, w);
+                rows(plane, w);
             }
         }
     }
 
-    /// The encoder's fused passes give the same bits as the spec's steps (the conformance files depend on it).
+    /// The encoder's and the decoder's fused passes give the same bits as the spec's steps (the conformance files
+    /// depend on it).
     #[test]
-    fn cdf97_forward_matches_the_spec_bit_for_bit() {
+    fn cdf97_matches_the_spec_bit_for_bit() {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         for n in [2usize, 3, 4, 5, 6, 9, 16, 17, 33, 65, 100, 129] {
             for levels in [1, max_levels(n)] {
                 let samples = pseudo(n * n, 11 + n as u64);
                 let (mut fast, mut spec) = (samples.clone(), samples);
                 forward_97(&mut fast, n, levels);
-                forward_97_by_the_spec(&mut spec, n, levels);
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert!(bits(&fast) == bits(&spec), "n = {n}, {levels} levels");
-            }
-        }
-    }
-
-    /// The decoder's fused passes give the same bits as the spec's steps (conformance depends on it).
-    #[test]
-    fn cdf97_inverse_matches_the_spec_bit_for_bit() {
-        for n in [2usize, 3, 4, 5, 6, 9, 16, 17, 33, 65, 100, 129] {
-            for levels in [1, max_levels(n)] {
+                cdf97_by_the_spec(&mut spec, n, levels, true);
+                assert!(
+                    bits(&fast) == bits(&spec),
+                    "forward, n = {n}, {levels} levels"
+                );
                 let coefs = pseudo(n * n, 7 + n as u64);
                 let (mut fast, mut spec) = (coefs.clone(), coefs);
                 inverse_97(&mut fast, n, levels);
-                inverse_97_by_the_spec(&mut spec, n, levels);
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert!(bits(&fast) == bits(&spec), "n = {n}, {levels} levels");
+                cdf97_by_the_spec(&mut spec, n, levels, false);
+                assert!(
+                    bits(&fast) == bits(&spec),
+                    "inverse, n = {n}, {levels} levels"
+                );
             }
         }
     }
