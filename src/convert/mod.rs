@@ -292,14 +292,27 @@ fn parametrize(
 /// six at 77.4 dB, 0.006 three at 76.9 dB; the L2 stretch alone (0) raises the PSNR too but leaves more folds.
 const RELAX_ANISOTROPY: f64 = 0.001;
 
-/// Disks of more faces get the L2 term alone, for at most `RELAX_FACE_STEPS` / faces steps: the anisotropy term
-/// costs L2 stretch there before it pays (horse, 97K faces, 260 steps with the refreshed proxy: 615 folded quads
-/// instead of 1,035 but 77.8 dB instead of 79.6; igea's 92 steps are not kept), while the L2 term alone gains in a
-/// hundred (bunny, 140 steps, 1.5 s: L2 1.388 → 1.283, 1,262 → 882 folds, 77.4 → 78.0 dB).
+/// Disks of more faces get the L2 term alone with the fixed proxy, for at most `RELAX_FACE_STEPS` / faces steps: the
+/// anisotropy term taken at once costs L2 stretch there before it pays (horse, 97K faces, 300 steps with the
+/// refreshed proxy: 1.633 instead of 1.545, 77.8 dB lossless instead of 79.6, where its legs' anisotropy is
+/// intrinsic: each is opened by one cut-path whose two sides lie side by side on the border). The anisotropy term
+/// then goes on from the L2 map (`relax_map`), kept only where it costs almost no L2 stretch.
 const RELAX_MAX_FACES: usize = 50_000;
 
 /// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
 const RELAX_FACE_STEPS: usize = 10_000_000;
+
+/// Face-steps of a large disk's anisotropy phase, about two seconds and a half (bunny, 69K faces: 200 steps, 480 →
+/// 12 folded quads, L2 stretch 1.281 → 1.210).
+const RELAX_ANISOTROPY_FACE_STEPS: usize = 14_000_000;
+
+/// Fewer steps than this are not worth an anisotropy phase (two factorizations of a disk of a million faces would
+/// cost seconds for nothing).
+const RELAX_ANISOTROPY_MIN_STEPS: usize = 50;
+
+/// How much higher an L2 stretch the anisotropy phase of a large disk may leave than the L2 phase did and still be
+/// kept.
+const RELAX_ANISOTROPY_L2_COST: f64 = 0.02;
 
 /// Folded quads that a relaxed map may add and still be kept, at least: the count moves by a few from any change of
 /// the map.
@@ -309,32 +322,31 @@ const RELAX_FOLD_SLACK: usize = 2;
 /// 1.747 → 1.545) adds 114 to its 3,163 for +1.07 … +1.62 dB at every rate from 0.25 to 16 bits per sample.
 const RELAX_FOLD_SHARE: usize = 20;
 
-/// Relaxes the final map (`param::relax`) from where the reweighting left it, and keeps the relaxed map when it has
-/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
-/// `RELAX_FOLD_SLACK`, or any number under one cell in 2,000).
-fn relax_map(
+/// A relaxed map and what it samples: its parameters, stretch, geometry image and folded quads.
+struct Relaxed {
+    uv: Vec<[f64; 2]>,
+    stretch: Stretch,
+    positions: Vec<[f64; 3]>,
+    folds: usize,
+}
+
+/// Relaxes `uv` (`param::relax`) for up to `steps` steps, with the fixed proxy (the reweighting's last weights) or
+/// the refreshed one; `None` when its system cannot be solved or the map it ends with flips a triangle.
+fn relax_from(
     map: &mut SquareMap,
-    positions: &mut Vec<[f64; 3]>,
+    uv: &[[f64; 2]],
     steps: usize,
+    anisotropy: f64,
+    fixed_proxy: bool,
     n: usize,
-) -> Result<()> {
-    let Some(state) = map.state.as_mut() else {
-        return Ok(());
-    };
-    let faces = map.disk.faces.len();
-    let (steps, anisotropy, proxy) = if faces <= RELAX_MAX_FACES {
-        (steps, RELAX_ANISOTROPY, param::Proxy::Refreshed)
+) -> Option<Relaxed> {
+    let state = map.state.as_mut()?;
+    let proxy = if fixed_proxy {
+        param::Proxy::Fixed(&state.weights)
     } else {
-        (
-            steps.min(RELAX_FACE_STEPS / faces),
-            0.0,
-            param::Proxy::Fixed(&state.weights),
-        )
+        param::Proxy::Refreshed
     };
-    if steps == 0 {
-        return Ok(());
-    }
-    let mut uv = map.uv.clone();
+    let mut uv = uv.to_vec();
     let result = param::relax(
         &mut state.solver,
         proxy,
@@ -345,27 +357,73 @@ fn relax_map(
         anisotropy,
     );
     state.solver.release();
+    result.ok()?;
+    let stretch = param::stretch(&map.disk.positions, &map.disk.faces, &uv);
+    if stretch.flipped > 0 {
+        return None;
+    }
+    let positions = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
+    let folds = crate::metric::folded_quads(n, &positions);
+    Some(Relaxed {
+        uv,
+        stretch,
+        positions,
+        folds,
+    })
+}
+
+/// Relaxes the final map from where the reweighting left it (`param::relax`), and keeps the relaxed map when it has
+/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
+/// `RELAX_FOLD_SLACK`, or any number under one cell in 2,000). A large disk (see `RELAX_MAX_FACES`) relaxes its L2
+/// stretch alone first; where that leaves more folded quads than one cell in 2,000, the anisotropy term goes on from
+/// there with the refreshed proxy, and that map is kept when it folds less for at most `RELAX_ANISOTROPY_L2_COST`
+/// more L2 stretch. On the bunny the L2 map's folds are no intrinsic anisotropy but bands along the holes of its
+/// base squeezed against the border (triangles of aspect 2 in 3-D, 100 in the map), which the L2 relaxation with the
+/// fixed proxy leaves where they are.
+fn relax_map(
+    map: &mut SquareMap,
+    positions: &mut Vec<[f64; 3]>,
+    steps: usize,
+    n: usize,
+) -> Result<()> {
+    let faces = map.disk.faces.len();
+    let large = faces > RELAX_MAX_FACES;
+    let (first_steps, first_anisotropy) = if large {
+        (steps.min(RELAX_FACE_STEPS / faces), 0.0)
+    } else {
+        (steps, RELAX_ANISOTROPY)
+    };
+    if first_steps == 0 || map.state.is_none() {
+        return Ok(());
+    }
+    let start = map.uv.clone();
     // The relaxation only improves a map that is already valid: if its system cannot be solved, that map stays.
-    if result.is_err() {
+    let Some(mut kept) = relax_from(map, &start, first_steps, first_anisotropy, large, n) else {
         return Ok(());
-    }
-    let s = param::stretch(&map.disk.positions, &map.disk.faces, &uv);
+    };
     // Halfway to convergence the anisotropy term has been paid for in L2 stretch (bunny and horse after 300 steps:
-    // +4 % and +12 %, 0.3–0.5 dB lower at middle rates), so such a map is not taken.
-    if s.flipped > 0 || s.l2 > map.stretch.l2 {
+    // +4 % and +12 %, 0.3–0.5 dB lower at middle rates), so such a map is not taken. Folds under one cell in 2,000
+    // (the bar) are not worth more than the PSNR the relaxation brings (spot: 4 → 7 folds for +2 dB).
+    let before = crate::metric::folded_quads(n, positions);
+    let bar = (n - 1) * (n - 1) / 2000;
+    let allowed = (before + (before / RELAX_FOLD_SHARE).max(RELAX_FOLD_SLACK)).max(bar);
+    if kept.stretch.l2 > map.stretch.l2 || kept.folds > allowed {
         return Ok(());
     }
-    let relaxed = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
-    // Folds under one cell in 2,000 (the bar) are not worth more than the PSNR the relaxation brings (spot:
-    // 4 → 7 folds for +2 dB).
-    let before = crate::metric::folded_quads(n, positions);
-    let allowed =
-        (before + (before / RELAX_FOLD_SHARE).max(RELAX_FOLD_SLACK)).max((n - 1) * (n - 1) / 2000);
-    if crate::metric::folded_quads(n, &relaxed) <= allowed {
-        map.uv = uv;
-        map.stretch = s;
-        *positions = relaxed;
+    let second_steps = steps.min(RELAX_ANISOTROPY_FACE_STEPS / faces);
+    if large && kept.folds > bar && second_steps >= RELAX_ANISOTROPY_MIN_STEPS {
+        let from = kept.uv.clone();
+        if let Some(second) = relax_from(map, &from, second_steps, RELAX_ANISOTROPY, false, n) {
+            if second.folds < kept.folds
+                && second.stretch.l2 <= kept.stretch.l2 * (1.0 + RELAX_ANISOTROPY_L2_COST)
+            {
+                kept = second;
+            }
+        }
     }
+    map.uv = kept.uv;
+    map.stretch = kept.stretch;
+    *positions = kept.positions;
     Ok(())
 }
 

@@ -845,6 +845,12 @@ const MOMENTUM: f64 = 0.9;
 /// The largest step along `dir` from `uv` before some triangle's area reaches zero (infinity if none does): each
 /// triangle's doubled area along the direction is a quadratic in the step.
 fn max_step(faces: &[[u32; 3]], uv: &[[f64; 2]], dir: &[[f64; 2]]) -> f64 {
+    halves(faces.len(), |range| max_step_of(&faces[range], uv, dir))
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn max_step_of(faces: &[[u32; 3]], uv: &[[f64; 2]], dir: &[[f64; 2]]) -> f64 {
     let mut t_max = f64::INFINITY;
     for f in faces {
         let p = f.map(|v| uv[v as usize]);
