@@ -303,7 +303,7 @@ const RELAX_MAX_FACES: usize = 50_000;
 const RELAX_FACE_STEPS: usize = 10_000_000;
 
 /// Face-steps of a large disk's anisotropy phase, about two seconds and a half (bunny, 69K faces: 200 steps, 480 →
-/// 12 folded quads, L2 stretch 1.281 → 1.210).
+/// 11 folded quads, L2 stretch 1.281 → 1.210).
 const RELAX_ANISOTROPY_FACE_STEPS: usize = 14_000_000;
 
 /// Fewer steps than this are not worth an anisotropy phase (two factorizations of a disk of a million faces would
