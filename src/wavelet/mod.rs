@@ -369,22 +369,20 @@ mod tests {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         for n in [2usize, 3, 4, 5, 6, 9, 16, 17, 33, 65, 100, 129] {
             for levels in [1, max_levels(n)] {
-                let samples = pseudo(n * n, 11 + n as u64);
-                let (mut fast, mut spec) = (samples.clone(), samples);
-                forward_97(&mut fast, n, levels);
-                cdf97_by_the_spec(&mut spec, n, levels, true);
-                assert!(
-                    bits(&fast) == bits(&spec),
-                    "forward, n = {n}, {levels} levels"
-                );
-                let coefs = pseudo(n * n, 7 + n as u64);
-                let (mut fast, mut spec) = (coefs.clone(), coefs);
-                inverse_97(&mut fast, n, levels);
-                cdf97_by_the_spec(&mut spec, n, levels, false);
-                assert!(
-                    bits(&fast) == bits(&spec),
-                    "inverse, n = {n}, {levels} levels"
-                );
+                for (forward, seed) in [(true, 11), (false, 7)] {
+                    let values = pseudo(n * n, seed + n as u64);
+                    let (mut fast, mut spec) = (values.clone(), values);
+                    if forward {
+                        forward_97(&mut fast, n, levels);
+                    } else {
+                        inverse_97(&mut fast, n, levels);
+                    }
+                    cdf97_by_the_spec(&mut spec, n, levels, forward);
+                    assert!(
+                        bits(&fast) == bits(&spec),
+                        "forward {forward}, n = {n}, {levels} levels"
+                    );
+                }
             }
         }
     }
