@@ -338,6 +338,7 @@ fn relax_from(
     steps: usize,
     anisotropy: f64,
     fixed_proxy: bool,
+    l2_growth: Option<f64>,
     n: usize,
 ) -> Option<Relaxed> {
     let state = map.state.as_mut()?;
@@ -355,6 +356,7 @@ fn relax_from(
         &mut uv,
         steps,
         anisotropy,
+        l2_growth,
     );
     state.solver.release();
     result.ok()?;
@@ -398,7 +400,8 @@ fn relax_map(
     }
     let start = map.uv.clone();
     // The relaxation only improves a map that is already valid: if its system cannot be solved, that map stays.
-    let Some(mut kept) = relax_from(map, &start, first_steps, first_anisotropy, large, n) else {
+    let Some(mut kept) = relax_from(map, &start, first_steps, first_anisotropy, large, None, n)
+    else {
         return Ok(());
     };
     // Halfway to convergence the anisotropy term has been paid for in L2 stretch (bunny and horse after 300 steps:
@@ -413,7 +416,15 @@ fn relax_map(
     let second_steps = steps.min(RELAX_ANISOTROPY_FACE_STEPS / faces);
     if large && kept.folds > bar && second_steps >= RELAX_ANISOTROPY_MIN_STEPS {
         let from = kept.uv.clone();
-        if let Some(second) = relax_from(map, &from, second_steps, RELAX_ANISOTROPY, false, n) {
+        if let Some(second) = relax_from(
+            map,
+            &from,
+            second_steps,
+            RELAX_ANISOTROPY,
+            false,
+            Some(1.0 + RELAX_ANISOTROPY_L2_COST),
+            n,
+        ) {
             if second.folds < kept.folds
                 && second.stretch.l2 <= kept.stretch.l2 * (1.0 + RELAX_ANISOTROPY_L2_COST)
             {

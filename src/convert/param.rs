@@ -613,7 +613,10 @@ fn relax_face(
 /// farther than the first triangle to flip. The energy is Sander's L2 stretch
 /// plus `anisotropy` (in units of the mean L2 stretch²) times ((σ₁/σ₂ + σ₂/σ₁)/2)⁴, which grows steeply where a
 /// triangle is squeezed in one direction: the radial slivers along the cut, where neighbouring slivers' different
-/// shears make grid cells double back (folded quads) although no triangle is flipped. Returns the steps taken.
+/// shears make grid cells double back (folded quads) although no triangle is flipped. With `l2_growth`, the
+/// relaxation gives up (checked every `WINDOW` steps) once the L2 stretch exceeds the start's by that factor: a
+/// caller that would refuse such a map need not wait for the rest. Returns the steps taken.
+#[allow(clippy::too_many_arguments)]
 pub fn relax(
     solver: &mut Solver,
     proxy: Proxy<'_>,
@@ -622,6 +625,7 @@ pub fn relax(
     uv: &mut [[f64; 2]],
     iterations: usize,
     anisotropy: f64,
+    l2_growth: Option<f64>,
 ) -> Result<usize, String> {
     let index = solver.interior_index().to_vec();
     let n = index.iter().filter(|&&i| i != usize::MAX).count();
@@ -629,7 +633,11 @@ pub fn relax(
         return Ok(0);
     }
     let shapes = relax_shapes(positions, faces);
-    let lambda = anisotropy * mean_stretch(&shapes, faces, uv);
+    let start_stretch = mean_stretch(&shapes, faces, uv);
+    let lambda = anisotropy * start_stretch;
+    // The parameter area is the square's whatever the map (no triangle flips), so the normalized L2 stretch goes as
+    // the square root of the mean of tr G / 2.
+    let l2_cap = l2_growth.map(|g| start_stretch * g * g);
     let energy = |uv: &[[f64; 2]]| -> f64 {
         halves(faces.len(), |range| {
             shapes[range.clone()]
@@ -766,6 +774,9 @@ pub fn relax(
             break;
         }
         history.push(e0);
+        if l2_cap.is_some_and(|cap| steps % WINDOW == 0 && mean_stretch(&shapes, faces, uv) > cap) {
+            break;
+        }
         if history.len() > WINDOW {
             let old = history[history.len() - 1 - WINDOW];
             if (old - e0) < 1e-5 * old {
@@ -1002,6 +1013,7 @@ mod tests {
                 &mut uv,
                 200,
                 anisotropy,
+                None,
             )
             .unwrap();
             let after = stretch(&positions, &faces, &uv);
@@ -1035,6 +1047,7 @@ mod tests {
             &mut uv,
             100,
             0.001,
+            None,
         )
         .unwrap();
         assert_eq!(stretch(&positions, &faces, &uv).flipped, 0);
