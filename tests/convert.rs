@@ -220,8 +220,8 @@ fn convert_at_257(
 
 /// The issue's quality bar on the real corpus (igea, the largest, is left to `cargo bench --bench convert`):
 /// lossless 257² PSNR ≥ 70 dB on spot, bunny and horse, ≥ 65 dB on rocker-arm, and stretch beats Floater everywhere;
-/// folded quads of the stretch map at most one cell in 2,000 (issue 10's bar), except on the horse, which is held to
-/// the 1.6 % it has (its legs' anisotropy is intrinsic to its cut; the bar is not met there yet).
+/// folded quads of the stretch map at most one cell in 2,000 (issue 10's bar), the horse's too since the samples'
+/// rounding unfolds cells (`convert::sample::quantize_unfolded`: 1,035 → 23).
 #[test]
 fn corpus_meshes_convert_above_the_quality_bar() {
     for (name, floor, max_folds) in [
@@ -229,7 +229,7 @@ fn corpus_meshes_convert_above_the_quality_bar() {
         ("fertility.obj", 60.0, 32),
         ("rocker-arm.obj", 65.0, 32),
         ("stanford-bunny.obj", 70.0, 32),
-        ("horse.ply", 70.0, 1_050),
+        ("horse.ply", 70.0, 32),
     ] {
         let v = corpus_mesh(name);
         let run = |param| {
@@ -267,7 +267,7 @@ fn corpus_meshes_convert_above_the_quality_bar() {
 }
 
 /// `stretch-linf` on the horse: the map that bounds the worst-direction stretch is kept there, with fewer folded
-/// quads (1,035 → 790), no flipped parameter triangle and a lossless PSNR at least the stretch map's; on spot it
+/// quads (23 → 12 after the unfolding rounding; 1,035 → 790 rounded to the nearest), no flipped parameter triangle and a lossless PSNR at least the stretch map's; on spot it
 /// keeps the stretch map itself. (On the bunny it did until the anisotropy phase of the relaxation left the stretch
 /// map 11 folded quads.)
 #[test]

@@ -1060,9 +1060,17 @@ fn convert_faces(
     times.param = t2.elapsed().as_secs_f64();
     progress("sample", 0.0);
     let t3 = Instant::now();
-    let image = match frame {
-        Some(f) => GeometryImage::in_frame(n, &positions, f, 12)?,
-        None => GeometryImage::from_positions(n, &positions, 12)?,
+    let frame = match frame {
+        Some(f) => {
+            f.validate().map_err(Error::Parameter)?;
+            f
+        }
+        None => Frame::fit(&positions, 12)?,
+    };
+    let image = GeometryImage {
+        grid: SampleGrid::new(n, 12, sample::quantize_unfolded(n, &positions, &frame, 12))?,
+        frame,
+        fine: None,
     };
     let normal_map = sample::sample_normals(&map.disk, &map.uv, &map.normals, opts.normal_map);
     let colour_map = colour.map(|c| {
