@@ -72,7 +72,7 @@ pub struct ConvertOptions {
     pub stretch_iterations: usize,
     /// Seeds tried for the initial cut of surfaces that are not closed genus-0 ones.
     pub seeds: usize,
-    /// Most steps of the final relaxation toward low stretch and low anisotropy (`param::Relaxation`), 0 for none;
+    /// Most steps of the final relaxation toward low stretch and low anisotropy (`param::relax`), 0 for none;
     /// Floater maps are never relaxed.
     pub relax_steps: usize,
     /// `convert_file` and `convert_mesh` keep the largest connected component instead of refusing several.
@@ -287,10 +287,9 @@ fn parametrize(
     Ok((s, Some(state)))
 }
 
-/// Weight of the anisotropy term of `param::Relaxation` (in units of the mean L2 stretch²). Fertility near
-/// convergence (2,000 steps with a fixed proxy): 0.001 leaves 14 of its 723 folded quads at 77.7 dB lossless (76.5
-/// before), 0.003 six at 77.4 dB, 0.006 three at 76.9 dB; the L2 stretch alone (0) raises the PSNR too but leaves
-/// more folds.
+/// Weight of the anisotropy term of `param::relax` (in units of the mean L2 stretch²). Fertility near convergence
+/// (2,000 steps with a fixed proxy): 0.001 leaves 14 of its 723 folded quads at 77.7 dB lossless (76.5 before), 0.003
+/// six at 77.4 dB, 0.006 three at 76.9 dB; the L2 stretch alone (0) raises the PSNR too but leaves more folds.
 const RELAX_ANISOTROPY: f64 = 0.001;
 
 /// Disks of more faces get the L2 term alone with the fixed proxy, for at most `RELAX_FACE_STEPS` / faces steps: the
@@ -303,10 +302,6 @@ const RELAX_MAX_FACES: usize = 50_000;
 /// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
 const RELAX_FACE_STEPS: usize = 10_000_000;
 
-/// Face-steps of a large disk's L2 phase before its anisotropy phase (bunny: 86 steps, 0.8 s less than the whole
-/// L2 phase, the same map after the anisotropy phase).
-const RELAX_BEFORE_ANISOTROPY_FACE_STEPS: usize = 6_000_000;
-
 /// Face-steps of a large disk's anisotropy phase, about two seconds and a half (bunny, 69K faces: 200 steps, 480 →
 /// 11 folded quads, L2 stretch 1.281 → 1.210).
 const RELAX_ANISOTROPY_FACE_STEPS: usize = 14_000_000;
@@ -315,8 +310,8 @@ const RELAX_ANISOTROPY_FACE_STEPS: usize = 14_000_000;
 /// cost seconds for nothing).
 const RELAX_ANISOTROPY_MIN_STEPS: usize = 50;
 
-/// How much higher an L2 stretch than at its start the anisotropy phase of a large disk may reach before it gives up
-/// (it is kept only where it ends no higher).
+/// How much higher an L2 stretch the anisotropy phase of a large disk may leave than the L2 phase did and still be
+/// kept.
 const RELAX_ANISOTROPY_L2_COST: f64 = 0.02;
 
 /// Folded quads that a relaxed map may add and still be kept, at least: the count moves by a few from any change of
@@ -335,15 +330,15 @@ struct Relaxed {
     folds: usize,
 }
 
-/// Runs `run` (`param::Relaxation`) for up to `steps` more steps on `uv`, with the fixed proxy (the reweighting's
-/// last weights) or the refreshed one; `None` when its system cannot be solved or the map it ends with flips a
-/// triangle.
+/// Relaxes `uv` (`param::relax`) for up to `steps` steps, with the fixed proxy (the reweighting's last weights) or
+/// the refreshed one; `None` when its system cannot be solved or the map it ends with flips a triangle.
 fn relax_from(
     map: &mut SquareMap,
-    run: &mut param::Relaxation,
-    uv: &mut [[f64; 2]],
+    uv: &[[f64; 2]],
     steps: usize,
+    anisotropy: f64,
     fixed_proxy: bool,
+    l2_growth: Option<f64>,
     n: usize,
 ) -> Option<Relaxed> {
     let state = map.state.as_mut()?;
@@ -352,31 +347,41 @@ fn relax_from(
     } else {
         param::Proxy::Refreshed
     };
-    let result = run.run(&mut state.solver, proxy, &map.disk.faces, uv, steps);
+    let mut uv = uv.to_vec();
+    let result = param::relax(
+        &mut state.solver,
+        proxy,
+        &map.disk.positions,
+        &map.disk.faces,
+        &mut uv,
+        steps,
+        anisotropy,
+        l2_growth,
+    );
     state.solver.release();
     result.ok()?;
-    let stretch = param::stretch(&map.disk.positions, &map.disk.faces, uv);
+    let stretch = param::stretch(&map.disk.positions, &map.disk.faces, &uv);
     if stretch.flipped > 0 {
         return None;
     }
-    let positions = sample::sample_geometry(&map.disk, uv, &map.boundary, n);
+    let positions = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);
     let folds = crate::metric::folded_quads(n, &positions);
     Some(Relaxed {
-        uv: uv.to_vec(),
+        uv,
         stretch,
         positions,
         folds,
     })
 }
 
-/// Relaxes the final map from where the reweighting left it (`param::Relaxation`), and keeps the relaxed map when it
-/// has no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
+/// Relaxes the final map from where the reweighting left it (`param::relax`), and keeps the relaxed map when it has
+/// no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
 /// `RELAX_FOLD_SLACK`, or any number under one cell in 2,000). A large disk (see `RELAX_MAX_FACES`) relaxes its L2
-/// stretch alone first; where that leaves more folded quads than one cell in 2,000 after
-/// `RELAX_BEFORE_ANISOTROPY_FACE_STEPS`, the anisotropy term goes on from there with the refreshed proxy, and that
-/// map is kept when it folds less for no more L2 stretch; otherwise the L2 phase finishes. On the bunny the L2 map's
-/// folds are no intrinsic anisotropy but bands along the holes of its base squeezed against the border (triangles of
-/// aspect 2 in 3-D, 100 in the map), which the L2 relaxation with the fixed proxy leaves where they are.
+/// stretch alone first; where that leaves more folded quads than one cell in 2,000, the anisotropy term goes on from
+/// there with the refreshed proxy, and that map is kept when it folds less for at most `RELAX_ANISOTROPY_L2_COST`
+/// more L2 stretch. On the bunny the L2 map's folds are no intrinsic anisotropy but bands along the holes of its
+/// base squeezed against the border (triangles of aspect 2 in 3-D, 100 in the map), which the L2 relaxation with the
+/// fixed proxy leaves where they are.
 fn relax_map(
     map: &mut SquareMap,
     positions: &mut Vec<[f64; 3]>,
@@ -393,65 +398,39 @@ fn relax_map(
     if first_steps == 0 || map.state.is_none() {
         return Ok(());
     }
-    // A large disk's L2 phase stops early where the anisotropy phase may follow: that phase converges to the same map
-    // from there (bunny: from 86 steps or from 144, L2 stretch 1.210 and 11 folded quads), and where it is refused
-    // the L2 phase goes on to its whole length.
-    let short_steps = if large {
-        first_steps.min(RELAX_BEFORE_ANISOTROPY_FACE_STEPS / faces)
-    } else {
-        first_steps
-    };
-    let disk = &map.disk;
-    let mut uv = map.uv.clone();
-    let mut l2_phase =
-        param::Relaxation::new(&disk.positions, &disk.faces, &uv, first_anisotropy, None);
+    let start = map.uv.clone();
     // The relaxation only improves a map that is already valid: if its system cannot be solved, that map stays.
-    let Some(mut kept) = relax_from(map, &mut l2_phase, &mut uv, short_steps, large, n) else {
+    let Some(mut kept) = relax_from(map, &start, first_steps, first_anisotropy, large, None, n)
+    else {
         return Ok(());
     };
-    let bar = (n - 1) * (n - 1) / 2000;
-    let second_steps = steps.min(RELAX_ANISOTROPY_FACE_STEPS / faces);
-    let mut anisotropic = false;
-    if large && kept.folds > bar && second_steps >= RELAX_ANISOTROPY_MIN_STEPS {
-        let mut from = kept.uv.clone();
-        let disk = &map.disk;
-        let mut phase = param::Relaxation::new(
-            &disk.positions,
-            &disk.faces,
-            &from,
-            RELAX_ANISOTROPY,
-            Some(1.0 + RELAX_ANISOTROPY_L2_COST),
-        );
-        if let Some(second) = relax_from(map, &mut phase, &mut from, second_steps, false, n) {
-            // Against an L2 phase cut short, the anisotropy phase may not cost L2 stretch at all: the rest of the L2
-            // phase would have lowered it further.
-            if second.folds < kept.folds && second.stretch.l2 <= kept.stretch.l2 {
-                kept = second;
-                anisotropic = true;
-            }
-        }
-    }
-    if !anisotropic && short_steps < first_steps && !l2_phase.ended() {
-        // The rest of the L2 phase, from where it paused: the same map as one run of it.
-        kept = match relax_from(
-            map,
-            &mut l2_phase,
-            &mut uv,
-            first_steps - short_steps,
-            true,
-            n,
-        ) {
-            Some(rest) => rest,
-            None => return Ok(()),
-        };
-    }
     // Halfway to convergence the anisotropy term has been paid for in L2 stretch (bunny and horse after 300 steps:
     // +4 % and +12 %, 0.3–0.5 dB lower at middle rates), so such a map is not taken. Folds under one cell in 2,000
     // (the bar) are not worth more than the PSNR the relaxation brings (spot: 4 → 7 folds for +2 dB).
     let before = crate::metric::folded_quads(n, positions);
+    let bar = (n - 1) * (n - 1) / 2000;
     let allowed = (before + (before / RELAX_FOLD_SHARE).max(RELAX_FOLD_SLACK)).max(bar);
     if kept.stretch.l2 > map.stretch.l2 || kept.folds > allowed {
         return Ok(());
+    }
+    let second_steps = steps.min(RELAX_ANISOTROPY_FACE_STEPS / faces);
+    if large && kept.folds > bar && second_steps >= RELAX_ANISOTROPY_MIN_STEPS {
+        let from = kept.uv.clone();
+        if let Some(second) = relax_from(
+            map,
+            &from,
+            second_steps,
+            RELAX_ANISOTROPY,
+            false,
+            Some(1.0 + RELAX_ANISOTROPY_L2_COST),
+            n,
+        ) {
+            if second.folds < kept.folds
+                && second.stretch.l2 <= kept.stretch.l2 * (1.0 + RELAX_ANISOTROPY_L2_COST)
+            {
+                kept = second;
+            }
+        }
     }
     map.uv = kept.uv;
     map.stretch = kept.stretch;

@@ -551,7 +551,7 @@ pub fn minimize_stretch(
     Ok((best, converged))
 }
 
-/// One triangle's share of `Relaxation`'s energy, its 3-D shape kept as the Gram matrix of two edges.
+/// One triangle's share of `relax`'s energy, its 3-D shape kept as the Gram matrix of two edges.
 #[derive(Clone, Copy)]
 struct RelaxFace {
     /// e1·e1, e1·e2, e2·e2 of the edges from corner 0 to corners 1 and 2.
@@ -619,234 +619,176 @@ fn relax_face(
 /// triangle is squeezed in one direction: the radial slivers along the cut, where neighbouring slivers' different
 /// shears make grid cells double back (folded quads) although no triangle is flipped. With `l2_growth`, the
 /// relaxation gives up (checked every `WINDOW` steps) once the L2 stretch exceeds the start's by that factor: a
-/// caller that would refuse such a map need not wait for the rest.
-///
-/// A relaxation can pause after some steps (`run`) and go on later exactly as if it had not stopped (its momentum,
-/// step length and convergence window kept): a caller can decide after part of it whether to finish it.
-pub struct Relaxation {
-    shapes: Vec<RelaxFace>,
-    lambda: f64,
-    l2_cap: Option<f64>,
-    /// Energy of the current map.
-    e0: f64,
-    /// The last accepted step length.
-    step: f64,
-    /// Steps accepted, and iterations run, so far.
-    steps: usize,
+/// caller that would refuse such a map need not wait for the rest. Returns the steps taken.
+#[allow(clippy::too_many_arguments)]
+pub fn relax(
+    solver: &mut Solver,
+    proxy: Proxy<'_>,
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    uv: &mut [[f64; 2]],
     iterations: usize,
-    /// The map before the last accepted step (the momentum's direction).
-    previous: Vec<[f64; 2]>,
-    /// Energy after each accepted step, from the start.
-    history: Vec<f64>,
-    /// Converged or stopped: further steps would gain nothing.
-    ended: bool,
-}
-
-impl Relaxation {
-    pub fn new(
-        positions: &[[f64; 3]],
-        faces: &[[u32; 3]],
-        uv: &[[f64; 2]],
-        anisotropy: f64,
-        l2_growth: Option<f64>,
-    ) -> Relaxation {
-        let shapes = relax_shapes(positions, faces);
-        let start_stretch = mean_stretch(&shapes, faces, uv);
-        let lambda = anisotropy * start_stretch;
-        // The parameter area is the square's whatever the map (no triangle flips), so the normalized L2 stretch goes
-        // as the square root of the mean of tr G / 2.
-        let l2_cap = l2_growth.map(|g| start_stretch * g * g);
-        let e0 = relax_energy(&shapes, faces, uv, lambda);
-        Relaxation {
-            shapes,
-            lambda,
-            l2_cap,
-            e0,
-            step: 1.0,
-            steps: 0,
-            iterations: 0,
-            previous: uv.to_vec(),
-            history: vec![e0],
-            ended: !e0.is_finite(),
-        }
+    anisotropy: f64,
+    l2_growth: Option<f64>,
+) -> Result<usize, String> {
+    let index = solver.interior_index().to_vec();
+    let n = index.iter().filter(|&&i| i != usize::MAX).count();
+    if n == 0 || iterations == 0 {
+        return Ok(0);
     }
-
-    /// Converged, or stopped by a step that could not lower the energy or by the L2 cap.
-    pub fn ended(&self) -> bool {
-        self.ended
+    let shapes = relax_shapes(positions, faces);
+    let start_stretch = mean_stretch(&shapes, faces, uv);
+    let lambda = anisotropy * start_stretch;
+    // The parameter area is the square's whatever the map (no triangle flips), so the normalized L2 stretch goes as
+    // the square root of the mean of tr G / 2.
+    let l2_cap = l2_growth.map(|g| start_stretch * g * g);
+    let energy = |uv: &[[f64; 2]]| -> f64 {
+        halves(faces.len(), |range| {
+            shapes[range.clone()]
+                .iter()
+                .zip(&faces[range])
+                .map(|(s, f)| relax_face(s, f.map(|v| uv[v as usize]), lambda, None))
+                .sum::<f64>()
+        })
+        .into_iter()
+        .sum()
+    };
+    // The gradient of each half of the faces into its own buffer, then summed.
+    let mut half_grad = vec![[0.0f64; 2]; uv.len()];
+    let mut grad = vec![[0.0f64; 2]; uv.len()];
+    let mut e0 = energy(uv);
+    if !e0.is_finite() {
+        return Ok(0);
     }
-
-    /// Up to `iterations` more steps from `uv`, the map the last call left (the first call: the one given to `new`).
-    /// The proxy is factored again first (another relaxation may have used the solver in between), which for a
-    /// fixed proxy gives the same factor. Returns the steps taken in this call.
-    pub fn run(
-        &mut self,
-        solver: &mut Solver,
-        proxy: Proxy<'_>,
-        faces: &[[u32; 3]],
-        uv: &mut [[f64; 2]],
-        iterations: usize,
-    ) -> Result<usize, String> {
-        let index = solver.interior_index().to_vec();
-        let n = index.iter().filter(|&&i| i != usize::MAX).count();
-        if n == 0 || iterations == 0 || self.ended {
-            return Ok(0);
+    let mut step = 1.0f64;
+    let mut steps = 0;
+    let mut trial = uv.to_vec();
+    // Where the step starts from: the current map, or past it by the momentum.
+    let mut y = uv.to_vec();
+    let mut rhs = Mat::<f64>::zeros(n, 2);
+    let mut previous = uv.to_vec();
+    let mut dir = vec![[0.0f64; 2]; uv.len()];
+    // Energy some steps ago: the relaxation ends when it falls by less than a part in 10⁵ over `WINDOW` steps.
+    const WINDOW: usize = 10;
+    let mut history = vec![e0];
+    for it in 0..iterations {
+        match proxy {
+            Proxy::Fixed(w) if it == 0 => solver.factorize(w)?,
+            Proxy::Refreshed if it % PROXY_REFRESH == 0 => {
+                let w = proxy_weights(
+                    &shapes,
+                    faces,
+                    &solver.face_edges,
+                    uv,
+                    lambda,
+                    solver.edges.len(),
+                );
+                solver.factorize(&w)?;
+                // The proxy's scale is the energy's: a whole step is where the search starts again.
+                step = 0.5;
+            }
+            _ => {}
         }
-        let (shapes, lambda) = (&self.shapes, self.lambda);
-        let energy = |uv: &[[f64; 2]]| relax_energy(shapes, faces, uv, lambda);
-        // The gradient of each half of the faces into its own buffer, then summed.
-        let mut half_grad = vec![[0.0f64; 2]; uv.len()];
-        let mut grad = vec![[0.0f64; 2]; uv.len()];
-        let mut trial = uv.to_vec();
-        // Where the step starts from: the current map, or past it by the momentum.
-        let mut y = uv.to_vec();
-        let mut rhs = Mat::<f64>::zeros(n, 2);
-        let mut dir = vec![[0.0f64; 2]; uv.len()];
-        let steps_before = self.steps;
-        for k in 0..iterations {
-            let it = self.iterations;
-            self.iterations += 1;
-            match proxy {
-                Proxy::Fixed(w) if k == 0 => solver.factorize(w)?,
-                Proxy::Refreshed if it.is_multiple_of(PROXY_REFRESH) || k == 0 => {
-                    let w = proxy_weights(
-                        shapes,
-                        faces,
-                        &solver.face_edges,
-                        uv,
-                        lambda,
-                        solver.edges.len(),
-                    );
-                    solver.factorize(&w)?;
-                    // The proxy's scale is the energy's: a whole step is where the search starts again.
-                    self.step = 0.5;
-                }
-                _ => {}
+        // Momentum (Nesterov), no farther than the first flip along the last move, dropped when it does not lower
+        // the energy.
+        let mut y_energy = e0;
+        y.copy_from_slice(uv);
+        for (d, (x, p)) in dir.iter_mut().zip(uv.iter().zip(&previous)) {
+            *d = [x[0] - p[0], x[1] - p[1]];
+        }
+        let theta = MOMENTUM;
+        if steps > 0 {
+            for (t, (x, d)) in trial.iter_mut().zip(uv.iter().zip(&dir)) {
+                *t = [x[0] + theta * d[0], x[1] + theta * d[1]];
             }
-            // Momentum (Nesterov), no farther than the first flip along the last move, dropped when it does not
-            // lower the energy.
-            let mut y_energy = self.e0;
-            y.copy_from_slice(uv);
-            for (d, (x, p)) in dir.iter_mut().zip(uv.iter().zip(&self.previous)) {
-                *d = [x[0] - p[0], x[1] - p[1]];
+            let e = energy(&trial);
+            if e < e0 {
+                y.copy_from_slice(&trial);
+                y_energy = e;
             }
-            let theta = MOMENTUM;
-            if self.steps > 0 {
-                for (t, (x, d)) in trial.iter_mut().zip(uv.iter().zip(&dir)) {
-                    *t = [x[0] + theta * d[0], x[1] + theta * d[1]];
-                }
-                let e = energy(&trial);
-                if e < self.e0 {
-                    y.copy_from_slice(&trial);
-                    y_energy = e;
-                }
-            }
-            {
-                let accumulate = |buf: &mut [[f64; 2]], range: std::ops::Range<usize>| {
-                    buf.iter_mut().for_each(|g| *g = [0.0; 2]);
-                    for (s, f) in shapes[range.clone()].iter().zip(&faces[range]) {
-                        let mut g = [[0.0; 2]; 3];
-                        relax_face(s, f.map(|v| y[v as usize]), lambda, Some(&mut g));
-                        for k in 0..3 {
-                            let gv = &mut buf[f[k] as usize];
-                            gv[0] += g[k][0];
-                            gv[1] += g[k][1];
-                        }
+        }
+        {
+            let accumulate = |buf: &mut [[f64; 2]], range: std::ops::Range<usize>| {
+                buf.iter_mut().for_each(|g| *g = [0.0; 2]);
+                for (s, f) in shapes[range.clone()].iter().zip(&faces[range]) {
+                    let mut g = [[0.0; 2]; 3];
+                    relax_face(s, f.map(|v| y[v as usize]), lambda, Some(&mut g));
+                    for k in 0..3 {
+                        let gv = &mut buf[f[k] as usize];
+                        gv[0] += g[k][0];
+                        gv[1] += g[k][1];
                     }
-                };
-                let mid = faces.len() / 2;
-                if faces.len() >= PARALLEL_FACES {
-                    std::thread::scope(|sc| {
-                        let h = sc.spawn(|| accumulate(&mut half_grad, mid..faces.len()));
-                        accumulate(&mut grad, 0..mid);
-                        h.join().expect("gradient worker");
-                    });
-                    for (g, h) in grad.iter_mut().zip(&half_grad) {
-                        g[0] += h[0];
-                        g[1] += h[1];
-                    }
-                } else {
-                    accumulate(&mut grad, 0..faces.len());
                 }
-            }
-            for (v, &i) in index.iter().enumerate() {
-                if i != usize::MAX {
-                    rhs[(i, 0)] = -grad[v][0];
-                    rhs[(i, 1)] = -grad[v][1];
+            };
+            let mid = faces.len() / 2;
+            if faces.len() >= PARALLEL_FACES {
+                std::thread::scope(|sc| {
+                    let h = sc.spawn(|| accumulate(&mut half_grad, mid..faces.len()));
+                    accumulate(&mut grad, 0..mid);
+                    h.join().expect("gradient worker");
+                });
+                for (g, h) in grad.iter_mut().zip(&half_grad) {
+                    g[0] += h[0];
+                    g[1] += h[1];
                 }
-            }
-            solver.solve_factored(&mut rhs);
-            let mut slope = 0.0;
-            for (v, &i) in index.iter().enumerate() {
-                dir[v] = if i != usize::MAX {
-                    [rhs[(i, 0)], rhs[(i, 1)]]
-                } else {
-                    [0.0; 2]
-                };
-                slope += dir[v][0] * grad[v][0] + dir[v][1] * grad[v][1];
-            }
-            // Not a descent direction (or NaN): nothing more to gain.
-            if slope.is_nan() || slope >= 0.0 {
-                self.ended = true;
-                break;
-            }
-            let t_max = max_step(faces, &y, &dir);
-            let mut t = (2.0 * self.step).min(0.9 * t_max);
-            let mut accepted = false;
-            for _ in 0..30 {
-                for (v, (p, d)) in y.iter().zip(&dir).enumerate() {
-                    trial[v] = [p[0] + t * d[0], p[1] + t * d[1]];
-                }
-                let e = energy(&trial);
-                if e <= y_energy + 1e-4 * t * slope {
-                    accepted = true;
-                    self.previous.copy_from_slice(uv);
-                    uv.copy_from_slice(&trial);
-                    self.e0 = e;
-                    self.step = t;
-                    self.steps += 1;
-                    break;
-                }
-                t *= 0.5;
-            }
-            if !accepted {
-                self.ended = true;
-                break;
-            }
-            self.history.push(self.e0);
-            if self.l2_cap.is_some_and(|cap| {
-                self.steps.is_multiple_of(WINDOW) && mean_stretch(shapes, faces, uv) > cap
-            }) {
-                self.ended = true;
-                break;
-            }
-            let history = &self.history;
-            if history.len() > WINDOW {
-                let old = history[history.len() - 1 - WINDOW];
-                if (old - self.e0) < 1e-5 * old {
-                    self.ended = true;
-                    break;
-                }
+            } else {
+                accumulate(&mut grad, 0..faces.len());
             }
         }
-        Ok(self.steps - steps_before)
+        for (v, &i) in index.iter().enumerate() {
+            if i != usize::MAX {
+                rhs[(i, 0)] = -grad[v][0];
+                rhs[(i, 1)] = -grad[v][1];
+            }
+        }
+        solver.solve_factored(&mut rhs);
+        let mut slope = 0.0;
+        for (v, &i) in index.iter().enumerate() {
+            dir[v] = if i != usize::MAX {
+                [rhs[(i, 0)], rhs[(i, 1)]]
+            } else {
+                [0.0; 2]
+            };
+            slope += dir[v][0] * grad[v][0] + dir[v][1] * grad[v][1];
+        }
+        // Not a descent direction (or NaN): nothing more to gain.
+        if slope.is_nan() || slope >= 0.0 {
+            break;
+        }
+        let t_max = max_step(faces, &y, &dir);
+        let mut t = (2.0 * step).min(0.9 * t_max);
+        let mut accepted = false;
+        for _ in 0..30 {
+            for (v, (p, d)) in y.iter().zip(&dir).enumerate() {
+                trial[v] = [p[0] + t * d[0], p[1] + t * d[1]];
+            }
+            let e = energy(&trial);
+            if e <= y_energy + 1e-4 * t * slope {
+                accepted = true;
+                previous.copy_from_slice(uv);
+                uv.copy_from_slice(&trial);
+                e0 = e;
+                step = t;
+                steps += 1;
+                break;
+            }
+            t *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+        history.push(e0);
+        if l2_cap.is_some_and(|cap| steps % WINDOW == 0 && mean_stretch(&shapes, faces, uv) > cap) {
+            break;
+        }
+        if history.len() > WINDOW {
+            let old = history[history.len() - 1 - WINDOW];
+            if (old - e0) < 1e-5 * old {
+                break;
+            }
+        }
     }
-}
-
-/// Energy some steps ago: a relaxation ends when it falls by less than a part in 10⁵ over `WINDOW` steps.
-const WINDOW: usize = 10;
-
-/// `Relaxation`'s energy of the map `uv`.
-fn relax_energy(shapes: &[RelaxFace], faces: &[[u32; 3]], uv: &[[f64; 2]], lambda: f64) -> f64 {
-    halves(faces.len(), |range| {
-        shapes[range.clone()]
-            .iter()
-            .zip(&faces[range])
-            .map(|(s, f)| relax_face(s, f.map(|v| uv[v as usize]), lambda, None))
-            .sum::<f64>()
-    })
-    .into_iter()
-    .sum()
+    Ok(steps)
 }
 
 /// Edge weights of a Laplacian that stands in for the energy's Hessian at `uv`: each triangle's uv cotangent
@@ -883,7 +825,7 @@ fn proxy_weights(
     w
 }
 
-/// The Laplacian `Relaxation` solves against the gradient.
+/// The Laplacian `relax` solves against the gradient.
 #[derive(Debug, Clone, Copy)]
 pub enum Proxy<'a> {
     /// One of these edge weights, factored once (the mean-value weights: cheap, and enough for the L2 term alone).
@@ -893,10 +835,10 @@ pub enum Proxy<'a> {
     Refreshed,
 }
 
-/// Steps of `Relaxation` between two factorizations of its proxy Hessian.
+/// Steps of `relax` between two factorizations of its proxy Hessian.
 const PROXY_REFRESH: usize = 10;
 
-/// Faces from which `Relaxation` evaluates its energy and gradient on two threads.
+/// Faces from which `relax` evaluates its energy and gradient on two threads.
 const PARALLEL_FACES: usize = 20_000;
 
 /// `f` over the two halves of 0..len, on two threads when len is at least `PARALLEL_FACES`.
@@ -1049,22 +991,6 @@ mod tests {
         }
     }
 
-    /// A whole relaxation in one run; returns the steps taken.
-    #[allow(clippy::too_many_arguments)]
-    fn relax(
-        solver: &mut Solver,
-        proxy: Proxy<'_>,
-        positions: &[[f64; 3]],
-        faces: &[[u32; 3]],
-        uv: &mut [[f64; 2]],
-        iterations: usize,
-        anisotropy: f64,
-        l2_growth: Option<f64>,
-    ) -> Result<usize, String> {
-        Relaxation::new(positions, faces, uv, anisotropy, l2_growth)
-            .run(solver, proxy, faces, uv, iterations)
-    }
-
     #[test]
     fn relax_lowers_stretch_and_never_flips() {
         let (positions, faces, squeezed, fixed) = {
@@ -1109,48 +1035,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    /// A relaxation paused, with another one run on the same solver in between, ends exactly where one run of it
-    /// does: `relax_map` relies on it to finish the L2 phase after an anisotropy phase it refuses.
-    #[test]
-    fn paused_relaxation_goes_on_as_one_run() {
-        let (positions, faces, mut start, fixed) = bumpy_patch(12);
-        for (q, &b) in start.iter_mut().zip(&fixed) {
-            if !b {
-                *q = [q[0] * q[0], q[1] * q[1] * q[1]];
-            }
-        }
-        let mut solver = Solver::new(positions.len(), &faces, &fixed);
-        let weights = mean_value_weights(&positions, &faces, &solver.edges, &solver.face_edges);
-        let mut whole = start.clone();
-        let mut one = Relaxation::new(&positions, &faces, &whole, 0.0, None);
-        let steps = one
-            .run(&mut solver, Proxy::Fixed(&weights), &faces, &mut whole, 30)
-            .unwrap();
-        assert_eq!(
-            steps, 30,
-            "the test needs a relaxation that runs all its steps"
-        );
-
-        let mut paused = start.clone();
-        let mut two = Relaxation::new(&positions, &faces, &paused, 0.0, None);
-        let first = two
-            .run(&mut solver, Proxy::Fixed(&weights), &faces, &mut paused, 12)
-            .unwrap();
-        let mut other = paused.clone();
-        Relaxation::new(&positions, &faces, &other, 0.001, None)
-            .run(&mut solver, Proxy::Refreshed, &faces, &mut other, 5)
-            .unwrap();
-        let rest = two
-            .run(&mut solver, Proxy::Fixed(&weights), &faces, &mut paused, 18)
-            .unwrap();
-        assert_eq!((first, rest), (12, 18));
-        assert!(
-            whole == paused,
-            "a paused relaxation ended elsewhere than one run"
-        );
-        assert!(whole != start && other != paused);
     }
 
     #[test]
