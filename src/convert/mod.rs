@@ -310,8 +310,9 @@ const RELAX_ANISOTROPY_FACE_STEPS: usize = 14_000_000;
 /// cost seconds for nothing).
 const RELAX_ANISOTROPY_MIN_STEPS: usize = 50;
 
-/// How much higher an L2 stretch the anisotropy phase of a large disk may leave than the L2 phase did and still be
-/// kept.
+/// How much higher an L2 stretch than at its start the anisotropy phase of a large disk may reach before it gives up.
+/// It is kept only where it ends no higher than the L2 phase did: the horse's spherical map, kept at 2 % more
+/// (2.005 → 2.018), lost 0.7 dB lossless (72.97 → 72.29, `convert`'s 10⁵ samples).
 const RELAX_ANISOTROPY_L2_COST: f64 = 0.02;
 
 /// Folded quads that a relaxed map may add and still be kept, at least: the count moves by a few from any change of
@@ -378,8 +379,7 @@ fn relax_from(
 /// no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
 /// `RELAX_FOLD_SLACK`, or any number under one cell in 2,000). A large disk (see `RELAX_MAX_FACES`) relaxes its L2
 /// stretch alone first; where that leaves more folded quads than one cell in 2,000, the anisotropy term goes on from
-/// there with the refreshed proxy, and that map is kept when it folds less for at most `RELAX_ANISOTROPY_L2_COST`
-/// more L2 stretch. On the bunny the L2 map's folds are no intrinsic anisotropy but bands along the holes of its
+/// there with the refreshed proxy, and that map is kept when it folds less for no more L2 stretch. On the bunny the L2 map's folds are no intrinsic anisotropy but bands along the holes of its
 /// base squeezed against the border (triangles of aspect 2 in 3-D, 100 in the map), which the L2 relaxation with the
 /// fixed proxy leaves where they are.
 fn relax_map(
@@ -425,9 +425,7 @@ fn relax_map(
             Some(1.0 + RELAX_ANISOTROPY_L2_COST),
             n,
         ) {
-            if second.folds < kept.folds
-                && second.stretch.l2 <= kept.stretch.l2 * (1.0 + RELAX_ANISOTROPY_L2_COST)
-            {
+            if second.folds < kept.folds && second.stretch.l2 <= kept.stretch.l2 {
                 kept = second;
             }
         }
