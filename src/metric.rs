@@ -52,23 +52,30 @@ fn cross(a: V3, b: V3) -> V3 {
 /// A degenerate triangle (zero normal) faces no way, so a split with one does not fold.
 pub fn folded_quads(n: usize, positions: &[[f64; 3]]) -> usize {
     assert_eq!(positions.len(), n * n, "folded_quads needs n×n positions");
-    let normal = |a: V3, b: V3, c: V3| cross(sub(b, a), sub(c, a));
-    let opposed = |u: V3, v: V3| dot(u, v) < 0.0;
     let mut folded = 0;
     for j in 0..n.saturating_sub(1) {
         for i in 0..n - 1 {
-            let p00 = positions[j * n + i];
-            let p10 = positions[j * n + i + 1];
-            let p01 = positions[(j + 1) * n + i];
-            let p11 = positions[(j + 1) * n + i + 1];
-            let main = opposed(normal(p00, p10, p11), normal(p00, p11, p01));
-            let anti = opposed(normal(p00, p10, p01), normal(p10, p11, p01));
-            if main && anti {
+            let at = |k: usize| positions[k];
+            if cell_folds(
+                at(j * n + i),
+                at(j * n + i + 1),
+                at((j + 1) * n + i),
+                at((j + 1) * n + i + 1),
+            ) {
                 folded += 1;
             }
         }
     }
     folded
+}
+
+/// Whether the grid cell with corners p00, p10 (next in i), p01 (next in j) and p11 folds: both diagonal splits give
+/// two triangles facing opposite ways (`folded_quads`).
+pub fn cell_folds(p00: V3, p10: V3, p01: V3, p11: V3) -> bool {
+    let normal = |a: V3, b: V3, c: V3| cross(sub(b, a), sub(c, a));
+    let opposed = |u: V3, v: V3| dot(u, v) < 0.0;
+    opposed(normal(p00, p10, p11), normal(p00, p11, p01))
+        && opposed(normal(p00, p10, p01), normal(p10, p11, p01))
 }
 
 /// Where on triangle abc the point nearest p lies (Ericson, Real-Time Collision Detection §5.1.5).

@@ -267,8 +267,8 @@ fn corpus_meshes_convert_above_the_quality_bar() {
 }
 
 /// `stretch-linf` on the horse: the map that bounds the worst-direction stretch is kept there, with fewer folded
-/// quads (23 → 12 after the unfolding rounding; 1,035 → 790 rounded to the nearest), no flipped parameter triangle and a lossless PSNR at least the stretch map's; on spot it
-/// keeps the stretch map itself. (On the bunny it did until the anisotropy phase of the relaxation left the stretch
+/// quads (23 → 12 after the unfolding rounding; 1,035 → 790 rounded to the nearest), no flipped parameter triangle
+/// and a lossless PSNR at least the stretch map's; on spot it keeps the stretch map itself. (On the bunny it did until the anisotropy phase of the relaxation left the stretch
 /// map 11 folded quads.)
 #[test]
 fn bounding_the_worst_stretch_removes_folds_where_it_is_kept() {

@@ -379,9 +379,9 @@ fn relax_from(
 /// no flipped triangle, a lower L2 stretch and no more folded quads (give or take a twentieth of them, at least
 /// `RELAX_FOLD_SLACK`, or any number under one cell in 2,000). A large disk (see `RELAX_MAX_FACES`) relaxes its L2
 /// stretch alone first; where that leaves more folded quads than one cell in 2,000, the anisotropy term goes on from
-/// there with the refreshed proxy, and that map is kept when it folds less for no more L2 stretch. On the bunny the L2 map's folds are no intrinsic anisotropy but bands along the holes of its
-/// base squeezed against the border (triangles of aspect 2 in 3-D, 100 in the map), which the L2 relaxation with the
-/// fixed proxy leaves where they are.
+/// there with the refreshed proxy, and that map is kept when it folds less for no more L2 stretch. On the bunny the
+/// L2 map's folds are no intrinsic anisotropy but bands along the holes of its base squeezed against the border
+/// (triangles of aspect 2 in 3-D, 100 in the map), which the L2 relaxation with the fixed proxy leaves where they are.
 fn relax_map(
     map: &mut SquareMap,
     positions: &mut Vec<[f64; 3]>,

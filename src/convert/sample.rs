@@ -184,10 +184,10 @@ const UNFOLD_TRIES_PER_SAMPLE: usize = 16;
 
 /// The 12-bit samples of `positions` in `frame`: each value rounded to the nearest, except where a value at most
 /// `UNFOLD_REACH` samples from the exact one (and at most `UNFOLD_ACROSS` across the surface) unfolds grid cells
-/// around its sample. Where the map is very anisotropic
-/// a cell is a sliver a few samples wide, and its corners make a bow tie from a fraction of a sample's offset (its two
-/// diagonal splits face opposite ways: a dark speck wherever normals come from the geometry); the fold is not in the
-/// surface, so a move of a few samples, mostly along the surface, removes it. Greedy, cell by cell, over the cells
+/// around its sample. Where the map is very anisotropic a cell is a sliver a few samples wide, and its corners make a
+/// bow tie from a fraction of a sample's offset (its two diagonal splits face opposite ways: a dark speck wherever
+/// normals come from the geometry); the fold is not in the surface, so a move of a few samples, mostly along the
+/// surface, removes it. Greedy, cell by cell, over the cells
 /// folded after rounding: the one value (of the cell's four corners, three coordinates each) whose move removes the
 /// most folds around its sample, the smallest move across the surface (along its normal) on a tie, each reach tried
 /// only on the folds a shorter one leaves; no move adds a fold. Border samples keep the nearest (mates stay
@@ -207,17 +207,15 @@ pub fn quantize_unfolded(
         return q;
     }
     let exact = |k: usize| [0, 1, 2].map(|a| (positions[k][a] - frame.origin[a]) / frame.scale);
+    // Sample units: the frame's one scale for all axes keeps every triangle's orientation.
     let folded = |q: &[[u16; 3]], i: usize, j: usize| -> bool {
         let at = |k: usize| q[k].map(f64::from);
-        let (p00, p10, p01, p11) = (
+        crate::metric::cell_folds(
             at(j * n + i),
             at(j * n + i + 1),
             at((j + 1) * n + i),
             at((j + 1) * n + i + 1),
-        );
-        let normal = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| cross(sub(b, a), sub(c, a));
-        dot(normal(p00, p10, p11), normal(p00, p11, p01)) < 0.0
-            && dot(normal(p00, p10, p01), normal(p10, p11, p01)) < 0.0
+        )
     };
     // Folded cells among the four that hold interior sample (i, j).
     let around = |q: &[[u16; 3]], i: usize, j: usize| -> usize {
@@ -312,8 +310,8 @@ mod tests {
     use crate::image::Frame;
 
     /// A strip of surface a few samples wide one way and rippled across: rounded to the nearest its cells make bow
-    /// ties; the unfolding rounding leaves fewer, never more around any sample, moves no value farther than its reach,
-    /// and keeps the border at the nearest.
+    /// ties; the unfolding rounding leaves at most a quarter of them, moves no value farther than its reach, and keeps
+    /// the border at the nearest.
     #[test]
     fn unfolding_rounding_removes_bow_ties_within_its_reach() {
         let n = 33;
