@@ -13,6 +13,7 @@ mod refine;
 mod sample;
 mod shapes;
 mod square;
+mod supernodal;
 mod topo;
 
 pub use file::{
@@ -225,6 +226,17 @@ impl ParamState {
             .map(Some)
     }
 
+    /// A state of the same disk for a reweighting on another thread (`Solver::fork`), not resumable.
+    fn fork(&self) -> ParamState {
+        ParamState {
+            solver: self.solver.fork(),
+            weights: self.weights.clone(),
+            uv: self.uv.clone(),
+            converged: self.converged,
+            stopped: None,
+        }
+    }
+
     fn reweight(
         &mut self,
         disk: &Disk,
@@ -298,6 +310,10 @@ const RELAX_ANISOTROPY: f64 = 0.001;
 /// intrinsic: each is opened by one cut-path whose two sides lie side by side on the border). The anisotropy term
 /// then goes on from the L2 map (`relax_map`), kept only where it costs almost no L2 stretch.
 const RELAX_MAX_FACES: usize = 50_000;
+
+/// Faces up to which the bounded alternative map is made beside the L2 map's last reweightings, on a second thread
+/// with its own factor (the bunny's is 13 MB, a 1M-face mesh's half a gigabyte), whether it is then wanted or not.
+const CONCURRENT_ALTERNATIVE_MAX_FACES: usize = 400_000;
 
 /// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
 const RELAX_FACE_STEPS: usize = 10_000_000;
@@ -992,15 +1008,40 @@ fn convert_faces(
             && opts.stretch_iterations >= TRIAL_ITERATIONS
             && m.state.is_some()
     });
+    // The bounded map, where it may be wanted, is made on a second thread while the L2 map resumes: it starts from
+    // the mean-value map, not from the L2 one (bunny: 1.0 s of 2.0 run beside the other).
+    let mut speculative = None;
     let mut map = match reusable {
         Some(mut m) => {
             // A trial stopped at its cap goes on from there, to the final map's cap in all (the bunny: 1.2 s less
             // than starting over).
-            if let Some(state) = m.state.as_mut().filter(|s| !s.converged) {
+            let SquareMap {
+                disk,
+                state,
+                uv: m_uv,
+                stretch: m_stretch,
+                ..
+            } = &mut m;
+            if let Some(state) = state.as_mut().filter(|s| !s.converged) {
                 let more = opts.stretch_iterations - TRIAL_ITERATIONS;
-                if let Some((uv, s, converged)) = state.resume(&m.disk, more)? {
-                    m.uv = uv;
-                    m.stretch = s;
+                let beside =
+                    bounded.filter(|_| disk.faces.len() <= CONCURRENT_ALTERNATIVE_MAX_FACES);
+                let resumed = std::thread::scope(|s| {
+                    let other = beside.map(|r| {
+                        let mut fork = state.fork();
+                        let disk = &*disk;
+                        s.spawn(move || fork.minimize(disk, opts.stretch_iterations, r))
+                    });
+                    let resumed = state.resume(disk, more);
+                    speculative = other.map(|h| {
+                        h.join()
+                            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                    });
+                    resumed
+                })?;
+                if let Some((uv, s, converged)) = resumed {
+                    *m_uv = uv;
+                    *m_stretch = s;
                     state.converged = converged;
                 }
             }
@@ -1014,7 +1055,13 @@ fn convert_faces(
     let min_gain = (n - 1) * (n - 1) / 1000;
     let before = crate::metric::folded_quads(n, &positions);
     if let Some(r) = bounded.filter(|_| before >= min_gain.max(1)) {
-        map.add_alternative(opts.stretch_iterations, r)?;
+        match speculative {
+            Some(made) => {
+                let (uv, s, _) = made?;
+                map.alternative = Some((uv, s));
+            }
+            None => map.add_alternative(opts.stretch_iterations, r)?,
+        }
     }
     if let Some((uv, s)) = map.alternative.take().filter(|(_, s)| s.flipped == 0) {
         let other = sample::sample_geometry(&map.disk, &uv, &map.boundary, n);

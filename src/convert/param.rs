@@ -3,6 +3,8 @@
 //! geometric stretch (Sander's L2). Each iteration is one sparse Cholesky solve that reuses the symbolic
 //! factorization.
 
+use std::sync::Arc;
+
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
@@ -10,6 +12,8 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
+
+use super::supernodal::{solve_column, ColumnWork};
 
 /// Sander's stretch of a parametrized triangle mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,12 +179,15 @@ pub struct Solver {
     /// start.
     edge_slot: Vec<u32>,
     factor: Option<Factor>,
+    /// Scratch of `solve_factored_pair`'s two columns.
+    pair_work: [ColumnWork; 2],
 }
 
 /// What a factorization of one pattern keeps: its symbolic analysis, and while solves go on the factor's values and
 /// the scratch memory (`Solver::release` gives them back between runs of solves).
 struct Factor {
-    symbolic: SymbolicCholesky<u32>,
+    /// Shared by the solvers `Solver::fork` makes of one system.
+    symbolic: Arc<SymbolicCholesky<u32>>,
     numeric: Option<(Vec<f64>, MemBuffer)>,
 }
 
@@ -264,6 +271,7 @@ impl Solver {
             values: vec![0.0; nnz],
             edge_slot,
             factor: None,
+            pair_work: Default::default(),
         }
     }
 
@@ -354,7 +362,7 @@ impl Solver {
             }
             .map_err(|e| format!("{e:?}"))?;
             self.factor = Some(Factor {
-                symbolic,
+                symbolic: Arc::new(symbolic),
                 numeric: None,
             });
         }
@@ -405,6 +413,38 @@ impl Solver {
         );
     }
 
+    /// Solves the last factored system for two columns (one value per interior vertex each), in place: with a
+    /// supernodal factor, one column per thread by `supernodal::solve_column` (which rounds differently from
+    /// `solve_factored`), else as `solve_factored` does.
+    pub fn solve_factored_pair(&mut self, columns: [&mut [f64]; 2]) {
+        let Some(Factor {
+            symbolic,
+            numeric: Some((l_values, _)),
+        }) = self.factor.as_ref()
+        else {
+            return;
+        };
+        let SymbolicCholeskyRaw::Supernodal(supernodal) = symbolic.raw() else {
+            let [u, v] = columns;
+            let mut rhs = Mat::<f64>::from_fn(u.len(), 2, |i, j| if j == 0 { u[i] } else { v[i] });
+            self.solve_factored(&mut rhs);
+            for (i, (u, v)) in u.iter_mut().zip(v.iter_mut()).enumerate() {
+                (*u, *v) = (rhs[(i, 0)], rhs[(i, 1)]);
+            }
+            return;
+        };
+        let perm = symbolic.perm().map(|p| p.arrays());
+        let [u, v] = columns;
+        let [work_u, work_v] = &mut self.pair_work;
+        std::thread::scope(|s| {
+            let worker = s.spawn(|| solve_column(supernodal, l_values, perm, v, work_v));
+            solve_column(supernodal, l_values, perm, u, work_u);
+            worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        });
+    }
+
     /// The nested-dissection order of the interior graph, forward and inverse.
     fn dissection(&self) -> (Vec<u32>, Vec<u32>) {
         let n = self.interior.len();
@@ -440,6 +480,26 @@ impl Solver {
             inv[v as usize] = p as u32;
         }
         (fwd, inv)
+    }
+
+    /// A solver of the same system for solves on another thread: the pattern and the symbolic analysis (shared, so
+    /// the factorizations are the same) without the factor's values.
+    pub fn fork(&self) -> Solver {
+        Solver {
+            index: self.index.clone(),
+            interior: self.interior.clone(),
+            edges: self.edges.clone(),
+            face_edges: self.face_edges.clone(),
+            col_ptr: self.col_ptr.clone(),
+            row_idx: self.row_idx.clone(),
+            values: self.values.clone(),
+            edge_slot: self.edge_slot.clone(),
+            factor: self.factor.as_ref().map(|f| Factor {
+                symbolic: Arc::clone(&f.symbolic),
+                numeric: None,
+            }),
+            pair_work: Default::default(),
+        }
     }
 
     /// Gives back the factor's values and the scratch memory (the next solve allocates them again); the pattern and
@@ -665,7 +725,7 @@ pub fn relax(
     let mut trial = uv.to_vec();
     // Where the step starts from: the current map, or past it by the momentum.
     let mut y = uv.to_vec();
-    let mut rhs = Mat::<f64>::zeros(n, 2);
+    let (mut rhs_u, mut rhs_v) = (vec![0.0; n], vec![0.0; n]);
     let mut previous = uv.to_vec();
     let mut dir = vec![[0.0f64; 2]; uv.len()];
     // Energy some steps ago: the relaxation ends when it falls by less than a part in 10⁵ over `WINDOW` steps.
@@ -737,15 +797,15 @@ pub fn relax(
         }
         for (v, &i) in index.iter().enumerate() {
             if i != usize::MAX {
-                rhs[(i, 0)] = -grad[v][0];
-                rhs[(i, 1)] = -grad[v][1];
+                rhs_u[i] = -grad[v][0];
+                rhs_v[i] = -grad[v][1];
             }
         }
-        solver.solve_factored(&mut rhs);
+        solver.solve_factored_pair([&mut rhs_u, &mut rhs_v]);
         let mut slope = 0.0;
         for (v, &i) in index.iter().enumerate() {
             dir[v] = if i != usize::MAX {
-                [rhs[(i, 0)], rhs[(i, 1)]]
+                [rhs_u[i], rhs_v[i]]
             } else {
                 [0.0; 2]
             };
@@ -962,6 +1022,47 @@ mod tests {
             }
         }
         (positions, faces, uv, fixed)
+    }
+
+    #[test]
+    fn pair_solve_matches_faer() {
+        // Large enough for faer to choose a supernodal factor, whose solve `solve_factored_pair` replaces.
+        let (positions, faces, _, fixed) = bumpy_patch(200);
+        let mut solver = Solver::new(positions.len(), &faces, &fixed);
+        let w = mean_value_weights(&positions, &faces, &solver.edges, &solver.face_edges);
+        solver.factorize(&w).unwrap();
+        let supernodal = matches!(
+            solver.factor.as_ref().map(|f| f.symbolic.raw()),
+            Some(SymbolicCholeskyRaw::Supernodal(_))
+        );
+        assert!(supernodal, "the test system must be factored supernodally");
+        let n = solver.interior.len();
+        let column = |j: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| ((i * 7 + j * 13) % 17) as f64 - 8.0 + 0.25 * j as f64)
+                .collect()
+        };
+        let (mut u, mut v) = (column(0), column(1));
+        let mut rhs = Mat::<f64>::from_fn(n, 2, |i, j| if j == 0 { u[i] } else { v[i] });
+        solver.solve_factored(&mut rhs);
+        solver.solve_factored_pair([&mut u, &mut v]);
+        let scale = (0..n)
+            .map(|i| rhs[(i, 0)].abs().max(rhs[(i, 1)].abs()))
+            .fold(0.0, f64::max);
+        for i in 0..n {
+            assert!(
+                (u[i] - rhs[(i, 0)]).abs() <= 1e-10 * scale,
+                "row {i}: {} against {}",
+                u[i],
+                rhs[(i, 0)]
+            );
+            assert!(
+                (v[i] - rhs[(i, 1)]).abs() <= 1e-10 * scale,
+                "row {i}: {} against {}",
+                v[i],
+                rhs[(i, 1)]
+            );
+        }
     }
 
     #[test]
