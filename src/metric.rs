@@ -205,6 +205,10 @@ impl<'a> Bvh<'a> {
                 [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
             })
             .collect();
+        // Each level of the build bounds all its triangles again: their boxes are made once.
+        let boxes: Vec<(V3, V3)> = (0..mesh.triangles.len() as u32)
+            .map(|t| tri_box(mesh, t))
+            .collect();
         bvh.nodes.push(Node {
             lo: [0.0; 3],
             hi: [0.0; 3],
@@ -212,15 +216,22 @@ impl<'a> Bvh<'a> {
             count: 0,
         });
         let n = bvh.order.len();
-        bvh.build(0, 0, n, &centroids);
+        bvh.build(0, 0, n, &centroids, &boxes);
         bvh
     }
 
-    fn build(&mut self, node: usize, start: usize, end: usize, centroids: &[V3]) {
+    fn build(
+        &mut self,
+        node: usize,
+        start: usize,
+        end: usize,
+        centroids: &[V3],
+        boxes: &[(V3, V3)],
+    ) {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         for &t in &self.order[start..end] {
-            let (a, b) = tri_box(self.mesh, t);
+            let (a, b) = boxes[t as usize];
             for k in 0..3 {
                 lo[k] = lo[k].min(a[k]);
                 hi[k] = hi[k].max(b[k]);
@@ -261,8 +272,8 @@ impl<'a> Bvh<'a> {
             start: left as u32,
             count: 0,
         };
-        self.build(left, start, mid, centroids);
-        self.build(left + 1, mid, end, centroids);
+        self.build(left, start, mid, centroids, boxes);
+        self.build(left + 1, mid, end, centroids, boxes);
     }
 
     fn box_dist2(n: &Node, p: V3) -> f64 {
@@ -432,8 +443,12 @@ fn one_sided(from: &Mesh, to: &Mesh, count: usize, seed: u64) -> (f64, f64) {
 
 /// Symmetric surface distance between an original mesh `a` and a reconstruction `b`, from `samples` points each way.
 pub fn surface_distance(a: &Mesh, b: &Mesh, samples: usize, seed: u64) -> SurfaceDistance {
-    let (rms_ab, max_ab) = one_sided(a, b, samples, seed);
-    let (rms_ba, max_ba) = one_sided(b, a, samples, seed ^ 0x5DEECE66D);
+    // The two sides on two threads: each one's sampling and hierarchy build are serial.
+    let ((rms_ab, max_ab), (rms_ba, max_ba)) = std::thread::scope(|s| {
+        let other = s.spawn(|| one_sided(b, a, samples, seed ^ 0x5DEECE66D));
+        let this = one_sided(a, b, samples, seed);
+        (this, other.join().expect("distance side"))
+    });
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for t in &a.triangles {
