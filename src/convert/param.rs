@@ -943,22 +943,27 @@ fn max_step_of(faces: &[[u32; 3]], uv: &[[f64; 2]], dir: &[[f64; 2]]) -> f64 {
 }
 
 /// The smallest positive t with c2·t² + c1·t + c0 = 0 (c0 > 0: the area now), or infinity.
+///
+/// Every case is computed and the answer selected, without branches: over a step's triangles the cases fall at
+/// random, and mispredicted branches made this twice the cost of an energy evaluation.
 fn first_positive_root(c2: f64, c1: f64, c0: f64) -> f64 {
-    if c2.abs() < 1e-300 {
-        return if c1 < 0.0 { -c0 / c1 } else { f64::INFINITY };
-    }
+    let linear = if c1 < 0.0 { -c0 / c1 } else { f64::INFINITY };
     let disc = c1 * c1 - 4.0 * c2 * c0;
-    if disc < 0.0 {
-        return f64::INFINITY;
-    }
-    let sq = disc.sqrt();
+    let sq = disc.max(0.0).sqrt();
     // Numerically stable pair of roots.
     let q = -0.5 * (c1 + c1.signum() * sq);
     let (r1, r2) = (q / c2, if q != 0.0 { c0 / q } else { f64::INFINITY });
-    [r1, r2]
-        .into_iter()
-        .filter(|&r| r > 0.0)
-        .fold(f64::INFINITY, f64::min)
+    let positive = |r: f64| if r > 0.0 { r } else { f64::INFINITY };
+    let quadratic = if disc < 0.0 || disc.is_nan() {
+        f64::INFINITY
+    } else {
+        positive(r1).min(positive(r2))
+    };
+    if c2.abs() < 1e-300 {
+        linear
+    } else {
+        quadratic
+    }
 }
 
 fn relax_shapes(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Vec<RelaxFace> {
