@@ -212,7 +212,7 @@ impl Solver {
                 })
             })
             .collect();
-        sides.sort_unstable();
+        sort_by_first(&mut sides, nv, |s| s.0 as usize);
         let mut edges: Vec<(u32, u32)> = Vec::with_capacity(sides.len() / 2 + 1);
         let mut face_edges = vec![[0u32; 3]; faces.len()];
         for &(a, b, corner) in &sides {
@@ -249,7 +249,7 @@ impl Solver {
                 entries.push((ia.min(ib), ia.max(ib), e));
             }
         }
-        entries.sort_unstable();
+        sort_by_first(&mut entries, n, |e| e.0);
         let mut edge_slot = vec![u32::MAX; edges.len()];
         for (col, row, e) in entries {
             row_idx[next[col]] = row as u32;
@@ -509,6 +509,30 @@ impl Solver {
             f.numeric = None;
         }
     }
+}
+
+/// Sorts `items` as `sort_unstable` does, where `first(item) < buckets` is the leading component of its order and no
+/// two items are equal: counted into buckets by that component, then each (a vertex's few edges) sorted alone. Every
+/// trial map of the cut search builds a solver, and its two full sorts showed as 3 % of a bunny conversion's time.
+fn sort_by_first<T: Ord + Copy>(items: &mut Vec<T>, buckets: usize, first: impl Fn(&T) -> usize) {
+    let mut start = vec![0usize; buckets + 1];
+    for item in items.iter() {
+        start[first(item) + 1] += 1;
+    }
+    for b in 0..buckets {
+        start[b + 1] += start[b];
+    }
+    let mut next = start.clone();
+    let mut sorted = items.clone();
+    for &item in items.iter() {
+        let b = first(&item);
+        sorted[next[b]] = item;
+        next[b] += 1;
+    }
+    for b in 0..buckets {
+        sorted[start[b]..start[b + 1]].sort_unstable();
+    }
+    *items = sorted;
 }
 
 /// Symmetrized mean-value weights of each solver edge: (m_ij + m_ji)/2, m_ij = (tan(α/2) + tan(β/2)) / |e_ij|.
@@ -1068,6 +1092,24 @@ mod tests {
                 rhs[(i, 1)]
             );
         }
+    }
+
+    #[test]
+    fn bucket_sort_equals_a_full_sort() {
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let items: Vec<(u32, u32, u32)> =
+            (0..5000).map(|k| (next() % 97, next() % 13, k)).collect();
+        let mut expected = items.clone();
+        expected.sort_unstable();
+        let mut sorted = items;
+        sort_by_first(&mut sorted, 97, |t| t.0 as usize);
+        assert_eq!(sorted, expected);
     }
 
     #[test]
