@@ -29,6 +29,8 @@ use crate::sideband::Sideband;
 pub use colour::{ColourSource, Colours, Texture};
 use cut::Disk;
 use param::Solver;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 use topo::Topo;
 
@@ -200,6 +202,8 @@ struct ParamState {
     /// Where an L2 reweighting stopped at its iteration cap: its weights and map, so more iterations can go on from
     /// there (`resume`) instead of starting over.
     stopped: Option<(Vec<f64>, Vec<[f64; 2]>)>,
+    /// Set by another thread when the reweighting under way is no longer wanted: it stops at its next iteration.
+    abandon: Option<Arc<AtomicBool>>,
 }
 
 /// A reweighted map, its stretch, and whether the reweighting stopped by itself before its cap.
@@ -226,14 +230,16 @@ impl ParamState {
             .map(Some)
     }
 
-    /// A state of the same disk for a reweighting on another thread (`Solver::fork`), not resumable.
-    fn fork(&self) -> ParamState {
+    /// A state of the same disk for a reweighting on another thread (`Solver::fork`), not resumable, which stops
+    /// early once `abandon` is set.
+    fn fork(&self, abandon: Option<Arc<AtomicBool>>) -> ParamState {
         ParamState {
             solver: self.solver.fork(),
             weights: self.weights.clone(),
             uv: self.uv.clone(),
             converged: self.converged,
             stopped: None,
+            abandon,
         }
     }
 
@@ -253,6 +259,7 @@ impl ParamState {
             &mut uv,
             iterations,
             reweight,
+            self.abandon.as_deref(),
         )
         .map_err(|e| Error::from(ConvertError::Solver(e)));
         // The kept map holds on to its solver for a later reweighting; the factor's storage is not worth keeping.
@@ -292,6 +299,7 @@ fn parametrize(
         uv: uv.clone(),
         converged: false,
         stopped: None,
+        abandon: None,
     };
     let (main, s, converged) = state.minimize(disk, iterations, param::Reweight::L2)?;
     *uv = main;
@@ -1008,9 +1016,14 @@ fn convert_faces(
             && opts.stretch_iterations >= TRIAL_ITERATIONS
             && m.state.is_some()
     });
-    // The bounded map, where it may be wanted, is made on a second thread while the L2 map resumes: it starts from
-    // the mean-value map, not from the L2 one (bunny: 1.0 s of 2.0 run beside the other).
+    // The bounded map replaces the L2 one only where it removes at least one fold in a thousand cells, so it is not
+    // wanted for a map with fewer folds than that (igea at 1M faces: 7 solves, 10 s).
+    let min_gain = (n - 1) * (n - 1) / 1000;
+    // Where it may be wanted it is made on a second thread while the L2 map resumes (it starts from the mean-value
+    // map, not from the L2 one; bunny: its 0.76 s beside the resumption's 0.5–0.7), and abandoned as soon as the
+    // resumed map shows too few folds to want it.
     let mut speculative = None;
+    let mut sampled = None;
     let mut map = match reusable {
         Some(mut m) => {
             // A trial stopped at its cap goes on from there, to the final map's cap in all (the bunny: 1.2 s less
@@ -1020,19 +1033,32 @@ fn convert_faces(
                 state,
                 uv: m_uv,
                 stretch: m_stretch,
+                boundary,
                 ..
             } = &mut m;
             if let Some(state) = state.as_mut().filter(|s| !s.converged) {
                 let more = opts.stretch_iterations - TRIAL_ITERATIONS;
                 let beside =
                     bounded.filter(|_| disk.faces.len() <= CONCURRENT_ALTERNATIVE_MAX_FACES);
+                let abandon = Arc::new(AtomicBool::new(false));
                 let resumed = std::thread::scope(|s| {
                     let other = beside.map(|r| {
-                        let mut fork = state.fork();
+                        let mut fork = state.fork(Some(Arc::clone(&abandon)));
                         let disk = &*disk;
                         s.spawn(move || fork.minimize(disk, opts.stretch_iterations, r))
                     });
                     let resumed = state.resume(disk, more);
+                    if other.is_some() {
+                        let uv = match &resumed {
+                            Ok(Some((uv, _, _))) => uv,
+                            _ => &*m_uv,
+                        };
+                        let positions = sample::sample_geometry(disk, uv, boundary, n);
+                        if crate::metric::folded_quads(n, &positions) < min_gain.max(1) {
+                            abandon.store(true, Ordering::Relaxed);
+                        }
+                        sampled = Some(positions);
+                    }
                     speculative = other.map(|h| {
                         h.join()
                             .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
@@ -1049,10 +1075,8 @@ fn convert_faces(
         }
         None => square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?,
     };
-    let mut positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
-    // The bounded map replaces the L2 one only where it removes at least one fold in a thousand cells, so it is not
-    // computed for a map with fewer folds than that (igea at 1M faces: 7 solves, 10 s).
-    let min_gain = (n - 1) * (n - 1) / 1000;
+    let mut positions =
+        sampled.unwrap_or_else(|| sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n));
     let before = crate::metric::folded_quads(n, &positions);
     if let Some(r) = bounded.filter(|_| before >= min_gain.max(1)) {
         match speculative {

@@ -3,6 +3,7 @@
 //! geometric stretch (Sander's L2). Each iteration is one sparse Cholesky solve that reuses the symbolic
 //! factorization.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -587,6 +588,7 @@ pub enum Reweight {
 
 /// Reweights toward minimal stretch for up to `max_iterations` solves, keeping the best map; also says whether it
 /// stopped by itself (the step size shrank away) before the cap, in which case more iterations give the same map.
+/// Once `abandon` is set it stops at the next iteration (its map is then one nobody wants).
 pub fn minimize_stretch(
     solver: &mut Solver,
     positions: &[[f64; 3]],
@@ -595,6 +597,7 @@ pub fn minimize_stretch(
     uv: &mut Vec<[f64; 2]>,
     max_iterations: usize,
     reweight: Reweight,
+    abandon: Option<&AtomicBool>,
 ) -> Result<(Stretch, bool), String> {
     // The per-vertex sums under the current map and under the candidate, and the stretch they give (kept while
     // steps are rejected: the map they start from is the same).
@@ -606,6 +609,9 @@ pub fn minimize_stretch(
     let mut converged = false;
     let mut eta = 1.0;
     for _ in 0..max_iterations {
+        if abandon.is_some_and(|a| a.load(Ordering::Relaxed)) {
+            break;
+        }
         let (sigma, mean) = vertex_stretch.get_or_insert_with(|| current.sigma());
         let trial: Vec<f64> = solver
             .edges
@@ -1092,6 +1098,43 @@ mod tests {
                 rhs[(i, 1)]
             );
         }
+    }
+
+    #[test]
+    fn an_abandoned_reweighting_stops() {
+        let (positions, faces, uv, fixed) = bumpy_patch(12);
+        let mut solver = Solver::new(positions.len(), &faces, &fixed);
+        let w0 = mean_value_weights(&positions, &faces, &solver.edges, &solver.face_edges);
+        let mut start = uv.clone();
+        solver.solve(&w0, &mut start).unwrap();
+        let run = |abandon: bool| {
+            let mut solver = Solver::new(positions.len(), &faces, &fixed);
+            let (mut w, mut uv) = (w0.clone(), start.clone());
+            let flag = AtomicBool::new(abandon);
+            let (s, _) = minimize_stretch(
+                &mut solver,
+                &positions,
+                &faces,
+                &mut w,
+                &mut uv,
+                8,
+                Reweight::L2,
+                Some(&flag),
+            )
+            .unwrap();
+            (s.l2, uv)
+        };
+        let (kept, moved) = run(false);
+        let (abandoned, still) = run(true);
+        assert!(
+            kept < abandoned,
+            "the reweighting lowers the stretch: {kept} against {abandoned}"
+        );
+        assert_ne!(moved, start);
+        assert_eq!(
+            still, start,
+            "an abandoned reweighting leaves its map as it was"
+        );
     }
 
     #[test]
