@@ -589,6 +589,7 @@ pub enum Reweight {
 /// Reweights toward minimal stretch for up to `max_iterations` solves, keeping the best map; also says whether it
 /// stopped by itself (the step size shrank away) before the cap, in which case more iterations give the same map.
 /// Once `abandon` is set it stops at the next iteration (its map is then one nobody wants).
+#[allow(clippy::too_many_arguments)]
 pub fn minimize_stretch(
     solver: &mut Solver,
     positions: &[[f64; 3]],
