@@ -320,10 +320,10 @@ const RELAX_ANISOTROPY: f64 = 0.001;
 const RELAX_MAX_FACES: usize = 50_000;
 
 /// Faces up to which the bounded alternative map is made beside the L2 map's last reweightings, on a second thread
-/// with its own factor (the bunny's is 13 MB, a 1M-face mesh's half a gigabyte), whether it is then wanted or not.
+/// with its own factor (the bunny's is 13 MB, a 1M-face mesh's half a gigabyte), before it is known to be wanted.
 const CONCURRENT_ALTERNATIVE_MAX_FACES: usize = 400_000;
 
-/// Face-steps of the L2-only relaxation of large disks (about a second and a half of it).
+/// Face-steps of the L2-only relaxation of large disks (the bunny's 143 steps: under a second).
 const RELAX_FACE_STEPS: usize = 10_000_000;
 
 /// Face-steps of a large disk's anisotropy phase, about two seconds and a half (bunny, 69K faces: 200 steps, 480 →
@@ -1054,10 +1054,11 @@ fn convert_faces(
                             _ => &*m_uv,
                         };
                         let positions = sample::sample_geometry(disk, uv, boundary, n);
-                        if crate::metric::folded_quads(n, &positions) < min_gain.max(1) {
+                        let folds = crate::metric::folded_quads(n, &positions);
+                        if folds < min_gain.max(1) {
                             abandon.store(true, Ordering::Relaxed);
                         }
-                        sampled = Some(positions);
+                        sampled = Some((positions, folds));
                     }
                     speculative = other.map(|h| {
                         h.join()
@@ -1075,9 +1076,11 @@ fn convert_faces(
         }
         None => square_map(&disk, &vn, opts, opts.param, opts.stretch_iterations)?,
     };
-    let mut positions =
-        sampled.unwrap_or_else(|| sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n));
-    let before = crate::metric::folded_quads(n, &positions);
+    let (mut positions, before) = sampled.unwrap_or_else(|| {
+        let positions = sample::sample_geometry(&map.disk, &map.uv, &map.boundary, n);
+        let folds = crate::metric::folded_quads(n, &positions);
+        (positions, folds)
+    });
     if let Some(r) = bounded.filter(|_| before >= min_gain.max(1)) {
         match speculative {
             Some(made) => {
