@@ -976,7 +976,7 @@ fn max_step_of(faces: &[[u32; 3]], uv: &[[f64; 2]], dir: &[[f64; 2]]) -> f64 {
 /// The smallest positive t with c2·t² + c1·t + c0 = 0 (c0 > 0: the area now), or infinity.
 ///
 /// Every case is computed and the answer selected, without branches: over a step's triangles the cases fall at
-/// random, and mispredicted branches made this twice the cost of an energy evaluation.
+/// random, so branches on them mispredict (with them `max_step` took twice an energy evaluation's time).
 fn first_positive_root(c2: f64, c1: f64, c0: f64) -> f64 {
     let linear = if c1 < 0.0 { -c0 / c1 } else { f64::INFINITY };
     let disc = c1 * c1 - 4.0 * c2 * c0;
