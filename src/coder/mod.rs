@@ -29,7 +29,7 @@ pub struct CoderOptions {
     pub step: f64,
     /// Reconstruction point δ·256 inside a quantizer bin; `None`: chosen by the budget and size, 0.625, and on grids
     /// of 257² and smaller from half a bit per grid sample of geometry up, 1/16 more per doubling of the rate, to
-    /// 0.875 at 8.
+    /// 0.875 at 8; with a budget on larger grids 0.5625.
     pub recon_offset: Option<u8>,
     pub contexts: bool,
     /// Finest levels coded in local frames (§6.8; clamped to the level count, ignored by 5/3).
@@ -84,17 +84,21 @@ pub(crate) fn default_tangent_weight(budget: Option<usize>, samples: usize) -> u
 
 /// The reconstruction offset δ·256 for `budget` bytes of geometry over `samples` grid samples, the largest image
 /// being n×n: 0.625, and on grids of 257² and smaller, from half a bit per sample up, 1/16 more per doubling of the
-/// rate, to 0.875 at 8. A coarse grid's triangles cut across the curved surface, and once the coefficients are
-/// fine enough for that to be most of the error, reconstructing them further out (larger detail) brings the
-/// triangles closer to it. Measured on the corpus (mesh PSNR, the paper's metric; `reports/recon-offset.md`): over
-/// a fixed 0.625 the schedule gains −0.01 … +0.29 dB at 257² and 2 bits per sample, +0.18 … +0.28 at 4, and
-/// +0.34 … +0.55 at 129² and 4 (its worst: −0.11, the horse at 129² and 2); at 513², whose triangles lie closer to
-/// the surface, larger offsets lose, and below half a bit per sample the best offset differs from mesh to mesh
-/// around 0.625.
+/// rate, to 0.875 at 8; 0.5625 on larger grids. A coarse grid's triangles cut across the curved surface, and once
+/// the coefficients are fine enough for that to be most of the error, reconstructing them further out (larger
+/// detail) brings the triangles closer to it. Measured on the corpus (mesh PSNR, the paper's metric;
+/// `reports/recon-offset.md`): over a fixed 0.625 the schedule gains −0.01 … +0.30 dB at 257² and 2 bits per sample,
+/// +0.15 … +0.28 at 4, and +0.34 … +0.55 at 129² and 4 (its worst: −0.23, the horse at 129² and 2); at 513², whose
+/// triangles lie closer to the surface, 0.5625 gains −0.11 … +0.20 dB over 0.625 at 0.05 to 4 bits per sample (on
+/// average +0.02; the horse +0.12 … +0.20 from 0.05 to 0.25). Below half a bit per sample at 257² the best offset
+/// differs from mesh to mesh around 0.625. Without a budget (a full stream) it is 0.625 at any size.
 pub(crate) fn default_recon_offset(budget: Option<usize>, samples: usize, n: usize) -> u8 {
-    let Some(b) = budget.filter(|_| n <= 257) else {
+    let Some(b) = budget else {
         return 160;
     };
+    if n > 257 {
+        return 144;
+    }
     let bps = b as f64 * 8.0 / samples.max(1) as f64;
     if bps <= 0.5 {
         return 160;

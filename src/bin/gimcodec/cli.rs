@@ -300,7 +300,8 @@ pub struct EncodeArgs {
     #[arg(long)]
     pub no_contexts: bool,
     /// Reconstruction point inside a quantizer bin, 0…1 (0.5 = midpoint). Default: 0.625, and on grids of 257² and
-    /// smaller from 0.5 bit per sample of geometry up, 1/16 more per doubling of the rate, to 0.875 at 8
+    /// smaller from 0.5 bit per sample of geometry up, 1/16 more per doubling of the rate, to 0.875 at 8; on larger
+    /// grids 0.5625
     #[arg(long)]
     pub recon_offset: Option<f64>,
     /// Code detail coefficients as x, y, z instead of in local frames (normal and two tangents).
