@@ -4,8 +4,6 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gimcodec::analytic::Shape;
-use gimcodec::convert::{convert, ConvertOptions};
-use gimcodec::mesh::{clean, load, validate};
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Decoder, MeshBuffers, Surface};
 use std::hint::black_box;
@@ -64,28 +62,15 @@ fn pipeline(c: &mut Criterion) {
     };
     for bps in [0.25, 1.0, 4.0] {
         let file = encode(&input, &EncodeOptions::at(Rate::Bpp(bps))).unwrap();
-        pipeline_of(&mut g, &format!("sphere257.{{}}.{bps}bps"), &file);
+        let mut buffers = MeshBuffers::default();
+        g.bench_function(format!("sphere257.decode_fuse_level0.{bps}bps"), |b| {
+            b.iter(|| {
+                let d = decode(&file, &DecodeOptions::default()).unwrap();
+                Surface::from(d).into_level(0).unwrap().fill(&mut buffers);
+                black_box(buffers.indices.len())
+            })
+        });
     }
-    // A real surface: the bunny's 257² conversion (its long cut, 23 paths) at 1 bit per sample, geometry only.
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/stanford-bunny.obj");
-    let (mesh, _) = clean(&load(&path).unwrap());
-    let c = convert(
-        &validate(&mesh, false).unwrap(),
-        &ConvertOptions::default().with_normal_map(64),
-        &mut |_, _| {},
-    )
-    .unwrap();
-    let bunny = EncodeInput {
-        sideband: Some(&c.sideband),
-        ..EncodeInput::new(&c.image)
-    };
-    let file = encode(
-        &bunny,
-        &EncodeOptions::at(Rate::Bpp(1.0)).with_normal_share(0.0),
-    )
-    .unwrap();
-    pipeline_of(&mut g, "bunny257.{}.1bps", &file);
     // What the WASM decoder's one-shot `decode` does (bindings/npm/bench.mjs times it in Node on the same file):
     // decode, fuse, level 0 and its render buffers (positions, normals, texture coordinates, indices).
     let file = encode(&input, &EncodeOptions::at(Rate::Bpp(1.0))).unwrap();
@@ -97,30 +82,6 @@ fn pipeline(c: &mut Criterion) {
         })
     });
     g.finish();
-}
-
-/// Decode, fuse and the level-0 buffers of `file`, two ways: through a `Level` (`into_level(0)` and `fill`), and
-/// straight from the surface (`fill_level`), into buffers reused from one run to the next as an engine's are.
-fn pipeline_of(
-    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
-    name: &str,
-    file: &[u8],
-) {
-    let mut buffers = MeshBuffers::default();
-    g.bench_function(name.replace("{}", "decode_fuse_level0"), |b| {
-        b.iter(|| {
-            let d = decode(file, &DecodeOptions::default()).unwrap();
-            Surface::from(d).into_level(0).unwrap().fill(&mut buffers);
-            black_box(buffers.indices.len())
-        })
-    });
-    g.bench_function(name.replace("{}", "decode_fuse_fill_level0"), |b| {
-        b.iter(|| {
-            let d = decode(file, &DecodeOptions::default()).unwrap();
-            Surface::from(d).fill_level(0, &mut buffers).unwrap();
-            black_box(buffers.indices.len())
-        })
-    });
 }
 
 criterion_group!(benches, bench, pipeline);

@@ -38,7 +38,7 @@
 //! for packet in file.chunks(500) {
 //!     if decoder.feed(packet)? == Status::BetterImage {
 //!         let surface = decoder.current()?.expect("the header came first");
-//!         surface.fill_level(0, &mut buffers)?; // upload buffers.positions, .texcoords, .indices
+//!         surface.level(0)?.fill(&mut buffers); // upload buffers.positions, .texcoords, .indices
 //!         stages += 1;
 //!     }
 //! }

@@ -418,25 +418,6 @@ impl Sideband {
         members.into_iter().filter(|m| m.len() >= 2).collect()
     }
 
-    /// `fuse_map` on the border only, indexed by border position t (0 … 4(n − 1) − 1): the grid index of the vertex
-    /// the sample at t fuses into. A sample off the border fuses into itself.
-    pub fn border_fuse_map(&self) -> Vec<usize> {
-        let n = self.n;
-        let mut map: Vec<usize> = (0..perimeter(n))
-            .map(|t| {
-                let (i, j) = self.border_point(t);
-                j * n + i
-            })
-            .collect();
-        for class in self.classes() {
-            let (i0, j0) = self.border_point(class[0]);
-            for &t in &class[1..] {
-                map[t as usize] = j0 * n + i0;
-            }
-        }
-        map
-    }
-
     /// For every grid index, the grid index of the vertex it fuses into (itself when it is not fused).
     pub fn fuse_map(&self) -> Vec<usize> {
         let n = self.n;

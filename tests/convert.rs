@@ -98,13 +98,7 @@ fn assert_levels_keep_topology(
         surface.level_count()
     );
     for k in 0..surface.level_count() {
-        let level = surface.level(k).unwrap();
-        // The buffers made straight from the surface are the level's, along the corpus's long cuts too.
-        let (mut direct, mut via_level) = Default::default();
-        surface.fill_level(k, &mut direct).unwrap();
-        level.fill(&mut via_level);
-        assert!(direct == via_level, "{name} level {k}: fill_level differs");
-        let t = level.mesh().topology();
+        let t = surface.level(k).unwrap().mesh().topology();
         assert_eq!(t.bad_edges, 0, "{name} level {k}: {t:?}");
         assert_eq!(
             t.boundary_loops, v.boundary_loops,

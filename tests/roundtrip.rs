@@ -441,27 +441,3 @@ fn the_encoder_knows_what_its_file_decodes_to() {
         gimcodec::encode_and_reconstruct(&two, &EncodeOptions::at(Rate::Bytes(3_000))).unwrap();
     assert!(file.decoded.is_none());
 }
-
-/// `Surface::fill_level` (straight into the buffers) gives what `level(k)` and `Level::fill` give, at every level of
-/// every analytic surface, fused and unfused, and into buffers that held a larger level before.
-#[test]
-fn fill_level_equals_the_level_buffers() {
-    use gimcodec::reconstruct::MeshBuffers;
-    for s in Shape::ALL {
-        let file = encode_surface(s, 129, Rate::Bytes(3000), true);
-        let d = decode(&file, &DecodeOptions::default()).unwrap();
-        for fused in [true, false] {
-            let surface = d.surface(fused);
-            let mut direct = MeshBuffers::default();
-            for k in 0..surface.level_count() {
-                let mut via_level = MeshBuffers::default();
-                surface.level(k).unwrap().fill(&mut via_level);
-                surface.fill_level(k, &mut direct).unwrap();
-                assert_eq!(direct, via_level, "{} level {k} fused {fused}", s.name());
-            }
-            let count = surface.level_count();
-            let err = surface.fill_level(count, &mut direct).unwrap_err();
-            assert!(err.to_string().contains("does not exist"), "{err}");
-        }
-    }
-}

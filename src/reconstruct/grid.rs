@@ -66,41 +66,8 @@ pub fn grid_triangles(
     positions: &[[f64; 3]],
     fuse_map: Option<&[usize]>,
 ) -> Vec<[u32; 3]> {
-    let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
-    match fuse_map {
-        Some(m) => triangulate(n, positions, Some(|k: usize| m[k]), |t| out.push(t)),
-        None => triangulate(n, positions, None::<fn(usize) -> usize>, |t| out.push(t)),
-    }
-    out
-}
-
-/// The border position t (`spec/gim.md` §1) of border sample (i, j) of an n×n grid: the inverse of
-/// `sideband::border_point`, each corner taking the position that starts its side.
-pub(crate) fn border_position(n: usize, i: usize, j: usize) -> usize {
-    let m = n - 1;
-    if j == 0 {
-        i
-    } else if i == m {
-        m + j
-    } else if j == m {
-        3 * m - i
-    } else {
-        debug_assert_eq!(i, 0, "({i}, {j}) is not on the border");
-        4 * m - j
-    }
-}
-
-/// `grid_triangles` given to `emit` one by one, with `fuse` the fuse map as a function (the grid index a sample
-/// becomes; `None`: unfused), so that a caller can fill its own index buffer and need not build an n×n map.
-pub(crate) fn triangulate<F: Fn(usize) -> usize>(
-    n: usize,
-    positions: &[[f64; 3]],
-    fuse: Option<F>,
-    mut emit: impl FnMut([u32; 3]),
-) {
     assert_eq!(positions.len(), n * n, "remesh needs n×n positions");
-    let fused = fuse.is_some();
-    let target = |k: usize| fuse.as_ref().map_or(k, |f| f(k));
+    let target = |k: usize| fuse_map.map_or(k, |m| m[k]);
     // Fold points: border samples whose two border neighbours fuse into one vertex (valence-1 cut-nodes). The quads
     // beside a fold are split along the diagonal through it, or their two triangles at the fold coincide.
     let mut fold = vec![false; n * n];
@@ -109,7 +76,7 @@ pub(crate) fn triangulate<F: Fn(usize) -> usize>(
     for k in [0, n - 1, (n - 1) * n, n * n - 1] {
         fold[k] = true;
     }
-    if fused {
+    if let Some(m) = fuse_map {
         let per = 4 * (n as u64 - 1);
         let at = |t: u64| {
             let (i, j) = crate::sideband::border_point(n, t);
@@ -117,13 +84,14 @@ pub(crate) fn triangulate<F: Fn(usize) -> usize>(
         };
         for t in 0..per {
             let (prev, here, next) = (at((t + per - 1) % per), at(t), at((t + 1) % per));
-            if target(prev) == target(next) && target(here) != target(prev) {
+            if m[prev] == m[next] && m[here] != m[prev] {
                 fold[here] = true;
             }
         }
     }
     // Only triangles of the border ring of quads get here: about 8(n − 1) of them.
-    let mut seen = TriangleSet::with_capacity(if fused { 8 * n } else { 0 });
+    let mut seen = TriangleSet::with_capacity(if fuse_map.is_some() { 8 * n } else { 0 });
+    let mut out = Vec::with_capacity(2 * (n - 1) * (n - 1));
     for j in 0..n - 1 {
         let (row0, row1) = (
             &positions[j * n..(j + 1) * n],
@@ -142,8 +110,8 @@ pub(crate) fn triangulate<F: Fn(usize) -> usize>(
                     // The split as selects, not a branch: which diagonal is shorter is data, and mispredicted it
                     // cost more than the two triangles.
                     let (a, b) = if main { (k11, k00) } else { (k01, k10) };
-                    emit([k00, k10, a]);
-                    emit([b, k11, k01]);
+                    out.push([k00, k10, a]);
+                    out.push([b, k11, k01]);
                 }
                 i = interior.end;
                 continue;
@@ -172,18 +140,19 @@ pub(crate) fn triangulate<F: Fn(usize) -> usize>(
                     continue;
                 }
                 // Only triangles with a fused corner can repeat one already made.
-                if fused && t.iter().any(|&k| target(k) != k || is_border(n, k)) {
+                if fuse_map.is_some() && t.iter().any(|&k| target(k) != k || is_border(n, k)) {
                     let mut key = v;
                     key.sort_unstable();
                     if !seen.insert(key.map(|k| k as u32)) {
                         continue;
                     }
                 }
-                emit(t.map(|k| k as u32));
+                out.push(t.map(|k| k as u32));
             }
             i += 1;
         }
     }
+    out
 }
 
 /// The sorted corner triples of the triangles made so far at fused corners: open addressing with linear probing over

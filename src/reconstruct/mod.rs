@@ -11,7 +11,7 @@ pub use grid::remesh;
 pub use shading::RenderBuffers;
 
 use fuse::average_mates;
-use grid::{border_position, grid_triangles, triangulate, weld, weld_owned};
+use grid::{grid_triangles, weld, weld_owned};
 
 use crate::error::{param, Result};
 use crate::image::{GeometryImage, SampleGrid};
@@ -104,8 +104,8 @@ impl Surface {
         level_count(self.n(), self.sideband.as_ref())
     }
 
-    /// Samples a side of mip level k, or the error naming the levels there are.
-    fn level_size(&self, k: usize) -> Result<usize> {
+    /// Mip level k (0 is the full grid).
+    pub fn level(&self, k: usize) -> Result<Level> {
         let count = self.level_count();
         if k >= count {
             return param(format!(
@@ -114,79 +114,20 @@ impl Surface {
                 count - 1
             ));
         }
-        Ok((self.n() - 1) / (1 << k) + 1)
-    }
-
-    /// The grid indices of mip level k's samples in the full grid, raster order.
-    fn level_samples(&self, k: usize, nk: usize) -> impl Iterator<Item = usize> + '_ {
-        let (n, step) = (self.n(), 1usize << k);
-        (0..nk * nk).map(move |s| (s / nk) * step * n + (s % nk) * step)
-    }
-
-    /// Mip level k (0 is the full grid).
-    pub fn level(&self, k: usize) -> Result<Level> {
-        let nk = self.level_size(k)?;
-        let positions = self
-            .level_samples(k, nk)
-            .map(|at| self.positions[at])
-            .collect();
-        let samples = self
-            .level_samples(k, nk)
-            .map(|at| self.image.grid.samples()[at])
-            .collect();
+        let n = self.n();
+        let step = 1usize << k;
+        let nk = (n - 1) / step + 1;
+        let mut positions = Vec::with_capacity(nk * nk);
+        let mut samples = Vec::with_capacity(nk * nk);
+        for j in 0..nk {
+            for i in 0..nk {
+                let at = j * step * n + i * step;
+                positions.push(self.positions[at]);
+                samples.push(self.image.grid.samples()[at]);
+            }
+        }
         let grid = SampleGrid::new(nk, self.image.grid.bit_depth(), samples)?;
         self.finish_level(k, grid, positions)
-    }
-
-    /// What [`Level::fill`] gives for mip level k, made straight from the surface into `buffers`: no level, no
-    /// triangle list and no n×n fuse map are built (only the border's map, and a coarser level's subsampled
-    /// positions), so a renderer that decodes file after file into the same buffers makes no allocation of their
-    /// size once they have held a level this large.
-    pub fn fill_level(&self, k: usize, buffers: &mut MeshBuffers) -> Result<()> {
-        let nk = self.level_size(k)?;
-        let subsampled: Vec<[f64; 3]>;
-        let positions: &[[f64; 3]] = if k == 0 {
-            &self.positions
-        } else {
-            subsampled = self
-                .level_samples(k, nk)
-                .map(|at| self.positions[at])
-                .collect();
-            &subsampled
-        };
-        buffers.positions.resize(3 * nk * nk, 0.0);
-        put_positions(positions, &mut buffers.positions);
-        buffers.texcoords.resize(2 * nk * nk, 0.0);
-        // As `Level::fill`: both sizes are at least 2, so texcoord cannot refuse them.
-        if let Ok(coord) = texcoord(nk, self.normal_map.as_ref().map_or(nk, |m| m.n())) {
-            put_texcoords(nk, coord, &mut buffers.texcoords);
-        }
-        let indices = &mut buffers.indices;
-        indices.clear();
-        indices.reserve(6 * (nk - 1) * (nk - 1));
-        let emit = |t: [u32; 3]| indices.extend_from_slice(&t);
-        let sideband = self
-            .sideband
-            .as_ref()
-            .filter(|_| self.fused)
-            .map(|sb| coarser_sideband(sb, k).expect("level_count checked divisibility"));
-        match sideband {
-            Some(sb) => {
-                let border = sb.border_fuse_map();
-                let last = nk - 1;
-                let fuse = |s: usize| {
-                    let (i, j) = (s % nk, s / nk);
-                    if i == 0 || j == 0 || i == last || j == last {
-                        border[border_position(nk, i, j)]
-                    } else {
-                        s
-                    }
-                };
-                triangulate(nk, positions, Some(fuse), emit);
-            }
-            None => triangulate(nk, positions, None::<fn(usize) -> usize>, emit),
-        }
-        Ok(())
     }
 
     /// Mip level k, giving the surface's own buffers to level 0 instead of copying them.
@@ -299,32 +240,6 @@ fn texcoord(n: usize, m: usize) -> Result<impl Fn(usize) -> f32> {
     Ok(move |i: usize| ((0.5 + i as f64 * scale) / m as f64) as f32)
 }
 
-// The buffer writers without their length checks, for `fill` and `fill_level`, which size the buffers themselves.
-fn put_positions(positions: &[[f64; 3]], out: &mut [f32]) {
-    for (o, p) in out.chunks_exact_mut(3).zip(positions) {
-        o[0] = p[0] as f32;
-        o[1] = p[1] as f32;
-        o[2] = p[2] as f32;
-    }
-}
-
-/// The texture coordinates of an n×n grid into `out` (2n² values).
-fn put_texcoords(n: usize, coord: impl Fn(usize) -> f32, out: &mut [f32]) {
-    // u depends on i only and v on j only: the first row's u values are computed, later rows copy them.
-    let (first, rest) = out.split_at_mut((2 * n).min(out.len()));
-    for (i, o) in first.chunks_exact_mut(2).enumerate() {
-        o[0] = coord(i);
-        o[1] = coord(0);
-    }
-    for (j, row) in rest.chunks_mut(2 * n).enumerate() {
-        let v = coord(j + 1);
-        for (o, f) in row.chunks_exact_mut(2).zip(first.chunks_exact(2)) {
-            o[0] = f[0];
-            o[1] = v;
-        }
-    }
-}
-
 impl Level {
     /// Which level this is (0: full resolution).
     pub fn index(&self) -> usize {
@@ -392,7 +307,7 @@ impl Level {
     /// Writes x, y, z of every grid sample as f32 into `out` (3 · `vertex_count()` values). Allocates nothing.
     pub fn write_positions(&self, out: &mut [f32]) -> Result<()> {
         check_len("position", out.len(), 3 * self.vertex_count())?;
-        put_positions(&self.positions, out);
+        self.put_positions(out);
         Ok(())
     }
 
@@ -402,7 +317,7 @@ impl Level {
     /// the image, as glTF and Vulkan expect. Allocates nothing.
     pub fn write_texcoords(&self, m: usize, out: &mut [f32]) -> Result<()> {
         check_len("texture-coordinate", out.len(), 2 * self.vertex_count())?;
-        put_texcoords(self.n(), texcoord(self.n(), m)?, out);
+        self.put_texcoords(texcoord(self.n(), m)?, out);
         Ok(())
     }
 
@@ -411,6 +326,32 @@ impl Level {
         check_len("index", out.len(), self.index_count())?;
         self.put_indices(out);
         Ok(())
+    }
+
+    // The writers without their length checks, for `fill`, which sizes the buffers itself (no error to unwrap).
+    fn put_positions(&self, out: &mut [f32]) {
+        for (o, p) in out.chunks_exact_mut(3).zip(&self.positions) {
+            o[0] = p[0] as f32;
+            o[1] = p[1] as f32;
+            o[2] = p[2] as f32;
+        }
+    }
+
+    fn put_texcoords(&self, coord: impl Fn(usize) -> f32, out: &mut [f32]) {
+        let n = self.n();
+        // u depends on i only and v on j only: the first row's u values are computed, later rows copy them.
+        let (first, rest) = out.split_at_mut((2 * n).min(out.len()));
+        for (i, o) in first.chunks_exact_mut(2).enumerate() {
+            o[0] = coord(i);
+            o[1] = coord(0);
+        }
+        for (j, row) in rest.chunks_mut(2 * n).enumerate() {
+            let v = coord(j + 1);
+            for (o, f) in row.chunks_exact_mut(2).zip(first.chunks_exact(2)) {
+                o[0] = f[0];
+                o[1] = v;
+            }
+        }
     }
 
     fn put_indices(&self, out: &mut [u32]) {
@@ -423,10 +364,10 @@ impl Level {
         buffers.positions.resize(3 * self.vertex_count(), 0.0);
         buffers.texcoords.resize(2 * self.vertex_count(), 0.0);
         buffers.indices.resize(self.index_count(), 0);
-        put_positions(&self.positions, &mut buffers.positions);
+        self.put_positions(&mut buffers.positions);
         // Both sizes are at least 2 (a normal map's and a level's), so texcoord cannot refuse them.
         if let Ok(coord) = texcoord(self.n(), self.texture.unwrap_or(self.n())) {
-            put_texcoords(self.n(), coord, &mut buffers.texcoords);
+            self.put_texcoords(coord, &mut buffers.texcoords);
         }
         self.put_indices(&mut buffers.indices);
     }
