@@ -4,6 +4,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gimcodec::analytic::Shape;
+use gimcodec::convert::{convert, ConvertOptions};
+use gimcodec::mesh::{clean, load, validate};
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Decoder, MeshBuffers, Surface};
 use std::hint::black_box;
@@ -62,15 +64,32 @@ fn pipeline(c: &mut Criterion) {
     };
     for bps in [0.25, 1.0, 4.0] {
         let file = encode(&input, &EncodeOptions::at(Rate::Bpp(bps))).unwrap();
-        let mut buffers = MeshBuffers::default();
-        g.bench_function(format!("sphere257.decode_fuse_level0.{bps}bps"), |b| {
-            b.iter(|| {
-                let d = decode(&file, &DecodeOptions::default()).unwrap();
-                Surface::from(d).into_level(0).unwrap().fill(&mut buffers);
-                black_box(buffers.indices.len())
-            })
-        });
+        decode_fuse_level0(
+            &mut g,
+            &format!("sphere257.decode_fuse_level0.{bps}bps"),
+            &file,
+        );
     }
+    // A real surface: the bunny's 257² conversion (its long cut, 23 paths) at 1 bit per sample, geometry only.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/stanford-bunny.obj");
+    let (mesh, _) = clean(&load(&path).unwrap());
+    let c = convert(
+        &validate(&mesh, false).unwrap(),
+        &ConvertOptions::default().with_normal_map(64),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let bunny = EncodeInput {
+        sideband: Some(&c.sideband),
+        ..EncodeInput::new(&c.image)
+    };
+    let file = encode(
+        &bunny,
+        &EncodeOptions::at(Rate::Bpp(1.0)).with_normal_share(0.0),
+    )
+    .unwrap();
+    decode_fuse_level0(&mut g, "bunny257.decode_fuse_level0.1bps", &file);
     // What the WASM decoder's one-shot `decode` does (bindings/npm/bench.mjs times it in Node on the same file):
     // decode, fuse, level 0 and its render buffers (positions, normals, texture coordinates, indices).
     let file = encode(&input, &EncodeOptions::at(Rate::Bpp(1.0))).unwrap();
@@ -82,6 +101,23 @@ fn pipeline(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+/// Decode, fuse and fill the level-0 buffers of `file`, the buffers reused from one run to the next as an engine's
+/// are.
+fn decode_fuse_level0(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    file: &[u8],
+) {
+    let mut buffers = MeshBuffers::default();
+    g.bench_function(name, |b| {
+        b.iter(|| {
+            let d = decode(file, &DecodeOptions::default()).unwrap();
+            Surface::from(d).into_level(0).unwrap().fill(&mut buffers);
+            black_box(buffers.indices.len())
+        })
+    });
 }
 
 criterion_group!(benches, bench, pipeline);
