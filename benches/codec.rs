@@ -4,8 +4,6 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gimcodec::analytic::Shape;
-use gimcodec::convert::{convert, ConvertOptions};
-use gimcodec::mesh::{clean, load, validate};
 use gimcodec::{decode, encode, DecodeOptions, EncodeInput, EncodeOptions, Rate};
 use gimcodec::{Decoder, MeshBuffers, Surface};
 use std::hint::black_box;
@@ -70,7 +68,26 @@ fn pipeline(c: &mut Criterion) {
             &file,
         );
     }
-    // A real surface: the bunny's 257² conversion (its long cut, 23 paths) at 1 bit per sample, geometry only.
+    #[cfg(feature = "convert")]
+    bunny_pipeline(&mut g);
+    // What the WASM decoder's one-shot `decode` does (bindings/npm/bench.mjs times it in Node on the same file):
+    // decode, fuse, level 0 and its render buffers (positions, normals, texture coordinates, indices).
+    let file = encode(&input, &EncodeOptions::at(Rate::Bpp(1.0))).unwrap();
+    g.bench_function("sphere257.decode_render_buffers.1bps", |b| {
+        b.iter(|| {
+            let d = decode(&file, &DecodeOptions::default()).unwrap();
+            let level = Surface::from(d).into_level(0).unwrap();
+            black_box(level.render_buffers(None).unwrap().indices.len())
+        })
+    });
+    g.finish();
+}
+
+/// A real surface: the bunny's 257² conversion (its long cut, 23 paths) at 1 bit per sample, geometry only.
+#[cfg(feature = "convert")]
+fn bunny_pipeline(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    use gimcodec::convert::{convert, ConvertOptions};
+    use gimcodec::mesh::{clean, load, validate};
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/meshes/stanford-bunny.obj");
     let (mesh, _) = clean(&load(&path).unwrap());
@@ -89,18 +106,7 @@ fn pipeline(c: &mut Criterion) {
         &EncodeOptions::at(Rate::Bpp(1.0)).with_normal_share(0.0),
     )
     .unwrap();
-    decode_fuse_level0(&mut g, "bunny257.decode_fuse_level0.1bps", &file);
-    // What the WASM decoder's one-shot `decode` does (bindings/npm/bench.mjs times it in Node on the same file):
-    // decode, fuse, level 0 and its render buffers (positions, normals, texture coordinates, indices).
-    let file = encode(&input, &EncodeOptions::at(Rate::Bpp(1.0))).unwrap();
-    g.bench_function("sphere257.decode_render_buffers.1bps", |b| {
-        b.iter(|| {
-            let d = decode(&file, &DecodeOptions::default()).unwrap();
-            let level = Surface::from(d).into_level(0).unwrap();
-            black_box(level.render_buffers(None).unwrap().indices.len())
-        })
-    });
-    g.finish();
+    decode_fuse_level0(g, "bunny257.decode_fuse_level0.1bps", &file);
 }
 
 /// Decode, fuse and fill the level-0 buffers of `file`, the buffers reused from one run to the next as an engine's
