@@ -30,7 +30,6 @@ pub fn write_atomic_with(
     path: &Path,
     write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
 ) -> Result<()> {
-    use std::io::Write;
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -48,9 +47,11 @@ pub fn write_atomic_with(
     ));
     let result = std::fs::File::create(&tmp)
         .and_then(|f| {
-            let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
-            write(&mut w)?;
-            w.flush()
+            std::thread::scope(|scope| {
+                let mut w = BackgroundWriter::new(scope, f);
+                write(&mut w)?;
+                w.finish()
+            })
         })
         .and_then(|_| std::fs::rename(&tmp, path));
     if let Err(e) = result {
@@ -58,6 +59,151 @@ pub fn write_atomic_with(
         return Err(e).with_context(|| format!("cannot write {}", path.display()));
     }
     Ok(())
+}
+
+/// Bytes of a chunk handed to the writer thread.
+const CHUNK: usize = 256 << 10;
+/// Bytes of the buffer before the thread starts, as `BufWriter`'s.
+const SMALL_CHUNK: usize = 64 << 10;
+/// Bytes written on the caller's thread before the writer thread is started: a 129² mesh (0.6 MB) was 6 % slower to
+/// write with the thread than without, a 257² one (2.5 MB) 11 % faster.
+const BYTES_BEFORE_THREAD: usize = 1 << 20;
+
+/// A buffered writer whose full buffers are written by a second thread, so that the kernel's copy of one chunk into
+/// the page cache overlaps the formatting of the next (a 257² mesh is 2.5 MB of PLY). The first chunks are written
+/// on the caller's thread, so a small output starts no thread, and so is everything when no thread can be had.
+/// Chunks are written in order by the one thread; its first error ends the stream and is what `finish` returns.
+struct BackgroundWriter<'scope, 'env> {
+    scope: &'scope std::thread::Scope<'scope, 'env>,
+    buf: Vec<u8>,
+    file: std::fs::File,
+    /// Starting the thread failed: every chunk is written here.
+    no_thread: bool,
+    /// Bytes written so far.
+    written: usize,
+    to_writer: Option<std::sync::mpsc::SyncSender<Vec<u8>>>,
+    /// Written chunks coming back to be filled again.
+    spare: Option<std::sync::mpsc::Receiver<Vec<u8>>>,
+    writer: Option<std::thread::ScopedJoinHandle<'scope, std::io::Result<()>>>,
+}
+
+impl<'scope, 'env> BackgroundWriter<'scope, 'env> {
+    fn new(scope: &'scope std::thread::Scope<'scope, 'env>, file: std::fs::File) -> Self {
+        BackgroundWriter {
+            scope,
+            buf: Vec::with_capacity(SMALL_CHUNK),
+            file,
+            no_thread: false,
+            written: 0,
+            to_writer: None,
+            spare: None,
+            writer: None,
+        }
+    }
+
+    /// The writer thread, started at the first full chunk, on a second handle of the file.
+    fn start(&mut self) {
+        use std::io::Write;
+        let Ok(mut file) = self.file.try_clone() else {
+            self.no_thread = true;
+            return;
+        };
+        let (to_writer, chunks) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
+        let (back, spare) = std::sync::mpsc::channel();
+        let started = std::thread::Builder::new()
+            .name("gimcodec-write".into())
+            .spawn_scoped(self.scope, move || {
+                for chunk in chunks {
+                    file.write_all(&chunk)?;
+                    // The caller may have stopped taking chunks back; this one is then simply dropped.
+                    let _ = back.send(chunk);
+                }
+                Ok(())
+            });
+        match started {
+            Ok(handle) => {
+                self.writer = Some(handle);
+                (self.to_writer, self.spare) = (Some(to_writer), Some(spare));
+            }
+            Err(_) => self.no_thread = true,
+        }
+    }
+
+    /// Writes the full buffer, through the writer thread where there is one, and takes an empty buffer.
+    fn hand_over(&mut self) -> std::io::Result<()> {
+        use std::io::Write;
+        self.written += self.buf.len();
+        let Some(to_writer) = &self.to_writer else {
+            self.file.write_all(&self.buf)?;
+            self.buf.clear();
+            if self.written >= BYTES_BEFORE_THREAD && !self.no_thread {
+                self.start();
+                if self.writer.is_some() {
+                    self.buf.reserve_exact(CHUNK);
+                }
+            }
+            return Ok(());
+        };
+        let next = self
+            .spare
+            .as_ref()
+            .and_then(|s| s.try_recv().ok())
+            .unwrap_or_else(|| Vec::with_capacity(CHUNK));
+        let full = std::mem::replace(&mut self.buf, next);
+        self.buf.clear();
+        if to_writer.send(full).is_err() {
+            // The writer thread stopped: its error is the one to report.
+            return Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| std::io::Error::other("the writer thread stopped")));
+        }
+        Ok(())
+    }
+
+    /// Waits for the writer thread, if there is one, and returns its error.
+    fn join(&mut self) -> std::io::Result<()> {
+        self.to_writer = None;
+        match self.writer.take() {
+            Some(h) => h
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            None => Ok(()),
+        }
+    }
+
+    /// Writes what is buffered and waits until every byte is in the file.
+    fn finish(mut self) -> std::io::Result<()> {
+        use std::io::Write;
+        if self.to_writer.is_none() {
+            return self.file.write_all(&self.buf);
+        }
+        if !self.buf.is_empty() {
+            self.hand_over()?;
+        }
+        self.join()
+    }
+}
+
+impl std::io::Write for BackgroundWriter<'_, '_> {
+    fn write(&mut self, data: &[u8]) -> std::io::Result<usize> {
+        let size = if self.writer.is_some() {
+            CHUNK
+        } else {
+            SMALL_CHUNK
+        };
+        let n = data.len().min(size - self.buf.len());
+        self.buf.extend_from_slice(&data[..n]);
+        if self.buf.len() == size {
+            self.hand_over()?;
+        }
+        Ok(n)
+    }
+
+    /// The bytes go to the file when a chunk fills or at `finish`: nothing to do here.
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Lower-case extension of a path, or an error that says which extensions are accepted.
@@ -96,5 +242,49 @@ pub fn stdout_line(args: std::fmt::Arguments<'_>) {
         }
         eprintln!("gimcodec: error: cannot write to stdout: {e}");
         std::process::exit(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Outputs below, at and far above the size at which the writer thread starts come out byte for byte, written
+    /// in pieces of uneven sizes, and no temporary file is left.
+    #[test]
+    fn atomic_writes_keep_every_byte_with_and_without_the_writer_thread() {
+        let dir = std::env::temp_dir().join(format!("gimcodec-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for len in [
+            0,
+            1,
+            SMALL_CHUNK,
+            BYTES_BEFORE_THREAD,
+            3 * CHUNK + 12_345 + BYTES_BEFORE_THREAD,
+        ] {
+            let data: Vec<u8> = (0..len).map(|k| (k * 31 % 251) as u8).collect();
+            let path = dir.join(format!("out-{len}.bin"));
+            write_atomic_with(&path, |w| {
+                let mut at = 0;
+                for piece in [1usize, 7, 4096, 100_000, 13].iter().cycle() {
+                    if at == data.len() {
+                        break;
+                    }
+                    let end = (at + piece).min(data.len());
+                    w.write_all(&data[at..end])?;
+                    at = end;
+                }
+                Ok(())
+            })
+            .unwrap();
+            assert!(std::fs::read(&path).unwrap() == data, "{len} bytes differ");
+        }
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .collect();
+        assert!(left.is_empty(), "temporary files left: {left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
