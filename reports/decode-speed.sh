@@ -11,35 +11,8 @@
 # libopenjp2-tools, draco). About 10 minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for t in hyperfine opj_compress opj_decompress draco_encoder draco_decoder; do
-  command -v "$t" > /dev/null || { echo "decode-speed: $t is not installed" >&2; exit 1; }
-done
-cargo build --release --quiet
-B=${CARGO_TARGET_DIR:-$PWD/target}/release/gimcodec
-C=$PWD/corpus/meshes
-W=$(mktemp -d)
-trap 'rm -rf "$W"' EXIT
-ROUNDS=${ROUNDS:-8}
-PER_ROUND=${PER_ROUND:-5}
+. reports/timing.sh decode-speed hyperfine opj_compress opj_decompress draco_encoder draco_decoder
 psnr() { "$B" psnr "$1" "$2" --samples 100000 --json | sed 's/.*"psnr_db": \([0-9.]*\).*/\1/'; }
-# Medians of each of K commands' times over the rounds' JSON files: "cmd0 cmd1 …" in seconds.
-medians() {
-  local k=$1
-  shift
-  awk -v K="$k" '/"times": \[/ {inside = 1; j++; next}
-       inside && /\]/ {inside = 0; next}
-       inside {gsub(/[ ,]/, ""); print (j - 1) % K, $0}' "$@" |
-    sort -k1,1n -k2,2g |
-    awk -v K="$k" '{t[$1, n[$1]++] = $2} END {for (c = 0; c < K; c++) printf "%s ", t[c, int((n[c] - 1) / 2)]; print ""}'
-}
-# Runs the commands in rounds and prints their medians in milliseconds.
-timed() {
-  rm -f "$W"/h*.json
-  for k in $(seq "$ROUNDS"); do
-    hyperfine -N -w 1 -r "$PER_ROUND" --export-json "$W/h$k.json" "$@" > /dev/null 2>&1
-  done
-  medians "$#" "$W"/h*.json | awk '{for (i = 1; i <= NF; i++) printf "%.1f ", $i * 1e3; print ""}'
-}
 # A mesh's positions and faces only, as Draco is given it: an OBJ without its texture coordinates and normals
 # (whose seams would split vertices); a PLY as it is, its normals skipped by the encoder.
 positions_only() {

@@ -8,24 +8,7 @@
 # Needs hyperfine and opj_compress (Debian: hyperfine, libopenjp2-tools). About 5 minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for t in hyperfine opj_compress; do
-  command -v "$t" > /dev/null || { echo "encode-speed: $t is not installed" >&2; exit 1; }
-done
-cargo build --release --quiet
-B=${CARGO_TARGET_DIR:-$PWD/target}/release/gimcodec
-C=$PWD/corpus/meshes
-W=$(mktemp -d)
-trap 'rm -rf "$W"' EXIT
-ROUNDS=${ROUNDS:-8}
-PER_ROUND=${PER_ROUND:-5}
-# Median of each command's times over the rounds' JSON files (two commands each): "cmd0 cmd1" in seconds.
-medians() {
-  awk '/"times": \[/ {inside = 1; k++; next}
-       inside && /\]/ {inside = 0; next}
-       inside {gsub(/[ ,]/, ""); print (k - 1) % 2, $0}' "$@" |
-    sort -k1,1n -k2,2g |
-    awk '{t[$1, n[$1]++] = $2} END {for (c = 0; c < 2; c++) printf "%s ", t[c, int((n[c] - 1) / 2)]; print ""}'
-}
+. reports/timing.sh encode-speed hyperfine opj_compress
 {
   echo "# Encode speed against OpenJPEG"
   echo
@@ -46,17 +29,12 @@ medians() {
       bytes=$(stat -c %s "$W/x.gim")
       # -r is the ratio to the uncompressed image: 257² samples × 3 channels × 12 bits.
       ratio=$(awk "BEGIN{printf \"%.6f\", 257*257*3*12/8/$bytes}")
-      rm -f "$W"/h*.json
-      for k in $(seq "$ROUNDS"); do
-        hyperfine -N -w 1 -r "$PER_ROUND" --export-json "$W/h$k.json" \
-          "$B encode $W/l.exr -o $W/x.gim --bpp $r --normal-share 0" \
-          "opj_compress -i $W/l.rawl -F 257,257,3,12,u -o $W/x.j2k -r $ratio -I -n 6 -mct 0" > /dev/null 2>&1
-      done
-      medians=($(medians "$W"/h*.json))
-      g=${medians[0]}
-      o=${medians[1]}
+      t=($(timed "$B encode $W/l.exr -o $W/x.gim --bpp $r --normal-share 0" \
+        "opj_compress -i $W/l.rawl -F 257,257,3,12,u -o $W/x.j2k -r $ratio -I -n 6 -mct 0"))
+      g=${t[0]}
+      o=${t[1]}
       awk -v m="${m%.*}" -v r="$r" -v b="$bytes" -v j="$(stat -c %s "$W/x.j2k")" -v g="$g" -v o="$o" \
-        'BEGIN{printf "| %s | %s | %d | %d | %.1f | %.1f | %.2f |\n", m, r, b, j, g*1e3, o*1e3, g/o}'
+        'BEGIN{printf "| %s | %s | %d | %d | %.1f | %.1f | %.2f |\n", m, r, b, j, g, o, g/o}'
     done
   done
 } > reports/encode-speed.md

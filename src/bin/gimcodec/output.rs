@@ -70,21 +70,23 @@ const SMALL_CHUNK: usize = 64 << 10;
 const BYTES_BEFORE_THREAD: usize = 1 << 20;
 
 /// A buffered writer whose full buffers are written by a second thread, so that the kernel's copy of one chunk into
-/// the page cache overlaps the formatting of the next (a 257² mesh is 2.5 MB of PLY). The first chunks are written
+/// the page cache overlaps the formatting of the next (a 257² mesh is 2.5 MB of PLY). The first megabyte is written
 /// on the caller's thread, so a small output starts no thread, and so is everything when no thread can be had.
 /// Chunks are written in order by the one thread; its first error ends the stream and is what `finish` returns.
 struct BackgroundWriter<'scope, 'env> {
     scope: &'scope std::thread::Scope<'scope, 'env>,
     buf: Vec<u8>,
     file: std::fs::File,
-    /// Starting the thread failed: every chunk is written here.
-    no_thread: bool,
-    /// Bytes written so far.
-    written: usize,
-    to_writer: Option<std::sync::mpsc::SyncSender<Vec<u8>>>,
-    /// Written chunks coming back to be filled again.
-    spare: Option<std::sync::mpsc::Receiver<Vec<u8>>>,
-    writer: Option<std::thread::ScopedJoinHandle<'scope, std::io::Result<()>>>,
+    /// Bytes written so far on this thread; `None` once the writer thread was tried (started or not).
+    written_here: Option<usize>,
+    thread: Option<WriterThread<'scope>>,
+}
+
+/// The writer thread: chunks go to it in order and come back, written, to be filled again.
+struct WriterThread<'scope> {
+    chunks: std::sync::mpsc::SyncSender<Vec<u8>>,
+    spare: std::sync::mpsc::Receiver<Vec<u8>>,
+    handle: std::thread::ScopedJoinHandle<'scope, std::io::Result<()>>,
 }
 
 impl<'scope, 'env> BackgroundWriter<'scope, 'env> {
@@ -93,66 +95,67 @@ impl<'scope, 'env> BackgroundWriter<'scope, 'env> {
             scope,
             buf: Vec::with_capacity(SMALL_CHUNK),
             file,
-            no_thread: false,
-            written: 0,
-            to_writer: None,
-            spare: None,
-            writer: None,
+            written_here: Some(0),
+            thread: None,
         }
     }
 
-    /// The writer thread, started at the first full chunk, on a second handle of the file.
-    fn start(&mut self) {
+    /// Starts the writer thread on a second handle of the file; `None` when none can be had.
+    fn start(&self) -> Option<WriterThread<'scope>> {
         use std::io::Write;
-        let Ok(mut file) = self.file.try_clone() else {
-            self.no_thread = true;
-            return;
-        };
-        let (to_writer, chunks) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
+        let mut file = self.file.try_clone().ok()?;
+        let (chunks, to_write) = std::sync::mpsc::sync_channel::<Vec<u8>>(1);
         let (back, spare) = std::sync::mpsc::channel();
-        let started = std::thread::Builder::new()
+        let handle = std::thread::Builder::new()
             .name("gimcodec-write".into())
             .spawn_scoped(self.scope, move || {
-                for chunk in chunks {
+                for chunk in to_write {
                     file.write_all(&chunk)?;
                     // The caller may have stopped taking chunks back; this one is then simply dropped.
                     let _ = back.send(chunk);
                 }
                 Ok(())
-            });
-        match started {
-            Ok(handle) => {
-                self.writer = Some(handle);
-                (self.to_writer, self.spare) = (Some(to_writer), Some(spare));
-            }
-            Err(_) => self.no_thread = true,
-        }
+            })
+            .ok()?;
+        Some(WriterThread {
+            chunks,
+            spare,
+            handle,
+        })
     }
 
-    /// Writes the full buffer, through the writer thread where there is one, and takes an empty buffer.
+    /// Writes the full buffer, through the writer thread where there is one, and leaves an empty buffer.
     fn hand_over(&mut self) -> std::io::Result<()> {
         use std::io::Write;
-        self.written += self.buf.len();
-        let Some(to_writer) = &self.to_writer else {
+        let Some(t) = &self.thread else {
             self.file.write_all(&self.buf)?;
+            let len = self.buf.len();
             self.buf.clear();
-            if self.written >= BYTES_BEFORE_THREAD && !self.no_thread {
-                self.start();
-                if self.writer.is_some() {
-                    self.buf.reserve_exact(CHUNK);
+            if let Some(n) = self.written_here.as_mut() {
+                *n += len;
+                if *n >= BYTES_BEFORE_THREAD {
+                    self.written_here = None;
+                    self.thread = self.start();
+                    if self.thread.is_some() {
+                        self.buf.reserve_exact(CHUNK);
+                    }
                 }
             }
             return Ok(());
         };
-        let next = self
+        let mut next = t
             .spare
-            .as_ref()
-            .and_then(|s| s.try_recv().ok())
-            .unwrap_or_else(|| Vec::with_capacity(CHUNK));
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(CHUNK));
+        next.clear();
         let full = std::mem::replace(&mut self.buf, next);
-        self.buf.clear();
-        if to_writer.send(full).is_err() {
-            // The writer thread stopped: its error is the one to report.
+        self.send(full)
+    }
+
+    /// Gives `chunk` to the writer thread; if it stopped, its error.
+    fn send(&mut self, chunk: Vec<u8>) -> std::io::Result<()> {
+        let sent = self.thread.as_ref().map(|t| t.chunks.send(chunk));
+        if matches!(sent, Some(Err(_))) {
             return Err(self
                 .join()
                 .err()
@@ -163,35 +166,42 @@ impl<'scope, 'env> BackgroundWriter<'scope, 'env> {
 
     /// Waits for the writer thread, if there is one, and returns its error.
     fn join(&mut self) -> std::io::Result<()> {
-        self.to_writer = None;
-        match self.writer.take() {
-            Some(h) => h
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-            None => Ok(()),
-        }
+        let Some(WriterThread { chunks, handle, .. }) = self.thread.take() else {
+            return Ok(());
+        };
+        // Dropping the sender ends the thread's loop; it must go before the wait.
+        drop(chunks);
+        handle
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     }
 
     /// Writes what is buffered and waits until every byte is in the file.
     fn finish(mut self) -> std::io::Result<()> {
         use std::io::Write;
-        if self.to_writer.is_none() {
+        if self.thread.is_none() {
             return self.file.write_all(&self.buf);
         }
-        if !self.buf.is_empty() {
-            self.hand_over()?;
+        let last = std::mem::take(&mut self.buf);
+        if !last.is_empty() {
+            self.send(last)?;
         }
         self.join()
+    }
+
+    /// The buffer's size: small until the writer thread takes chunks.
+    fn chunk(&self) -> usize {
+        if self.thread.is_some() {
+            CHUNK
+        } else {
+            SMALL_CHUNK
+        }
     }
 }
 
 impl std::io::Write for BackgroundWriter<'_, '_> {
     fn write(&mut self, data: &[u8]) -> std::io::Result<usize> {
-        let size = if self.writer.is_some() {
-            CHUNK
-        } else {
-            SMALL_CHUNK
-        };
+        let size = self.chunk();
         let n = data.len().min(size - self.buf.len());
         self.buf.extend_from_slice(&data[..n]);
         if self.buf.len() == size {
